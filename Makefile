@@ -1,0 +1,39 @@
+# One command each: `make test`, `make datasets`, `make train`, `make bench`.
+# Every target sets itself up: it creates .venv and installs the project on first use.
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+DATA   ?= data
+RUNS   ?= runs
+SCALE  ?= default
+WORKERS ?= 2
+
+.PHONY: setup test datasets train bench clean-data
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@bash scripts/ensure_system_libs.sh
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	# torch first, pinned: the CPU build on this machine's disk; later installs then keep it.
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[dev]'
+	@touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -n $(WORKERS) tests
+
+datasets: $(STAMP)
+	$(PY) -m pipelines datasets --data $(DATA) --scale $(SCALE) --workers $(WORKERS)
+
+train: $(STAMP)
+	$(PY) -m pipelines train --data $(DATA) --runs $(RUNS)
+
+bench: $(STAMP)
+	$(PY) -m pipelines bench --out bench
+
+clean-data:
+	rm -rf $(DATA)

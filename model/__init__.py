@@ -1,0 +1,1 @@
+"""Thin torch package: shard datasets, diffusion core, navigation and interaction models."""

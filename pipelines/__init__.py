@@ -1,0 +1,1 @@
+"""Orchestration: dataset builds (local pool or Ray), training, sampling, evaluation, benchmarks."""

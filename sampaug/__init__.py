@@ -1,0 +1,1 @@
+"""SAMP augmentation: sitting sub-sequences, captions, chairs fitted by contact and penetration."""
