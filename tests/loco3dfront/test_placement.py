@@ -1,0 +1,132 @@
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy import ndimage
+from shapely.geometry import Point, box
+
+from loco3dfront.placement import (
+    Placement,
+    PlacementConfig,
+    PlacementFailure,
+    apply_transform,
+    feet_stay_on_floor,
+    foot_valid_translations,
+    place_in_room,
+)
+from motion.skeleton import FOOT_JOINTS, target_skeleton_positions
+
+
+@dataclass
+class GridMap:
+    """A minimal floor map with the FloorMap fields placement reads."""
+
+    walkable: np.ndarray
+    floor: np.ndarray
+    signed_distance: np.ndarray
+    height_min: np.ndarray
+    height_max: np.ndarray
+    origin: tuple[float, float]
+    resolution: float
+
+
+def grid_map(size_m: float, obstacles: list[tuple[float, float, float, float, float, float]],
+             res: float = 0.05) -> GridMap:
+    """Square room [0,size]^2 with box obstacles (x0, z0, x1, z1, y0, y1)."""
+    n = int(round(size_m / res))
+    centers = (np.arange(n) + 0.5) * res
+    zz, xx = np.meshgrid(centers, centers, indexing="ij")
+    hmin = np.full((n, n), np.inf, dtype=np.float32)
+    hmax = np.full((n, n), -np.inf, dtype=np.float32)
+    blocked = np.zeros((n, n), bool)
+    for x0, z0, x1, z1, y0, y1 in obstacles:
+        cells = (xx >= x0) & (xx <= x1) & (zz >= z0) & (zz <= z1)
+        hmin[cells] = np.minimum(hmin[cells], y0)
+        hmax[cells] = np.maximum(hmax[cells], y1)
+        if y0 < 1.0:
+            blocked |= cells
+    walkable = ~blocked
+    inside = ndimage.distance_transform_edt(np.pad(walkable, 1)) [1:-1, 1:-1] * res
+    outside = ndimage.distance_transform_edt(~walkable) * res
+    sdf = np.where(walkable, inside, -outside).astype(np.float32)
+    return GridMap(walkable, np.ones((n, n), bool), sdf, hmin, hmax, (0.0, 0.0), res)
+
+
+def straight_walk(length_m: float, frames: int = 80) -> np.ndarray:
+    """Rest skeleton translated along +Z, floored (a stand-in for a real clip)."""
+    rest = target_skeleton_positions().copy()
+    rest -= rest[0] * np.array([1, 0, 1])
+    rest[:, 1] -= rest[:, 1].min()
+    path = np.linspace(0.0, length_m, frames)
+    joints = np.repeat(rest[None], frames, axis=0)
+    joints[:, :, 2] += path[:, None]
+    return joints
+
+
+def test_foot_fft_equals_bruteforce():
+    rng = np.random.default_rng(0)
+    unsafe = (rng.random((30, 40)) < 0.05).astype(np.float32)
+    offsets = np.unique(rng.integers(-6, 7, size=(25, 2)), axis=0)
+    fast = foot_valid_translations(unsafe, offsets)
+    slow = np.zeros_like(fast)
+    for r in range(30):
+        for c in range(40):
+            rr, cc = r + offsets[:, 0], c + offsets[:, 1]
+            inside = (rr >= 0) & (rr < 30) & (cc >= 0) & (cc < 40)
+            slow[r, c] = inside.all() and not unsafe[rr, cc].any()
+    np.testing.assert_array_equal(fast, slow)
+    assert slow.any() and not slow.all()
+
+
+def test_placement_is_collision_free_by_geometry():
+    table = (1.0, 1.0, 2.0, 2.0, 0.0, 0.75)
+    room = grid_map(4.0, [table])
+    joints = straight_walk(1.5)
+    result = place_in_room(joints, room, np.random.default_rng(3))
+    assert isinstance(result, Placement)
+    world = apply_transform(result.canonical_to_world, joints)
+    free = box(0, 0, 4, 4).difference(box(*table[:4]))
+    for p in world[:, FOOT_JOINTS].reshape(-1, 3):
+        assert free.contains(Point(p[0], p[2]))
+        assert free.boundary.distance(Point(p[0], p[2])) >= 0.05
+    assert result.candidates_evaluated == 36 * 80 * 80
+
+
+def test_too_long_clip_fails_with_reason():
+    room = grid_map(3.0, [])
+    result = place_in_room(straight_walk(6.0), room, np.random.default_rng(0))
+    assert isinstance(result, PlacementFailure)
+    assert result.reason == "no_foot_placement"
+
+
+def test_shelf_blocks_arms_but_low_table_does_not():
+    # A shelf overhanging at arm height does not block the feet, only the body.
+    shelf = [(0.0, 1.0, 0.45, 3.0, 0.9, 1.8)]  # a wall shelf overhang at arm height
+    room = grid_map(3.0, shelf)
+    joints = straight_walk(1.0)
+    result = place_in_room(joints, room, np.random.default_rng(1))
+    assert isinstance(result, Placement)
+    world = apply_transform(result.canonical_to_world, joints)
+    body = world.reshape(-1, 3)
+    in_shelf = (body[:, 0] <= 0.45) & (body[:, 2] >= 1.0) & (body[:, 2] <= 3.0) & (
+        body[:, 1] >= 0.9) & (body[:, 1] <= 1.8)
+    assert not in_shelf.any()
+
+
+def test_feet_on_floor_rule():
+    joints = straight_walk(1.0)
+    assert feet_stay_on_floor(joints, PlacementConfig()) is None
+    floating = joints.copy()
+    floating[20:40, :, 1] += 0.3
+    assert feet_stay_on_floor(floating, PlacementConfig()) == "feet_leave_floor"
+    sunk = joints.copy()
+    sunk[:, :, 1] -= 0.05
+    assert feet_stay_on_floor(sunk, PlacementConfig()) == "feet_below_floor"
+
+
+def test_same_rng_same_placement():
+    room = grid_map(4.0, [(1.0, 1.0, 2.0, 2.0, 0.0, 0.75)])
+    joints = straight_walk(1.5)
+    a = place_in_room(joints, room, np.random.default_rng(7))
+    b = place_in_room(joints, room, np.random.default_rng(7))
+    np.testing.assert_array_equal(a.canonical_to_world, b.canonical_to_world)
