@@ -31,14 +31,16 @@ class GridMap:
 
 
 def grid_map(size_m: float, obstacles: list[tuple[float, float, float, float, float, float]],
-             res: float = 0.05) -> GridMap:
-    """Square room [0,size]^2 with box obstacles (x0, z0, x1, z1, y0, y1)."""
-    n = int(round(size_m / res))
-    centers = (np.arange(n) + 0.5) * res
-    zz, xx = np.meshgrid(centers, centers, indexing="ij")
-    hmin = np.full((n, n), np.inf, dtype=np.float32)
-    hmax = np.full((n, n), -np.inf, dtype=np.float32)
-    blocked = np.zeros((n, n), bool)
+             res: float = 0.05, length_m: float | None = None) -> GridMap:
+    """Room [0,size] x [0,length] (x, z) with box obstacles (x0, z0, x1, z1, y0, y1).
+
+    Obstacles starting below 1 m block walking; higher ones (overhangs) only the body.
+    """
+    cols, rows = int(round(size_m / res)), int(round((length_m or size_m) / res))
+    zz, xx = np.meshgrid((np.arange(rows) + 0.5) * res, (np.arange(cols) + 0.5) * res, indexing="ij")
+    hmin = np.full((rows, cols), np.inf, dtype=np.float32)
+    hmax = np.full((rows, cols), -np.inf, dtype=np.float32)
+    blocked = np.zeros((rows, cols), bool)
     for x0, z0, x1, z1, y0, y1 in obstacles:
         cells = (xx >= x0) & (xx <= x1) & (zz >= z0) & (zz <= z1)
         hmin[cells] = np.minimum(hmin[cells], y0)
@@ -49,13 +51,18 @@ def grid_map(size_m: float, obstacles: list[tuple[float, float, float, float, fl
     inside = ndimage.distance_transform_edt(np.pad(walkable, 1)) [1:-1, 1:-1] * res
     outside = ndimage.distance_transform_edt(~walkable) * res
     sdf = np.where(walkable, inside, -outside).astype(np.float32)
-    return GridMap(walkable, np.ones((n, n), bool), sdf, hmin, hmax, (0.0, 0.0), res)
+    return GridMap(walkable, np.ones((rows, cols), bool), sdf, hmin, hmax, (0.0, 0.0), res)
 
 
 def straight_walk(length_m: float, frames: int = 80) -> np.ndarray:
-    """Rest skeleton translated along +Z, floored (a stand-in for a real clip)."""
+    """Rest skeleton facing +Z translated along +Z, floored (a stand-in for a real clip)."""
     rest = target_skeleton_positions().copy()
     rest -= rest[0] * np.array([1, 0, 1])
+    across = rest[2] - rest[1] + rest[17] - rest[16]
+    forward = np.cross([0.0, 1.0, 0.0], across)
+    heading = np.arctan2(forward[0], forward[2])
+    c, s = np.cos(-heading), np.sin(-heading)
+    rest = rest @ np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
     rest[:, 1] -= rest[:, 1].min()
     path = np.linspace(0.0, length_m, frames)
     joints = np.repeat(rest[None], frames, axis=0)
@@ -99,18 +106,17 @@ def test_too_long_clip_fails_with_reason():
     assert result.reason == "no_foot_placement"
 
 
-def test_shelf_blocks_arms_but_low_table_does_not():
-    # A shelf overhanging at arm height does not block the feet, only the body.
-    shelf = [(0.0, 1.0, 0.45, 3.0, 0.9, 1.8)]  # a wall shelf overhang at arm height
-    room = grid_map(3.0, shelf)
+def test_arms_may_pass_over_a_low_table_but_not_through_a_shelf():
+    # A 0.9 m wide corridor along z with furniture against the x = 0 wall: the feet fit beside
+    # it, so only the body check can tell a low table (arms above it) from a shelf overhang.
     joints = straight_walk(1.0)
-    result = place_in_room(joints, room, np.random.default_rng(1))
-    assert isinstance(result, Placement)
-    world = apply_transform(result.canonical_to_world, joints)
-    body = world.reshape(-1, 3)
-    in_shelf = (body[:, 0] <= 0.45) & (body[:, 2] >= 1.0) & (body[:, 2] <= 3.0) & (
-        body[:, 1] >= 0.9) & (body[:, 1] <= 1.8)
-    assert not in_shelf.any()
+    table = grid_map(0.9, [(0.0, 0.0, 0.3, 3.0, 0.0, 0.45)], length_m=3.0)
+    shelf = grid_map(0.9, [(0.0, 0.0, 0.3, 3.0, 0.0, 0.45), (0.0, 0.0, 0.45, 3.0, 1.0, 1.8)],
+                     length_m=3.0)
+    placed = place_in_room(joints, table, np.random.default_rng(1))
+    assert isinstance(placed, Placement)
+    failed = place_in_room(joints, shelf, np.random.default_rng(1))
+    assert isinstance(failed, PlacementFailure) and failed.reason == "body_collision"
 
 
 def test_feet_on_floor_rule():
