@@ -357,7 +357,12 @@ def _prepare_out_dir(out_dir: Path, record: Mapping[str, Any], overwrite: bool) 
     atomic_write_bytes(plan_path, (json.dumps(record, indent=1, sort_keys=True) + "\n").encode())
 
 
-Outcome = tuple[_ShardJob, ShardMarker | BaseException]
+Outcome = tuple[_ShardJob, ShardMarker | ShardFailure]
+
+
+def _failure(job: _ShardJob, exc: BaseException, trace: str | None = None) -> ShardFailure:
+    text = trace if trace is not None else "".join(traceback.format_exception(exc))
+    return ShardFailure(job.task.name, f"{type(exc).__name__}: {exc}", text)
 
 
 def _run_local(jobs: Sequence[_ShardJob], config: ExecutorConfig) -> Iterator[Outcome]:
@@ -366,14 +371,16 @@ def _run_local(jobs: Sequence[_ShardJob], config: ExecutorConfig) -> Iterator[Ou
             try:
                 yield job, execute_shard(job)
             except Exception as exc:  # noqa: BLE001 - reported per shard, raised as BuildError
-                yield job, exc
+                yield job, _failure(job, exc)
         return
     context = multiprocessing.get_context(config.start_method)
     with ProcessPoolExecutor(max_workers=min(config.workers, len(jobs)), mp_context=context) as pool:
         futures = {pool.submit(execute_shard, job): job for job in jobs}
         for future in as_completed(futures):
+            # A pool exception carries the worker's traceback as its __cause__.
             error = future.exception()
-            yield futures[future], error if error is not None else future.result()
+            job = futures[future]
+            yield job, _failure(job, error) if error is not None else future.result()
 
 
 def _run_ray(jobs: Sequence[_ShardJob], config: ExecutorConfig) -> Iterator[Outcome]:
@@ -391,10 +398,14 @@ def _run_ray(jobs: Sequence[_ShardJob], config: ExecutorConfig) -> Iterator[Outc
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
+                job = by_ref[ref]
                 try:
-                    yield by_ref[ref], ray.get(ref)
-                except Exception as exc:  # noqa: BLE001 - reported per shard, raised as BuildError
-                    yield by_ref[ref], exc
+                    yield job, ray.get(ref)
+                except ray.exceptions.RayTaskError as exc:
+                    # str(exc) holds the worker's traceback; report the task's own exception.
+                    yield job, _failure(job, exc.cause or exc, str(exc))
+                except Exception as exc:  # noqa: BLE001 - worker or node loss, reported per shard
+                    yield job, _failure(job, exc)
     finally:
         if started:
             ray.shutdown()
@@ -475,10 +486,9 @@ def run_build(
     backend = _run_ray if config.backend == "ray" else _run_local
     with ShardProgress(len(tasks), len(markers), spec.name, config.progress) as progress:
         for job, outcome in backend(jobs, config) if jobs else ():
-            if isinstance(outcome, BaseException):
-                text = "".join(traceback.format_exception(outcome))
-                log.error("%s shard %s failed:\n%s", spec.name, job.task.name, text)
-                failures.append(ShardFailure(job.task.name, f"{type(outcome).__name__}: {outcome}", text))
+            if isinstance(outcome, ShardFailure):
+                log.error("%s shard %s failed:\n%s", spec.name, outcome.shard, outcome.traceback)
+                failures.append(outcome)
             else:
                 markers[job.task.name] = outcome
                 progress.shard_done(outcome.num_items)
