@@ -123,6 +123,7 @@ class DatasetSpec:
         schema_version: `"<major>.<minor>"` of the column contract.
         tables: table name -> Arrow schema, written identically for every shard.
         field_docs: table name -> {column: doc}; every column needs a doc (shapes of flat arrays).
+        fps, joint_names: motion frame rate and joint order recorded in the manifest.
         stats_columns: stats computed by the executor from written tables when the shard
             function does not return that name itself.
         stats_split: the only split whose shards contribute statistics.
@@ -466,7 +467,7 @@ def run_build(
     if not tasks:
         raise ValueError("no shard tasks to build")
     _check_tasks(tasks, spec)
-    out_dir = Path(out_dir)
+    out_dir = Path(out_dir).resolve()  # workers (Ray ones too) may run from another cwd
     record = _plan_record(tasks, spec)
     _prepare_out_dir(out_dir, record, config.overwrite)
     markers: dict[str, ShardMarker] = {}

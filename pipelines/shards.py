@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -79,6 +80,9 @@ def documented_schema(
 def conform_table(data: pa.Table | Mapping[str, Any] | None, schema: pa.Schema, where: str) -> pa.Table:
     """`data` (a Table, a `{column: values}` mapping, or None for no rows) cast to exactly `schema`.
 
+    In a mapping, numpy values of list columns may have any shape; they are stored flattened in
+    row-major order (e.g. a `(T, 22, 3)` array becomes `T*66` values).
+
     Raises ValueError naming `where` on missing or unexpected columns or a failed cast.
     """
     if data is None:
@@ -95,9 +99,18 @@ def conform_table(data: pa.Table | Mapping[str, Any] | None, schema: pa.Schema, 
     try:
         if isinstance(data, pa.Table):
             return data.select(schema.names).cast(schema)
-        return pa.Table.from_pydict({n: data[n] for n in schema.names}, schema=schema)
+        columns = {f.name: _flatten_arrays(data[f.name], f.type) for f in schema}
+        return pa.Table.from_pydict(columns, schema=schema)
     except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError) as exc:
         raise ValueError(f"{where}: does not fit the schema: {exc}") from exc
+
+
+def _flatten_arrays(values: Any, type_: pa.DataType) -> Any:
+    """Row-major flatten of n-d numpy values bound for a list column (the documented layout)."""
+    is_list = pa.types.is_list(type_) or pa.types.is_large_list(type_) or pa.types.is_fixed_size_list(type_)
+    if not is_list or isinstance(values, (pa.Array, pa.ChunkedArray)):
+        return values
+    return [np.ravel(v) if isinstance(v, np.ndarray) else v for v in values]
 
 
 def parquet_bytes(table: pa.Table) -> bytes:

@@ -151,3 +151,27 @@ def test_ray_backend_matches_local_bytes_and_reports_failures(tmp_path, ctl, ray
         _build(ctl, tmp_path / "ray-fail", ExecutorConfig(backend="ray", progress=False))
     assert len(list((tmp_path / "ray-fail" / "_complete").iterdir())) == 4
     assert ray_cluster.is_initialized()  # the executor leaves a cluster it did not start running
+
+
+def test_worker_killed_inside_a_pool_is_reported_and_resumable(tmp_path, ctl):
+    (ctl / "exit-train-00001-of-00004").touch()
+    with pytest.raises(BuildError, match="train-00001-of-00004: BrokenProcessPool"):
+        _build(ctl, tmp_path / "out", ExecutorConfig(workers=2, progress=False))
+    _build(ctl, tmp_path / "out", ExecutorConfig(workers=2, progress=False))
+    _build(ctl, tmp_path / "reference")
+    assert _snapshot(tmp_path / "out") == _snapshot(tmp_path / "reference")
+
+
+def _shard_with_own_stats(task: ShardTask) -> dict:
+    output = fake_dataset.build_shard(task)
+    n = len(task.item_ids)
+    output["stats"] = {"features": (n, [1.0, 2.0, 3.0], [float(n)] * 3), "items": (n, [0.5], [0.0])}
+    return output
+
+
+def test_stats_returned_by_the_shard_function_are_merged_over_train(tmp_path, ctl):
+    tasks = fake_dataset.tasks(ctl)
+    m = run_build(tasks, _shard_with_own_stats, tmp_path / "out", fake_dataset.spec(), QUIET)
+    assert m.stats["features"].count == 10 and m.stats["items"].count == 10  # train items only
+    assert m.stats["features"].mean.tolist() == [1.0, 2.0, 3.0]
+    assert m.stats["features"].std.tolist() == [1.0, 1.0, 1.0]

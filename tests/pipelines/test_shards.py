@@ -68,6 +68,13 @@ def test_conform_rejects_wrong_columns_and_types():
     assert conform_table(None, schema, "x").num_rows == 0
 
 
+def test_conform_flattens_nd_arrays_row_major():
+    values = np.arange(12, dtype=np.float64).reshape(2, 3, 2)
+    table = conform_table({"item_id": ["a"], "values": [values]}, _schema(), "x")
+    assert table.column("values").to_pylist() == [list(np.arange(12.0))]
+    assert table.schema.field("values").type == pa.list_(pa.float32())
+
+
 def test_marker_valid_only_for_same_plan_and_unchanged_files(tmp_path):
     info = write_shard_table(tmp_path, "pairs/train-00000-of-00002.parquet", conform_table(_rows(3), _schema(), "t"))
     stats = {"values": RunningStats.from_samples(np.ones((2, 2)))}
