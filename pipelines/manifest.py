@@ -27,7 +27,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from pipelines.shards import META_SCHEMA_VERSION, atomic_write_bytes
+from pipelines.shards import META_SCHEMA_VERSION, atomic_write_bytes, sha256_file
 
 MANIFEST_FORMAT = 1
 MANIFEST_NAME = "manifest.json"
@@ -236,3 +236,23 @@ def read_table(
             schema = pa.schema([schema.field(c) for c in columns], metadata=schema.metadata)
         return schema.empty_table()
     return pa.concat_tables(parts)
+
+
+def verify_dataset(dataset_dir: Path) -> None:
+    """Check every shard file listed in the manifest against its row count and sha256.
+
+    Raises ValueError listing every missing or changed file.
+    """
+    manifest = open_dataset(dataset_dir)
+    problems = []
+    for files in manifest.tables.values():
+        for shard in files:
+            path = Path(dataset_dir) / shard.path
+            if not path.is_file():
+                problems.append(f"{path}: missing")
+            elif sha256_file(path) != shard.sha256:
+                problems.append(f"{path}: sha256 differs from the manifest")
+            elif pq.ParquetFile(path).metadata.num_rows != shard.rows:
+                problems.append(f"{path}: row count differs from the manifest")
+    if problems:
+        raise ValueError("dataset does not match its manifest:\n  " + "\n  ".join(problems))

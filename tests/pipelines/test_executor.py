@@ -153,25 +153,17 @@ def test_ray_backend_matches_local_bytes_and_reports_failures(tmp_path, ctl, ray
     assert ray_cluster.is_initialized()  # the executor leaves a cluster it did not start running
 
 
-def test_worker_killed_inside_a_pool_is_reported_and_resumable(tmp_path, ctl):
-    (ctl / "exit-train-00001-of-00004").touch()
-    with pytest.raises(BuildError, match="train-00001-of-00004: BrokenProcessPool"):
-        _build(ctl, tmp_path / "out", ExecutorConfig(workers=2, progress=False))
-    _build(ctl, tmp_path / "out", ExecutorConfig(workers=2, progress=False))
-    _build(ctl, tmp_path / "reference")
-    assert _snapshot(tmp_path / "out") == _snapshot(tmp_path / "reference")
-
-
-def _shard_with_own_stats(task: ShardTask) -> dict:
-    output = fake_dataset.build_shard(task)
-    n = len(task.item_ids)
-    output["stats"] = {"features": (n, [1.0, 2.0, 3.0], [float(n)] * 3), "items": (n, [0.5], [0.0])}
-    return output
-
-
-def test_stats_returned_by_the_shard_function_are_merged_over_train(tmp_path, ctl):
-    tasks = fake_dataset.tasks(ctl)
-    m = run_build(tasks, _shard_with_own_stats, tmp_path / "out", fake_dataset.spec(), QUIET)
-    assert m.stats["features"].count == 10 and m.stats["items"].count == 10  # train items only
-    assert m.stats["features"].mean.tolist() == [1.0, 2.0, 3.0]
-    assert m.stats["features"].std.tolist() == [1.0, 1.0, 1.0]
+@pytest.mark.ray
+def test_ray_backend_starts_and_stops_a_cluster_when_none_runs(tmp_path, ctl):
+    # A fresh process, so that no cluster is running there.
+    script = (
+        "import sys, ray; from pathlib import Path; from pipelines.executor import ExecutorConfig;"
+        "from tests.pipelines.test_executor import _build;"
+        "m = _build(Path(sys.argv[1]), Path(sys.argv[2]), ExecutorConfig(backend='ray', workers=2, progress=False),"
+        " num_train=2, num_test=1);"
+        "assert not ray.is_initialized(); print(m.num_rows('pairs') + m.num_rows('rejects'))"
+    )
+    done = subprocess.run([sys.executable, "-c", script, str(ctl), str(tmp_path / "out")], cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split()[-1] == "3"

@@ -14,6 +14,7 @@ from pipelines.manifest import (
     open_dataset,
     read_table,
     to_jsonable,
+    verify_dataset,
 )
 from tests.pipelines import fake_dataset
 
@@ -70,6 +71,19 @@ def test_manifest_format_and_shard_version_are_checked(built, tmp_path):
         (copy / f["path"]).write_bytes((built / f["path"]).read_bytes())
     with pytest.raises(SchemaVersionError, match=r"pairs/test-00000-of-00001.parquet: schema_version '1.0'"):
         read_table(copy, "pairs")
+
+
+def test_verify_dataset_finds_changed_and_missing_files(built, tmp_path):
+    verify_dataset(built)
+    copy = tmp_path / "copy"
+    for path in built.rglob("*"):
+        if path.is_file():
+            (copy / path.relative_to(built)).parent.mkdir(parents=True, exist_ok=True)
+            (copy / path.relative_to(built)).write_bytes(path.read_bytes())
+    (copy / "pairs" / "train-00001-of-00004.parquet").write_bytes(b"changed")
+    (copy / "rejects" / "test-00000-of-00001.parquet").unlink()
+    with pytest.raises(ValueError, match=r"(?s)pairs/train-00001-of-00004.parquet: sha256.*rejects/test-00000-of-00001.parquet: missing"):
+        verify_dataset(copy)
 
 
 def test_missing_manifest_says_the_build_did_not_finish(tmp_path):
