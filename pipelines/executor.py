@@ -345,13 +345,13 @@ def _prepare_out_dir(out_dir: Path, record: Mapping[str, Any], overwrite: bool) 
     old = json.loads(plan_path.read_text()) if plan_path.is_file() else None
     if old is None and (out_dir / COMPLETE_DIR).is_dir():
         old = {"plan_hash": None, "tables": record["tables"]}
-    if old is not None and (overwrite or old["plan_hash"] != record["plan_hash"]):
-        if not overwrite:
-            raise PlanChangedError(
-                f"{out_dir} holds a build of a different plan ({_describe_change(old, record)}); "
-                "use another output directory or overwrite=True to discard it"
-            )
+    if old is not None and overwrite:
         _clear_build(out_dir, sorted({*old.get("tables", []), *record["tables"]}))
+    elif old is not None and old["plan_hash"] != record["plan_hash"]:
+        raise PlanChangedError(
+            f"{out_dir} holds a build of a different plan ({_describe_change(old, record)}); "
+            "use another output directory or overwrite=True to discard it"
+        )
     removed = remove_stale_tmp(out_dir) if out_dir.is_dir() else 0
     if removed:
         log.info("%s: removed %d stale temporary file(s)", out_dir, removed)

@@ -116,6 +116,9 @@ def test_changed_plan_is_refused_unless_overwrite(tmp_path, ctl):
     _build(ctl, out, items_per_shard=3)
     with pytest.raises(PlanChangedError, match=r"different plan.*num_shards"):
         _build(ctl, out, items_per_shard=5)
+    reseeded = plan_shards({"train": ["a"], "test": ["b"]}, 3, "fake", fake_dataset.FakeConfig(str(ctl), seed=8))
+    with pytest.raises(PlanChangedError, match="config_hash"):
+        run_build(reseeded, fake_dataset.build_shard, out, fake_dataset.spec(), QUIET)
     _build(ctl, out, ExecutorConfig(overwrite=True, progress=False), items_per_shard=5)
     assert sorted(p.name for p in (out / "pairs").iterdir()) == [
         "test-00000-of-00001.parquet", "train-00000-of-00002.parquet", "train-00001-of-00002.parquet",
