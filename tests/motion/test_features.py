@@ -33,18 +33,26 @@ def _rot_y(angle: np.ndarray) -> np.ndarray:
     return np.stack([c, o, s, o, i, o, -s, o, c], axis=-1).reshape(angle.shape + (3, 3))
 
 
+def _rot_z(angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    o, i = np.zeros_like(angle), np.ones_like(angle)
+    return np.stack([c, -s, o, s, c, o, o, o, i], axis=-1).reshape(angle.shape + (3, 3))
+
+
 def walking_clip(
     num_frames: int = 80,
     speed: float = 1.0,
     turn_deg_per_s: float = 0.0,
     yaw0_deg: float = 0.0,
     sway_deg: float = 0.0,
+    twist_deg: float = 0.0,
     start: tuple[float, float, float] = (0.3, 0.0, -0.2),
 ) -> np.ndarray:
     """A walk on the target skeleton: legs and arms swing, the pelvis moves along its heading.
 
     The heading starts at yaw0 (0 = facing +Z, 90 = facing +X) and turns at a constant rate;
-    `sway_deg` adds a pelvis yaw oscillation at the stride frequency that the path ignores.
+    `sway_deg` adds a pelvis yaw oscillation at the stride frequency that the path ignores,
+    `twist_deg` a counter-rotating spine (shoulders against hips).
     The leg swing amplitude makes the stance foot nearly still at 1 m/s.
     """
     t = np.arange(num_frames) / FPS
@@ -52,11 +60,13 @@ def walking_clip(
     heading = np.deg2rad(yaw0_deg + turn_deg_per_s * t)
     rotations = np.tile(np.eye(3), (num_frames, NUM_JOINTS, 1, 1))
     rotations[:, 0] = _rot_y(heading + np.deg2rad(sway_deg) * np.sin(omega * t))
-    for hip, knee, shoulder, phase in ((1, 4, 17, 0.0), (2, 5, 16, np.pi)):
+    for hip, knee, shoulder, phase, side in ((1, 4, 17, 0.0, -1.0), (2, 5, 16, np.pi, 1.0)):
         rotations[:, hip] = _rot_x(-0.225 * np.sin(omega * t + phase))
         rotations[:, knee] = _rot_x(0.3 * np.clip(np.sin(omega * t + phase + 1.0), 0, None))
-        rotations[:, shoulder] = _rot_x(-0.3 * np.sin(omega * t + phase))
+        abduction = _rot_z(np.full(num_frames, side * 0.25))  # arms held away from the body
+        rotations[:, shoulder] = abduction @ _rot_x(-0.3 * np.sin(omega * t + phase))
     rotations[:, 18] = _rot_x(np.full(num_frames, -0.4))
+    rotations[:, 3] = _rot_y(-np.deg2rad(twist_deg) * np.sin(omega * t))
     forward = np.stack([np.sin(heading), np.zeros(num_frames), np.cos(heading)], axis=-1)
     root = np.zeros((num_frames, 3))
     root[1:] = np.cumsum(forward[:-1] * speed / FPS, axis=0)
@@ -130,9 +140,10 @@ def test_canonical_frame_and_placement_invariance() -> None:
         np.testing.assert_allclose(F.joints_to_features(placed), F.joints_to_features(base), atol=2e-5)
 
 
-@pytest.mark.parametrize("sway_deg", [0.0, 10.0])
-def test_round_trip_straight_walk(sway_deg: float) -> None:
-    joints = _place(walking_clip(num_frames=120, sway_deg=sway_deg), 2.0, np.array([1.0, 0.2, -3.0]), 1.1)
+@pytest.mark.parametrize(("sway_deg", "twist_deg"), [(0.0, 0.0), (10.0, 15.0)])
+def test_round_trip_straight_walk(sway_deg: float, twist_deg: float) -> None:
+    clip = walking_clip(num_frames=120, sway_deg=sway_deg, twist_deg=twist_deg)
+    joints = _place(clip, 2.0, np.array([1.0, 0.2, -3.0]), 1.1)
     recovered = F.features_to_joints(F.joints_to_features(joints))
     assert recovered.shape == (119, 22, 3)
     np.testing.assert_allclose(recovered, F.canonicalize_joints(joints)[:-1], atol=1e-4)
@@ -182,18 +193,20 @@ def test_ric_is_the_pose_relative_to_the_pelvis_in_a_yaw_frame() -> None:
 def test_features_match_humanml3d_reference_values() -> None:
     # Entries of HumanML3D's own process_file output (run on this clip with its repository
     # code) at a few frames: root, ric, rot6d, local velocity and contacts.
-    joints = _place(walking_clip(num_frames=90, turn_deg_per_s=25.0, sway_deg=6.0), 0.7, np.array([2.0, 0.1, 1.0]), 1.05)
+    joints = _place(walking_clip(num_frames=90, turn_deg_per_s=25.0, sway_deg=6.0, twist_deg=15.0), 0.7, np.array([2.0, 0.1, 1.0]), 1.05)
     feats = F.joints_to_features(joints)
     for (frame, dim), value in REFERENCE_VALUES.items():
         assert feats[frame, dim] == pytest.approx(value, abs=2e-5), (frame, dim)
 
 
 REFERENCE_VALUES: dict[tuple[int, int], float] = {
-    (0, 0): -0.09432463, (1, 0): -0.005667411, (47, 0): -0.01062637, (30, 1): -0.001578886,
-    (30, 2): 0.04997511, (60, 3): 0.8481632, (72, 66): 0.008505031, (7, 63): -0.0428816,
-    (15, 33): 0.02408819, (21, 24): -0.1462102, (16, 73): 0.7902687, (71, 67): -0.992241,
-    (77, 139): -0.9744197, (51, 145): -0.6626971, (3, 258): 0.0798898, (8, 225): 0.02668236,
-    (29, 216): 0.0790796, (38, 255): 0.07944636, (12, 259): 1.0, (24, 261): 1.0, (12, 262): 0.0,
+    (0, 0): -0.04711666, (1, 0): -0.005495933, (47, 0): -0.01145784, (30, 1): -0.0002768207,
+    (30, 2): 0.04999927, (60, 3): 0.8481632, (72, 33): 0.04085186, (7, 24): 0.1302062,
+    (15, 36): 0.1466505, (21, 27): 0.1236322, (16, 145): 0.6866379, (71, 139): -0.9961857,
+    (77, 73): -0.8932394, (51, 67): -0.6698501, (3, 225): 0.08721633, (8, 216): 0.02642149,
+    (29, 228): 0.04657008, (38, 219): 0.09031431, (12, 259): 1.0, (24, 261): 1.0, (12, 262): 0.0,
+    (10, 55): 0.2027058, (40, 57): 0.03709409, (10, 157): 0.9902681, (40, 159): 0.8461389,
+    (60, 170): 0.06403261, (25, 172): -0.1783863,
 }
 
 
