@@ -1,0 +1,85 @@
+"""CPU throughput: loader, training per stage, sampling time per trajectory. Each returns a dict."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from torch.utils.data import DataLoader
+
+from model.checkpoint import model_from_checkpoint
+from model.config import RunConfig, preset
+from model.data import NavPairDataset, StepBatchSampler, collate
+from model.diffusion import GaussianDiffusion, classifier_free
+from model.nav import nav_condition
+from model.synthetic import write_synthetic_dataset
+from model.text import build_text_encoder
+from model.train import Trainer
+
+
+def loader_throughput(data: Path, cfg: RunConfig, batches: int = 20) -> dict:
+    """Samples/s of the training loader with floor-map crops, first epoch (crops computed) and
+    later (crops cached)."""
+    dataset = NavPairDataset(data, "train", cfg.floor_map, cfg.denoiser.max_frames, cfg.train.seed)
+    batch_size = cfg.train.batch_size
+    rates = {}
+    for name in ("loader_samples_per_s_uncached", "loader_samples_per_s_cached"):
+        sampler = StepBatchSampler(len(dataset), batch_size, cfg.train.seed)
+        loader = iter(DataLoader(dataset, batch_sampler=sampler, collate_fn=collate))
+        start = time.perf_counter()
+        for _ in range(batches):
+            next(loader)
+        rates[name] = batches * batch_size / (time.perf_counter() - start)
+    return rates
+
+
+def train_throughput(data: Path, cfg: RunConfig, run_dir: Path, steps: int = 5) -> dict:
+    """Training samples/s of nav-base and of nav-scene (ControlNet branch on that base), trained
+    into `run_dir/nav-base` and `run_dir/nav-scene`."""
+    result = {}
+    for stage in ("nav-base", "nav-scene"):
+        stage_cfg = RunConfig.from_dict(cfg.to_dict())
+        stage_cfg.stage, stage_cfg.scene.branch = stage, "controlnet"
+        stage_cfg.train.steps, stage_cfg.train.log_every = steps, steps
+        trainer = Trainer(stage_cfg, data, Path(run_dir) / stage)
+        start = time.perf_counter()
+        trainer.run()
+        result[f"train_samples_per_s_{stage}"] = steps * stage_cfg.train.batch_size / (time.perf_counter() - start)
+    return result
+
+
+def sampling_time(checkpoint: Path, data: Path, step_counts: tuple[int, ...] = (1000, 100, 50)) -> dict:
+    """Seconds per trajectory (batch of one, classifier-free guidance) at each step count."""
+    trained = model_from_checkpoint(checkpoint)
+    run = trained.config
+    dataset = NavPairDataset(data, "test", None, run.denoiser.max_frames, 0, (trained.root_mean, trained.root_std))
+    batch = collate([dataset[0]])
+    text = build_text_encoder(run.text_encoder)
+    cond = trained.model.prepare(nav_condition(batch, text.encode(batch["texts"])))
+    denoiser = classifier_free(trained.model, run.diffusion.guidance_scale)
+    base = GaussianDiffusion.cosine(run.diffusion.num_steps)
+    result = {}
+    for steps in step_counts:
+        diffusion = base.respaced(steps)
+        start = time.perf_counter()
+        diffusion.sample(denoiser, tuple(batch["root"].shape), cond, known=cond["known"],
+                         known_mask=cond["known_mask"], generator=torch.Generator().manual_seed(0))
+        result[f"sample_s_per_trajectory_{steps}_steps"] = time.perf_counter() - start
+    return result
+
+
+def run_all(data: Path | None = None, config: str = "small", text_encoder: str = "minilm",
+            train_steps: int = 5) -> dict:
+    """All numbers for one preset; `data` None writes a synthetic dataset to a temporary folder."""
+    cfg = preset(config)
+    cfg.text_encoder = text_encoder
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(data) if data else write_synthetic_dataset(Path(tmp) / "data")
+        result = {"config": config, "batch_size": cfg.train.batch_size, "threads": torch.get_num_threads()}
+        result.update(loader_throughput(data, cfg))
+        run = Path(tmp) / "runs"
+        result.update(train_throughput(data, cfg, run, train_steps))
+        result.update(sampling_time(run / "nav-scene" / "last.pt", data))
+    return result

@@ -1,0 +1,185 @@
+"""Dataclass configs for the model package, presets, and their JSON round trip."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+SceneBranch = Literal["none", "controlnet", "single"]
+Stage = Literal["nav-base", "nav-scene"]
+
+
+@dataclass
+class DenoiserConfig:
+    """Transformer denoiser over frames (MDM-style: timestep and text tokens prepended).
+
+    Args:
+        feature_dim: per-frame motion features (5 for the navigation root).
+        latent_dim, num_layers, num_heads, ff_dim, dropout: transformer encoder sizes.
+        text_dim: text embedding size given by the text encoder.
+        max_frames: longest sequence (positional encoding length).
+        text_drop_prob: probability a sample's text is replaced by the null embedding in training.
+    """
+
+    feature_dim: int = 5
+    latent_dim: int = 512
+    num_layers: int = 8
+    num_heads: int = 4
+    ff_dim: int = 1024
+    dropout: float = 0.1
+    text_dim: int = 384
+    max_frames: int = 196
+    text_drop_prob: float = 0.1
+
+
+@dataclass
+class FloorMapConfig:
+    """Square floor-map crop in the canonical motion frame.
+
+    Args:
+        size: crop side in pixels.
+        resolution: metres per pixel.
+        center_x, center_z: canonical xz (metres) of the crop centre (default: the origin, i.e.
+            the first frame's pelvis).
+        interpolation: "bilinear" or "nearest" resampling of the room's walkable map.
+    """
+
+    size: int = 256
+    resolution: float = 0.05
+    center_x: float = 0.0
+    center_z: float = 0.0
+    interpolation: Literal["bilinear", "nearest"] = "bilinear"
+
+    @property
+    def extent(self) -> float:
+        """Half the crop side in metres."""
+        return 0.5 * self.size * self.resolution
+
+
+@dataclass
+class SceneConfig:
+    """Scene branch.
+
+    Args:
+        branch: "none" (base only), "controlnet" (trainable copy + zero linears into the frozen
+            base), "single" (TRACE-style: map features concatenated to one network's frame inputs).
+        map_channels: channels of the decoded floor-map feature grid.
+        map_stride: the feature grid is 1/map_stride of the crop resolution (4, 8, 16 or 32).
+        map_encoder_width: first-stage channels of the ResNet-18 map encoder (64 = original).
+        one_stage: train branch and base together from scratch (no frozen base checkpoint).
+    """
+
+    branch: SceneBranch = "none"
+    map_channels: int = 32
+    map_stride: int = 4
+    map_encoder_width: int = 64
+    one_stage: bool = False
+
+
+@dataclass
+class DiffusionConfig:
+    """Gaussian diffusion (x0 prediction, cosine schedule).
+
+    Args:
+        num_steps: training diffusion steps.
+        sample_steps: respaced steps used for sampling by default.
+        guidance_scale: classifier-free guidance scale s (1 = conditional only).
+    """
+
+    num_steps: int = 1000
+    sample_steps: int = 100
+    guidance_scale: float = 2.5
+
+
+@dataclass
+class TrainConfig:
+    """Optimisation.
+
+    Args:
+        steps: total optimisation steps.
+        batch_size: per-process batch size.
+        lr, weight_decay: AdamW.
+        ema_decay: EMA of the weights kept for sampling.
+        grad_clip: max gradient norm (0 disables).
+        log_every, save_every: steps between loss rows / step checkpoints.
+        seed: global seed (data order, captions, noise).
+        num_workers: DataLoader workers.
+    """
+
+    steps: int = 420_000
+    batch_size: int = 64
+    lr: float = 1e-4
+    weight_decay: float = 0.0
+    ema_decay: float = 0.9999
+    grad_clip: float = 1.0
+    log_every: int = 100
+    save_every: int = 10_000
+    seed: int = 0
+    num_workers: int = 0
+
+
+@dataclass
+class RunConfig:
+    """Everything needed to rebuild and train a model; saved into every checkpoint."""
+
+    stage: Stage = "nav-base"
+    denoiser: DenoiserConfig = field(default_factory=DenoiserConfig)
+    floor_map: FloorMapConfig = field(default_factory=FloorMapConfig)
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    diffusion: DiffusionConfig = field(default_factory=DiffusionConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    text_encoder: str = "minilm"
+    base_checkpoint: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able dict."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> RunConfig:
+        """Inverse of `to_dict`; unknown keys raise so stale configs fail loudly."""
+        return _from_dict(cls, data)
+
+    def write_json(self, path: Path) -> None:
+        """Write the resolved config as indented JSON."""
+        Path(path).write_text(json.dumps(self.to_dict(), indent=2, sort_keys=True) + "\n")
+
+
+def _from_dict(cls: type, data: dict[str, Any]) -> Any:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = set(data) - set(fields)
+    if unknown:
+        raise ValueError(f"unknown {cls.__name__} keys: {sorted(unknown)}")
+    kwargs = {}
+    for name, value in data.items():
+        sub = _NESTED.get((cls, name))
+        kwargs[name] = _from_dict(sub, value) if sub is not None else value
+    return cls(**kwargs)
+
+
+_NESTED: dict[tuple[type, str], type] = {
+    (RunConfig, "denoiser"): DenoiserConfig,
+    (RunConfig, "floor_map"): FloorMapConfig,
+    (RunConfig, "scene"): SceneConfig,
+    (RunConfig, "diffusion"): DiffusionConfig,
+    (RunConfig, "train"): TrainConfig,
+}
+
+
+def preset(name: str) -> RunConfig:
+    """`paper` (TeSMo sizes) or `small` (trains on a CPU in minutes)."""
+    if name == "paper":
+        return RunConfig()
+    if name == "small":
+        return RunConfig(
+            denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256),
+            floor_map=FloorMapConfig(size=128, resolution=0.1),
+            scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
+            diffusion=DiffusionConfig(sample_steps=50),
+            train=TrainConfig(steps=2000, batch_size=32, lr=2e-4, ema_decay=0.999,
+                              log_every=50, save_every=500),
+        )
+    raise ValueError(f"unknown config preset {name!r} (expected 'small' or 'paper')")

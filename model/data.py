@@ -1,0 +1,228 @@
+"""Navigation pairs from Loco-3D-FRONT shards: normalised root trajectories, captions, crops.
+
+The needed columns of a split are read once (column projection, row group by row group) into
+compact arrays; floor-map crops are resampled lazily per pair and cached.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset, Sampler
+
+from model.config import FloorMapConfig
+from model.floormap import RoomMap, crop_floor_map
+from model.shards import Manifest, ShardError, iter_record_batches, read_manifest
+from motion.seeding import item_rng
+
+PAIR_COLUMNS = [
+    "sample_id", "room_id", "mirrored", "texts", "num_frames", "root",
+    "canonical_to_world", "start_pose", "goal_pose",
+]
+ROOM_COLUMNS = ["room_id", "mirrored", "resolution", "origin_x", "origin_z", "height", "width", "walkable"]
+ROOT_DIM = 5
+
+
+def caption_index(seed: int, sample_id: str, epoch: int, num_texts: int) -> int:
+    """Which of a pair's captions it shows in `epoch` (seeded per item and epoch)."""
+    return int(item_rng(seed, f"{sample_id}#epoch{epoch}").integers(num_texts))
+
+
+@dataclass
+class _Pairs:
+    sample_ids: list[str]
+    room_keys: list[tuple[str, bool]]
+    texts: list[list[str]]
+    lengths: np.ndarray
+    offsets: np.ndarray
+    roots: np.ndarray
+    canonical_to_world: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+
+
+def _load_pairs(paths: list[Path], max_frames: int, skipped: Counter) -> _Pairs:
+    cols: dict[str, list] = {name: [] for name in PAIR_COLUMNS}
+    for path, batch in iter_record_batches(paths, PAIR_COLUMNS):
+        rows = batch.to_pydict()
+        for i, sample_id in enumerate(rows["sample_id"]):
+            frames = int(rows["num_frames"][i])
+            if len(rows["root"][i]) != frames * ROOT_DIM:
+                raise ShardError(
+                    f"{path}: pair {sample_id}: root has {len(rows['root'][i])} values, "
+                    f"expected num_frames*5 = {frames * ROOT_DIM}"
+                )
+            if frames < 2 or frames > max_frames:
+                skipped[f"num_frames outside [2, {max_frames}]"] += 1
+                continue
+            if not rows["texts"][i]:
+                skipped["no caption"] += 1
+                continue
+            for name in PAIR_COLUMNS:
+                cols[name].append(rows[name][i])
+    if not cols["sample_id"]:
+        raise ShardError(f"no usable pairs in {[str(p) for p in paths]} (skipped: {dict(skipped)})")
+    lengths = np.asarray(cols["num_frames"], dtype=np.int64)
+    return _Pairs(
+        sample_ids=cols["sample_id"],
+        room_keys=[(r, bool(m)) for r, m in zip(cols["room_id"], cols["mirrored"])],
+        texts=cols["texts"],
+        lengths=lengths,
+        offsets=np.concatenate([[0], np.cumsum(lengths)]),
+        roots=np.concatenate([np.asarray(r, dtype=np.float32) for r in cols["root"]]).reshape(-1, ROOT_DIM),
+        canonical_to_world=np.asarray(cols["canonical_to_world"], dtype=np.float64).reshape(-1, 4, 4),
+        start=np.asarray(cols["start_pose"], dtype=np.float32),
+        goal=np.asarray(cols["goal_pose"], dtype=np.float32),
+    )
+
+
+def load_room_maps(manifest: Manifest, keys: set[tuple[str, bool]]) -> dict[tuple[str, bool], RoomMap]:
+    """Walkable maps of the rooms `keys` ((room_id, mirrored)) from the `rooms` table."""
+    rooms: dict[tuple[str, bool], RoomMap] = {}
+    for path, batch in iter_record_batches(manifest.shard_paths("rooms"), ROOM_COLUMNS):
+        rows = batch.to_pydict()
+        for i, room_id in enumerate(rows["room_id"]):
+            key = (room_id, bool(rows["mirrored"][i]))
+            if key not in keys:
+                continue
+            height, width = int(rows["height"][i]), int(rows["width"][i])
+            walkable = np.asarray(rows["walkable"][i], dtype=np.uint8)
+            if walkable.size != height * width:
+                raise ShardError(f"{path}: room {key}: walkable has {walkable.size} cells, expected {height}x{width}")
+            rooms[key] = RoomMap(
+                walkable=torch.from_numpy(walkable.reshape(height, width)),
+                resolution=float(rows["resolution"][i]),
+                origin_x=float(rows["origin_x"][i]),
+                origin_z=float(rows["origin_z"][i]),
+            )
+    missing = keys - set(rooms)
+    if missing:
+        raise ShardError(f"{manifest.root}: rooms table lacks {len(missing)} rooms used by pairs, e.g. {sorted(missing)[:3]}")
+    return rooms
+
+
+class NavPairDataset(Dataset):
+    """Pairs of one split. Items are addressed by `(index, epoch)`; epoch None = first caption.
+
+    Args:
+        root: dataset folder (holding `manifest.json`).
+        split: "train", "val" or "test".
+        floor_map: crop config, or None to skip floor maps (scene-agnostic stages).
+        max_frames: longer clips are skipped and counted in `skipped`.
+        seed: global seed for the per-epoch caption choice.
+        root_stats: (mean, std) to normalise with instead of the manifest's (a checkpoint's).
+    """
+
+    def __init__(self, root: Path, split: str, floor_map: FloorMapConfig | None = None,
+                 max_frames: int = 196, seed: int = 0,
+                 root_stats: tuple[torch.Tensor, torch.Tensor] | None = None) -> None:
+        self.manifest = read_manifest(root)
+        paths = self.manifest.shard_paths("pairs", split)
+        if not paths:
+            raise ShardError(f"{self.manifest.root / 'manifest.json'}: no pairs shards for split {split!r}")
+        self.skipped: Counter = Counter()
+        self.pairs = _load_pairs(paths, max_frames, self.skipped)
+        if root_stats is None:
+            root_stats = tuple(torch.from_numpy(s) for s in self.manifest.mean_std("root"))
+        self.mean, self.std = root_stats
+        self.floor_map = floor_map
+        self.seed = seed
+        self.rooms = load_room_maps(self.manifest, set(self.pairs.room_keys)) if floor_map else {}
+        self._crops: dict[int, torch.Tensor] = {}
+
+    def __len__(self) -> int:
+        return len(self.pairs.sample_ids)
+
+    def normalise(self, root: torch.Tensor) -> torch.Tensor:
+        """Root (..., 5) in canonical metres -> normalised."""
+        return (root - self.mean) / self.std
+
+    def crop(self, index: int) -> torch.Tensor:
+        """The pair's (size, size) walkable crop in its canonical frame (cached)."""
+        if index not in self._crops:
+            room = self.rooms[self.pairs.room_keys[index]]
+            crop = crop_floor_map(room, self.pairs.canonical_to_world[index], self.floor_map)
+            self._crops[index] = crop.to(torch.uint8) if self.floor_map.interpolation == "nearest" else crop.half()
+        return self._crops[index].float()
+
+    def __getitem__(self, key: int | tuple[int, int | None]) -> dict:
+        index, epoch = key if isinstance(key, tuple) else (key, None)
+        p = self.pairs
+        texts = p.texts[index]
+        text = texts[0] if epoch is None else texts[caption_index(self.seed, p.sample_ids[index], epoch, len(texts))]
+        root = torch.from_numpy(p.roots[p.offsets[index]: p.offsets[index + 1]])
+        item = {
+            "sample_id": p.sample_ids[index],
+            "text": text,
+            "root": self.normalise(root),
+            "start": self.normalise(torch.from_numpy(p.start[index])),
+            "goal": self.normalise(torch.from_numpy(p.goal[index])),
+        }
+        if self.floor_map is not None:
+            item["floor_map"] = self.crop(index)
+        return item
+
+
+def collate(items: list[dict], pad_to: int | None = None) -> dict:
+    """Pad to the longest item (or `pad_to` frames): `root` (B, N, 5), `valid` (B, N) bool,
+    `length` (B,), `start`, `goal` (B, 5), `texts`, `sample_ids`, and `floor_map` (B, 1, S, S)
+    when present."""
+    lengths = torch.tensor([it["root"].shape[0] for it in items])
+    root = torch.nn.utils.rnn.pad_sequence([it["root"] for it in items], batch_first=True)
+    if pad_to is not None and pad_to > root.shape[1]:
+        root = torch.nn.functional.pad(root, (0, 0, 0, pad_to - root.shape[1]))
+    batch = {
+        "root": root,
+        "valid": torch.arange(root.shape[1])[None] < lengths[:, None],
+        "length": lengths,
+        "start": torch.stack([it["start"] for it in items]),
+        "goal": torch.stack([it["goal"] for it in items]),
+        "texts": [it["text"] for it in items],
+        "sample_ids": [it["sample_id"] for it in items],
+    }
+    if "floor_map" in items[0]:
+        batch["floor_map"] = torch.stack([it["floor_map"] for it in items])[:, None]
+    return batch
+
+
+class StepBatchSampler(Sampler):
+    """Batches of `(index, epoch)` as a pure function of the step, so a resumed run sees the
+    same data as an uninterrupted one.
+
+    Each epoch is a seeded permutation; rank r of `world` takes every world-th element (the
+    remainder of an epoch that does not split evenly is dropped).
+    """
+
+    def __init__(self, num_items: int, batch_size: int, seed: int, start_step: int = 0,
+                 rank: int = 0, world: int = 1) -> None:
+        self.per_rank = num_items // world
+        if self.per_rank == 0:
+            raise ValueError(f"{num_items} items cannot be shared by {world} ranks")
+        self.num_items, self.batch_size, self.seed = num_items, batch_size, seed
+        self.step, self.rank, self.world = start_step, rank, world
+        self._epoch_cache: tuple[int, np.ndarray] | None = None
+
+    def _epoch_indices(self, epoch: int) -> np.ndarray:
+        if self._epoch_cache is None or self._epoch_cache[0] != epoch:
+            perm = np.random.default_rng([self.seed, epoch]).permutation(self.num_items)
+            self._epoch_cache = (epoch, perm[self.rank::self.world][: self.per_rank])
+        return self._epoch_cache[1]
+
+    def batch(self, step: int) -> list[tuple[int, int]]:
+        """The batch this rank trains on at `step`."""
+        positions = range(step * self.batch_size, (step + 1) * self.batch_size)
+        return [
+            (int(self._epoch_indices(pos // self.per_rank)[pos % self.per_rank]), pos // self.per_rank)
+            for pos in positions
+        ]
+
+    def __iter__(self) -> Iterator[list[tuple[int, int]]]:
+        step = self.step
+        while True:
+            yield self.batch(step)
+            step += 1

@@ -1,0 +1,182 @@
+"""Gaussian diffusion with x0 prediction, independent of any network (improved-diffusion style).
+
+A denoiser is any callable `model(x_t, t, cond) -> x0_hat` where `t` are timesteps of the
+original (training) schedule and `cond` a dict the diffusion passes through untouched.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import numpy as np
+import torch
+
+Denoiser = Callable[[torch.Tensor, torch.Tensor, dict], torch.Tensor]
+X0Guidance = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
+Blend = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
+
+TEXT_DROPPED = "text_dropped"
+
+
+def cosine_betas(num_steps: int, s: float = 0.008, max_beta: float = 0.999) -> np.ndarray:
+    """Nichol & Dhariwal's cosine schedule, float64."""
+    def alpha_bar(u: float) -> float:
+        return math.cos((u + s) / (1 + s) * math.pi / 2) ** 2
+
+    return np.array([min(1 - alpha_bar((i + 1) / num_steps) / alpha_bar(i / num_steps), max_beta)
+                     for i in range(num_steps)])
+
+
+def respaced_timesteps(num_steps: int, sample_steps: int) -> np.ndarray:
+    """`sample_steps` evenly spaced timesteps of a `num_steps` schedule, always keeping 0 and the last."""
+    if not 1 <= sample_steps <= num_steps:
+        raise ValueError(f"sample_steps must be in [1, {num_steps}], got {sample_steps}")
+    return np.unique(np.round(np.linspace(0, num_steps - 1, sample_steps)).astype(np.int64))
+
+
+Generators = torch.Generator | Sequence[torch.Generator] | None
+
+
+def randn(shape: tuple[int, ...], generator: Generators, device: torch.device | str = "cpu") -> torch.Tensor:
+    """Gaussian noise; a sequence of generators draws each sample from its own generator, so a
+    sample's noise does not depend on the rest of its batch."""
+    if generator is None or isinstance(generator, torch.Generator):
+        return torch.randn(shape, generator=generator, device=device)
+    if len(generator) != shape[0]:
+        raise ValueError(f"{len(generator)} generators for a batch of {shape[0]}")
+    return torch.stack([torch.randn(shape[1:], generator=g) for g in generator]).to(device)
+
+
+def _gather(values: np.ndarray, t: torch.Tensor, like: torch.Tensor) -> torch.Tensor:
+    out = torch.as_tensor(values, dtype=like.dtype, device=like.device)[t]
+    return out.reshape(-1, *([1] * (like.ndim - 1)))
+
+
+class GaussianDiffusion:
+    """Forward process, x0-prediction loss and ancestral sampling for one beta schedule.
+
+    Args:
+        betas: (T,) variances.
+        timestep_map: model timestep of each of the T steps (identity for the training
+            schedule; the kept original steps for a respaced one).
+    """
+
+    def __init__(self, betas: np.ndarray, timestep_map: np.ndarray | None = None) -> None:
+        self.betas = np.asarray(betas, dtype=np.float64)
+        self.num_steps = len(self.betas)
+        self.timestep_map = np.arange(self.num_steps) if timestep_map is None else np.asarray(timestep_map)
+        alphas = 1.0 - self.betas
+        self.alphas_cumprod = np.cumprod(alphas)
+        self.alphas_cumprod_prev = np.append(1.0, self.alphas_cumprod[:-1])
+        self.sqrt_alphas_cumprod = np.sqrt(self.alphas_cumprod)
+        self.sqrt_one_minus_alphas_cumprod = np.sqrt(1.0 - self.alphas_cumprod)
+        self.posterior_variance = self.betas * (1.0 - self.alphas_cumprod_prev) / (1.0 - self.alphas_cumprod)
+        # Clip the first (zero) variance as improved-diffusion does, for the log.
+        self.posterior_log_variance = np.log(np.append(self.posterior_variance[1], self.posterior_variance[1:]))
+        self.posterior_mean_coef1 = self.betas * np.sqrt(self.alphas_cumprod_prev) / (1.0 - self.alphas_cumprod)
+        self.posterior_mean_coef2 = (1.0 - self.alphas_cumprod_prev) * np.sqrt(alphas) / (1.0 - self.alphas_cumprod)
+
+    @classmethod
+    def cosine(cls, num_steps: int = 1000) -> GaussianDiffusion:
+        """The training process with a cosine schedule."""
+        return cls(cosine_betas(num_steps))
+
+    def respaced(self, sample_steps: int) -> GaussianDiffusion:
+        """The same marginals on `sample_steps` kept steps, with the matching betas."""
+        kept = respaced_timesteps(self.num_steps, sample_steps)
+        abar = self.alphas_cumprod[kept]
+        betas = 1.0 - abar / np.append(1.0, abar[:-1])
+        return GaussianDiffusion(betas, self.timestep_map[kept])
+
+    def q_sample(self, x0: torch.Tensor, t: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:
+        """x_t ~ q(x_t | x0)."""
+        return _gather(self.sqrt_alphas_cumprod, t, x0) * x0 + _gather(self.sqrt_one_minus_alphas_cumprod, t, x0) * noise
+
+    def q_posterior(self, x0: torch.Tensor, xt: torch.Tensor, t: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Mean and log variance of q(x_{t-1} | x_t, x0)."""
+        mean = _gather(self.posterior_mean_coef1, t, xt) * x0 + _gather(self.posterior_mean_coef2, t, xt) * xt
+        return mean, _gather(self.posterior_log_variance, t, xt)
+
+    def model_timesteps(self, t: torch.Tensor) -> torch.Tensor:
+        """Indices of this process -> timesteps the denoiser was trained with."""
+        return torch.as_tensor(self.timestep_map, device=t.device)[t]
+
+    def training_loss(self, model: Denoiser, x0: torch.Tensor, cond: dict, valid: torch.Tensor,
+                      generator: torch.Generator | None = None) -> torch.Tensor:
+        """Masked MSE between x0 and the denoiser's prediction at a uniform random step.
+
+        Args:
+            x0: (B, N, D) clean motions; valid: (B, N) bool, False on padding.
+        """
+        t = torch.randint(0, self.num_steps, (x0.shape[0],), generator=generator, device=x0.device)
+        noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
+        x0_hat = model(self.q_sample(x0, t, noise), self.model_timesteps(t), cond)
+        weight = valid.to(x0.dtype)[..., None]
+        return ((x0_hat - x0) ** 2 * weight).sum() / (weight.sum() * x0.shape[-1]).clamp(min=1.0)
+
+    def predict_x0(self, model: Denoiser, xt: torch.Tensor, t: torch.Tensor, cond: dict,
+                   x0_guidance: X0Guidance | None = None) -> torch.Tensor:
+        """The denoiser's x0 at step index t, adjusted by `x0_guidance(x0, xt, t)` if given
+        (the hook may differentiate x0 w.r.t. xt)."""
+        model_t = self.model_timesteps(t)
+        if x0_guidance is None:
+            with torch.no_grad():
+                return model(xt, model_t, cond)
+        with torch.enable_grad():
+            xt = xt.detach().requires_grad_(True)
+            return x0_guidance(model(xt, model_t, cond), xt, model_t).detach()
+
+    @torch.no_grad()
+    def sample(self, model: Denoiser, shape: tuple[int, ...], cond: dict, *,
+               known: torch.Tensor | None = None, known_mask: torch.Tensor | None = None,
+               x0_guidance: X0Guidance | None = None, blend: Blend | None = None,
+               generator: Generators = None, device: torch.device | str = "cpu") -> torch.Tensor:
+        """Ancestral sampling from noise; returns x0 of `shape`.
+
+        At every step the predicted x0 goes through `x0_guidance`, then `blend(x0, t)`, then the
+        imposition x0 = m * known + (1 - m) * x0 (`known_mask` m); the result satisfies the
+        imposition exactly.
+        """
+        x = randn(shape, generator, device)
+        for i in reversed(range(self.num_steps)):
+            t = torch.full((shape[0],), i, dtype=torch.long, device=device)
+            x0 = self.predict_x0(model, x, t, cond, x0_guidance)
+            if blend is not None:
+                x0 = blend(x0, self.model_timesteps(t))
+            if known is not None:
+                x0 = torch.where(known_mask.bool(), known, x0)
+            if i == 0:
+                x = x0
+            else:
+                mean, log_var = self.q_posterior(x0, x, t)
+                x = mean + torch.exp(0.5 * log_var) * randn(shape, generator, device)
+        return x
+
+
+def classifier_free(model: Denoiser, scale: float) -> Denoiser:
+    """out = uncond + s * (cond - uncond); uncond sets `cond[TEXT_DROPPED]` for every sample."""
+    if scale == 1.0:
+        return model
+
+    def guided(xt: torch.Tensor, t: torch.Tensor, cond: dict) -> torch.Tensor:
+        dropped = torch.ones(xt.shape[0], dtype=torch.bool, device=xt.device)
+        uncond = model(xt, t, {**cond, TEXT_DROPPED: dropped})
+        return uncond + scale * (model(xt, t, cond) - uncond)
+
+    return guided
+
+
+def objective_guidance(objective: Callable[[torch.Tensor], torch.Tensor], alpha: float) -> X0Guidance:
+    """x0_guidance hook x~0 = x^0 - alpha * grad_{x_t} J(x^0), skipped at the final step (t = 0).
+
+    `objective(x0)` returns per-sample costs (B,); their sum is differentiated.
+    """
+
+    def hook(x0: torch.Tensor, xt: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        if bool((t == 0).all()):
+            return x0
+        grad, = torch.autograd.grad(objective(x0).sum(), xt)
+        return x0 - alpha * grad
+
+    return hook

@@ -1,0 +1,90 @@
+"""Generate root trajectories for the pairs of a split from a checkpoint and write Parquet."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import torch
+
+from model.checkpoint import TrainedModel, model_from_checkpoint
+from model.data import NavPairDataset, collate
+from model.diffusion import GaussianDiffusion, classifier_free
+from model.nav import nav_condition, uses_floor_map
+from model.text import TextEncoder, build_text_encoder
+from motion.seeding import item_seed_sequence
+
+SAMPLES_SCHEMA = pa.schema([
+    ("sample_id", pa.string()), ("text", pa.string()), ("num_frames", pa.int32()),
+    ("root", pa.list_(pa.float32())),
+])
+
+
+@dataclass
+class SampleConfig:
+    """Sampling options.
+
+    Args:
+        split: which pairs to condition on.
+        limit: at most this many pairs (in shard order); None = all.
+        steps: respaced denoising steps (None = the checkpoint's `diffusion.sample_steps`).
+        guidance_scale: classifier-free guidance (None = the checkpoint's).
+        batch_size: trajectories per forward pass.
+        seed: global seed; each pair's noise comes from (seed, sample_id).
+    """
+
+    split: str = "test"
+    limit: int | None = None
+    steps: int | None = None
+    guidance_scale: float | None = None
+    batch_size: int = 32
+    seed: int = 0
+
+
+def _generators(seed: int, sample_ids: list[str]) -> list[torch.Generator]:
+    return [torch.Generator().manual_seed(int(item_seed_sequence(seed, sid).generate_state(1)[0]))
+            for sid in sample_ids]
+
+
+def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: SampleConfig,
+                        text: TextEncoder) -> pa.Table:
+    """One row per pair: `sample_id`, `text`, `num_frames`, `root` (T*5 float32, canonical metres)."""
+    run = trained.config
+    diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.steps or run.diffusion.sample_steps)
+    scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
+    denoiser = classifier_free(trained.model, scale)
+    count = len(dataset) if cfg.limit is None else min(cfg.limit, len(dataset))
+    rows: dict[str, list] = {name: [] for name in SAMPLES_SCHEMA.names}
+    for begin in range(0, count, cfg.batch_size):
+        batch = collate([dataset[i] for i in range(begin, min(begin + cfg.batch_size, count))],
+                        pad_to=run.denoiser.max_frames)
+        cond = trained.model.prepare(nav_condition(batch, text.encode(batch["texts"])))
+        x0 = diffusion.sample(denoiser, tuple(batch["root"].shape), cond, known=cond["known"],
+                              known_mask=cond["known_mask"], generator=_generators(cfg.seed, batch["sample_ids"]))
+        root = (x0 * trained.root_std + trained.root_mean).numpy().astype(np.float32)
+        for i, length in enumerate(batch["length"].tolist()):
+            rows["sample_id"].append(batch["sample_ids"][i])
+            rows["text"].append(batch["texts"][i])
+            rows["num_frames"].append(length)
+            rows["root"].append(root[i, :length].ravel())
+    return pa.Table.from_pydict(rows, schema=SAMPLES_SCHEMA)
+
+
+def sample_to_parquet(checkpoint: Path, data: Path, out: Path, cfg: SampleConfig,
+                      text: TextEncoder | None = None) -> Path:
+    """Load `checkpoint`, sample the pairs of `cfg.split` under `data`, write `out` (Parquet)."""
+    trained = model_from_checkpoint(checkpoint)
+    run = trained.config
+    dataset = NavPairDataset(data, cfg.split, run.floor_map if uses_floor_map(run) else None,
+                             run.denoiser.max_frames, cfg.seed, (trained.root_mean, trained.root_std))
+    with torch.no_grad():
+        table = sample_trajectories(trained, dataset, cfg, text or build_text_encoder(run.text_encoder))
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    pq.write_table(table, tmp)
+    tmp.replace(out)
+    return out

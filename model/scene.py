@@ -1,0 +1,117 @@
+"""Scene branches: a floor-map encoder queried at each frame's noisy pelvis, fed either to a
+ControlNet-style trainable copy of the base (OmniControl) or to one network (TRACE-style).
+
+Extra condition keys: `floor_map` (B, 1, S, S) walkable crop in the canonical frame; `map_features`
+(B, C, h, w), filled once by `prepare` so sampling does not re-encode the map at every step.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from model.config import FloorMapConfig, SceneConfig
+from model.denoiser import PREFIX_TOKENS, MotionDenoiser, impose
+from model.floormap import canonical_to_grid
+from model.resnet import ResNet18
+
+_STAGE_STRIDES = (4, 8, 16, 32)
+
+
+class FloorMapEncoder(nn.Module):
+    """ResNet-18 trunk plus a top-down upsampling decoder (FPN-like) to a feature grid at
+    1/stride of the input resolution."""
+
+    def __init__(self, cfg: SceneConfig) -> None:
+        super().__init__()
+        if cfg.map_stride not in _STAGE_STRIDES:
+            raise ValueError(f"map_stride must be one of {_STAGE_STRIDES}, got {cfg.map_stride}")
+        self.trunk = ResNet18(1, cfg.map_encoder_width)
+        self.used = _STAGE_STRIDES.index(cfg.map_stride)
+        width = self.trunk.channels[0]
+        self.lateral = nn.ModuleList(nn.Conv2d(c, width, 1) for c in self.trunk.channels[self.used:])
+        self.out = nn.Sequential(nn.Conv2d(width, width, 3, 1, 1), nn.ReLU(inplace=True),
+                                 nn.Conv2d(width, cfg.map_channels, 3, 1, 1))
+
+    def forward(self, floor_map: torch.Tensor) -> torch.Tensor:
+        stages = self.trunk(floor_map)[self.used:]
+        x = self.lateral[-1](stages[-1])
+        for lateral, stage in zip(reversed(self.lateral[:-1]), reversed(stages[:-1])):
+            x = F.interpolate(x, size=stage.shape[-2:], mode="bilinear", align_corners=False) + lateral(stage)
+        return self.out(x)
+
+
+def query_features(grid: torch.Tensor, xz: torch.Tensor, floor_map: FloorMapConfig) -> torch.Tensor:
+    """Bilinear features (B, N, C) of `grid` (B, C, h, w) at canonical xz (B, N, 2) metres."""
+    sampled = F.grid_sample(grid, canonical_to_grid(xz, floor_map)[:, None], mode="bilinear",
+                            padding_mode="border", align_corners=False)
+    return sampled[:, :, 0].transpose(1, 2)
+
+
+class SceneModule(nn.Module):
+    """Map encoder and the per-frame pelvis query shared by the scene variants.
+
+    Args:
+        root_mean, root_std: root normalisation (5,), to put the noisy pelvis back in metres.
+    """
+
+    def __init__(self, scene: SceneConfig, floor_map: FloorMapConfig,
+                 root_mean: torch.Tensor, root_std: torch.Tensor) -> None:
+        super().__init__()
+        self.floor_map_cfg = floor_map
+        self.map_encoder = FloorMapEncoder(scene)
+        self.register_buffer("root_mean", torch.as_tensor(root_mean, dtype=torch.float32).clone())
+        self.register_buffer("root_std", torch.as_tensor(root_std, dtype=torch.float32).clone())
+
+    def prepare(self, cond: dict) -> dict:
+        """Encode the floor map once (sampling); training encodes it at every call."""
+        return {**cond, "map_features": self.map_encoder(cond["floor_map"])}
+
+    def pelvis_features(self, xt: torch.Tensor, cond: dict) -> torch.Tensor:
+        """Map features (B, N, C) at each frame's imposed noisy pelvis (x, z)."""
+        grid = cond["map_features"] if "map_features" in cond else self.map_encoder(cond["floor_map"])
+        xz = impose(xt, cond)[..., [0, 2]] * self.root_std[[0, 2]] + self.root_mean[[0, 2]]
+        return query_features(grid, xz, self.floor_map_cfg)
+
+
+class ControlNetDenoiser(SceneModule):
+    """Frozen base plus a trainable copy of its embedding and layers; each copied layer's output
+    enters the base after the same layer through a zero-initialised linear (OmniControl)."""
+
+    def __init__(self, base: MotionDenoiser, scene: SceneConfig, floor_map: FloorMapConfig,
+                 root_mean: torch.Tensor, root_std: torch.Tensor) -> None:
+        super().__init__(scene, floor_map, root_mean, root_std)
+        latent = base.cfg.latent_dim
+        self.base = base
+        self.branch_embedding = copy.deepcopy(base.embedding)
+        self.branch_layers = copy.deepcopy(base.layers)
+        self.map_in = nn.Linear(scene.map_channels, latent)
+        self.zero_linears = nn.ModuleList(nn.Linear(latent, latent) for _ in base.layers)
+        for linear in self.zero_linears:
+            nn.init.zeros_(linear.weight)
+            nn.init.zeros_(linear.bias)
+
+    def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict) -> torch.Tensor:
+        h, padding = self.branch_embedding(xt, t, cond)
+        scene = self.map_in(self.pelvis_features(xt, cond))
+        h = torch.cat([h[:, :PREFIX_TOKENS], h[:, PREFIX_TOKENS:] + scene], dim=1)
+        residuals = []
+        for layer, zero in zip(self.branch_layers, self.zero_linears):
+            h = layer(h, src_key_padding_mask=padding)
+            residuals.append(zero(h))
+        return self.base(xt, t, cond, residuals=residuals)
+
+
+class SingleSceneDenoiser(SceneModule):
+    """One denoiser whose frame inputs are `[x~_t ; m ; f_t]` (TRACE-style), trained from scratch."""
+
+    def __init__(self, net: MotionDenoiser, scene: SceneConfig, floor_map: FloorMapConfig,
+                 root_mean: torch.Tensor, root_std: torch.Tensor) -> None:
+        super().__init__(scene, floor_map, root_mean, root_std)
+        self.net = net
+
+    def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict) -> torch.Tensor:
+        return self.net(xt, t, cond, extra=self.pelvis_features(xt, cond))

@@ -1,0 +1,220 @@
+"""Training loop of the navigation stages: AdamW, EMA weights, checkpoints, loss CSV, DDP.
+
+Randomness (noise, timesteps, text dropout, network dropout) is re-seeded at every step from
+(seed, rank, step) and the data order is a function of the step, so a resumed run continues
+exactly as an uninterrupted one. Runs unchanged under `torchrun` (gloo on CPU, nccl on GPU).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch import nn
+from torch.nn.parallel import DistributedDataParallel
+from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
+from torch.utils.data import DataLoader
+
+from model.checkpoint import load_checkpoint, save_checkpoint
+from model.config import RunConfig
+from model.data import NavPairDataset, StepBatchSampler, collate
+from model.diffusion import TEXT_DROPPED, GaussianDiffusion
+from model.nav import build_nav_model, nav_condition, needs_base_checkpoint, uses_floor_map
+from model.text import TextEncoder, build_text_encoder
+
+LOSS_COLUMNS = ["step", "loss", "samples_per_s"]
+
+
+@dataclass(frozen=True)
+class DistInfo:
+    """This process's place in the job."""
+
+    rank: int
+    world: int
+    device: torch.device
+
+    @property
+    def is_main(self) -> bool:
+        return self.rank == 0
+
+
+def init_distributed() -> DistInfo:
+    """Join the process group when launched by torchrun (WORLD_SIZE > 1)."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    cuda = torch.cuda.is_available()
+    if world > 1 and not dist.is_initialized():
+        dist.init_process_group("nccl" if cuda else "gloo")
+    rank = dist.get_rank() if world > 1 else 0
+    device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0"))) if cuda else torch.device("cpu")
+    return DistInfo(rank, world, device)
+
+
+def step_seed(seed: int, rank: int, step: int) -> int:
+    """A 63-bit seed for one rank's step."""
+    return int(np.random.SeedSequence([seed, rank, step]).generate_state(2, np.uint64)[0] >> np.uint64(1))
+
+
+def default_base_checkpoint(out: Path) -> Path:
+    """Where nav-scene looks for the base without --base: RUN/../nav-base/last.pt."""
+    return Path(out).resolve().parent / "nav-base" / "last.pt"
+
+
+def _with_base(cfg: RunConfig, base: Path) -> tuple[RunConfig, dict]:
+    data = load_checkpoint(base)
+    base_cfg = RunConfig.from_dict(data["config"])
+    if base_cfg.stage != "nav-base":
+        raise ValueError(f"{base}: expected a nav-base checkpoint, got stage {base_cfg.stage!r}")
+    cfg.denoiser, cfg.diffusion, cfg.text_encoder = base_cfg.denoiser, base_cfg.diffusion, base_cfg.text_encoder
+    cfg.base_checkpoint = str(base)
+    return cfg, data["ema"]
+
+
+def _loss_log(out: Path, resume_step: int | None) -> None:
+    """Create loss.csv, or on resume keep only rows up to the resumed step."""
+    path = out / "loss.csv"
+    rows = []
+    if resume_step is not None and path.is_file():
+        with path.open() as f:
+            rows = [r for r in csv.DictReader(f) if int(r["step"]) <= resume_step]
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, LOSS_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _append_loss(out: Path, row: dict) -> None:
+    with (out / "loss.csv").open("a", newline="") as f:
+        csv.DictWriter(f, LOSS_COLUMNS).writerow(row)
+
+
+class Trainer:
+    """One training run of `cfg` on the shards under `data`, writing into `out`.
+
+    Args:
+        resume: continue from `out/last.pt` with its saved config (`cfg` is then ignored).
+        steps: overrides `train.steps` (e.g. to extend a resumed run).
+        base: nav-base checkpoint for ControlNet fine-tuning (default `default_base_checkpoint`).
+        text_encoder: overrides `cfg.text_encoder` (tests pass a hashing encoder).
+    """
+
+    def __init__(self, cfg: RunConfig, data: Path, out: Path, *, resume: bool = False,
+                 base: Path | None = None, steps: int | None = None,
+                 text_encoder: TextEncoder | None = None) -> None:
+        self.dist = init_distributed()
+        self.out = Path(out)
+        resumed = None
+        if resume:
+            resumed = load_checkpoint(self.out / "last.pt")
+            cfg = RunConfig.from_dict(resumed["config"])
+        elif (self.out / "last.pt").exists():
+            raise FileExistsError(f"{self.out / 'last.pt'} exists: pass --resume or choose another --out")
+        base_state = None
+        if needs_base_checkpoint(cfg) and resumed is None:
+            cfg, base_state = _with_base(cfg, Path(base) if base else default_base_checkpoint(self.out))
+        if steps is not None:
+            cfg.train.steps = steps
+        self.cfg = cfg
+        tc = cfg.train
+        self.dataset = NavPairDataset(data, "train", cfg.floor_map if uses_floor_map(cfg) else None,
+                                      cfg.denoiser.max_frames, tc.seed)
+        torch.manual_seed(tc.seed)
+        model = build_nav_model(cfg, self.dataset.mean, self.dataset.std, base_state).to(self.dist.device)
+        self.ema = AveragedModel(model, multi_avg_fn=get_ema_multi_avg_fn(tc.ema_decay), use_buffers=True)
+        self.trainable = [p for p in model.parameters() if p.requires_grad]
+        self.optimizer = torch.optim.AdamW(self.trainable, lr=tc.lr, weight_decay=tc.weight_decay)
+        self.model = model
+        self.step = 0
+        if resumed is not None:
+            model.load_state_dict(resumed["model"])
+            self.ema.module.load_state_dict(resumed["ema"])
+            self.ema.n_averaged.fill_(resumed["ema_count"])
+            self.optimizer.load_state_dict(resumed["optimizer"])
+            self.step = int(resumed["step"])
+        self.wrapped: nn.Module = (DistributedDataParallel(model) if self.dist.world > 1 else model)
+        self.diffusion = GaussianDiffusion.cosine(cfg.diffusion.num_steps)
+        self.text = text_encoder or build_text_encoder(cfg.text_encoder)
+        if self.dist.is_main:
+            self.out.mkdir(parents=True, exist_ok=True)
+            cfg.write_json(self.out / "config.json")
+            _loss_log(self.out, self.step if resumed is not None else None)
+        self.skipped = dict(self.dataset.skipped)
+
+    def _loader(self) -> DataLoader:
+        tc = self.cfg.train
+        sampler = StepBatchSampler(len(self.dataset), tc.batch_size, tc.seed, self.step,
+                                   self.dist.rank, self.dist.world)
+        return DataLoader(self.dataset, batch_sampler=sampler, collate_fn=collate, num_workers=tc.num_workers)
+
+    def _loss(self, batch: dict) -> torch.Tensor:
+        device = self.dist.device
+        batch = {k: v.to(device) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
+        generator = torch.Generator(device).manual_seed(step_seed(self.cfg.train.seed, self.dist.rank, self.step))
+        torch.manual_seed(step_seed(self.cfg.train.seed + 1, self.dist.rank, self.step))
+        cond = nav_condition(batch, self.text.encode(batch["texts"]).to(device))
+        drop = torch.rand(len(batch["texts"]), generator=generator, device=device)
+        cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
+        return self.diffusion.training_loss(self.wrapped, batch["root"], cond, batch["valid"], generator)
+
+    def _mean_over_ranks(self, value: float) -> float:
+        if self.dist.world == 1:
+            return value
+        tensor = torch.tensor([value], device=self.dist.device)
+        dist.all_reduce(tensor)
+        return float(tensor) / self.dist.world
+
+    def save(self) -> None:
+        """Write `last.pt` (and `step-XXXXXX.pt` at save intervals) on rank 0."""
+        if not self.dist.is_main:
+            return
+        payload = {
+            "config": self.cfg.to_dict(), "step": self.step, "model": self.model.state_dict(),
+            "ema": self.ema.module.state_dict(), "ema_count": int(self.ema.n_averaged),
+            "optimizer": self.optimizer.state_dict(),
+            "root_mean": self.dataset.mean, "root_std": self.dataset.std,
+        }
+        save_checkpoint(self.out / "last.pt", payload)
+        if self.step % self.cfg.train.save_every == 0:
+            save_checkpoint(self.out / f"step-{self.step:06d}.pt", payload)
+
+    def run(self) -> Path:
+        """Train up to `cfg.train.steps`; returns the path of the last checkpoint."""
+        tc = self.cfg.train
+        self.model.train()
+        losses, tic = [], time.perf_counter()
+        for batch in self._loader():
+            if self.step >= tc.steps:
+                break
+            loss = self._loss(batch)
+            self.optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            if tc.grad_clip > 0:
+                nn.utils.clip_grad_norm_(self.trainable, tc.grad_clip)
+            self.optimizer.step()
+            self.ema.update_parameters(self.model)
+            self.step += 1
+            losses.append(float(loss.detach()))
+            if self.step % tc.log_every == 0 or self.step == tc.steps:
+                mean = self._mean_over_ranks(float(np.mean(losses)))
+                rate = len(losses) * tc.batch_size * self.dist.world / (time.perf_counter() - tic)
+                if self.dist.is_main:
+                    _append_loss(self.out, {"step": self.step, "loss": f"{mean:.6f}", "samples_per_s": f"{rate:.1f}"})
+                losses, tic = [], time.perf_counter()
+            if self.step % tc.save_every == 0:
+                self.save()
+                tic = time.perf_counter()  # keep checkpoint writing out of the throughput
+        if self.step % tc.save_every != 0:
+            self.save()
+        if self.dist.world > 1:
+            dist.barrier()
+        return self.out / "last.pt"
+
+
+def train(cfg: RunConfig, data: Path, out: Path, **kwargs) -> Path:
+    """Build a `Trainer` and run it (see `Trainer` for the keyword arguments)."""
+    return Trainer(cfg, data, out, **kwargs).run()
