@@ -18,6 +18,10 @@ Reproduces `process_file` and `recover_from_ric` of HumanML3D's `motion_represen
 - Root linear velocity is rotated by the next frame's root rotation, joint velocities by the
   current frame's.
 
+The one deviation: where HumanML3D's `qbetween` divides 0 by 0 (a bone or the facing exactly
+opposite its reference direction, e.g. a procedural clip facing exactly -Z) and its whole clip
+becomes NaN, `motion.rotations.qbetween` returns a half-turn.
+
 Layout (HumanML3D order): rot-vel 1, xz lin-vel 2, root height 1, ric 21x3, rot6d 21x6,
 local velocity 22x3, foot contacts 4 (left ankle, left foot, right ankle, right foot).
 """
@@ -41,6 +45,7 @@ from motion.rotations import (
 from motion.skeleton import (
     FEET_LEFT,
     FEET_RIGHT,
+    JOINT_NAMES,
     KINEMATIC_CHAIN,
     LEFT_HIP,
     LEFT_SHOULDER,
@@ -51,7 +56,6 @@ from motion.skeleton import (
     RIGHT_HIP,
     RIGHT_KNEE,
     RIGHT_SHOULDER,
-    JOINT_NAMES,
     bone_lengths,
     target_skeleton_positions,
 )

@@ -38,9 +38,9 @@ def interaction_vector(features: np.ndarray) -> np.ndarray:
 
 
 def split_interaction_vector(vector: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(..., 268) -> (navigation root (..., 5) as `[x, y, z, cos θ, sin θ]`, features (..., 263))."""
+    """(..., 268) -> (navigation root `[x, y, z, cos θ, sin θ]` (..., 5), features (..., 263))."""
     vector = np.asarray(vector)
     if vector.shape[-1] != INTERACTION_DIM:
-        raise ValueError(f"interaction vectors must have {INTERACTION_DIM} dims, got {vector.shape}")
+        raise ValueError(f"interaction vectors need {INTERACTION_DIM} dims, got {vector.shape}")
     root = np.concatenate([vector[..., :3], vector[..., 4:5], vector[..., 3:4]], axis=-1)
     return root, vector[..., ROOT_DIM:]

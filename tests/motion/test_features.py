@@ -109,7 +109,8 @@ def test_straight_walk_along_x_hand_computed() -> None:
 def test_contacts_follow_the_threshold() -> None:
     joints = walking_clip(num_frames=40)
     canonical = F.canonicalize_joints(joints)
-    step = ((canonical[1:, [LEFT_ANKLE, RIGHT_ANKLE]] - canonical[:-1, [LEFT_ANKLE, RIGHT_ANKLE]]) ** 2).sum(-1)
+    ankles = canonical[:, [LEFT_ANKLE, RIGHT_ANKLE]]
+    step = ((ankles[1:] - ankles[:-1]) ** 2).sum(-1)
     threshold = float(np.median(step))
     feats = F.joints_to_features(joints, feet_threshold=threshold)
     np.testing.assert_array_equal(feats[:, [259, 261]], (step < threshold).astype(np.float32))
@@ -118,9 +119,8 @@ def test_contacts_follow_the_threshold() -> None:
 def test_retarget_gives_target_bone_lengths_and_scales_the_root_path() -> None:
     joints = walking_clip(num_frames=30) * 1.3
     retargeted = F.retarget_to_target_skeleton(joints)
-    np.testing.assert_allclose(
-        bone_lengths(retargeted), np.tile(bone_lengths(target_skeleton_positions()), (30, 1)), atol=1e-9
-    )
+    target = bone_lengths(target_skeleton_positions())
+    np.testing.assert_allclose(bone_lengths(retargeted), np.tile(target, (30, 1)), atol=1e-9)
     np.testing.assert_allclose(retargeted[:, 0], joints[:, 0] / 1.3, atol=1e-9)
 
 
@@ -130,14 +130,23 @@ def test_canonical_frame_and_placement_invariance() -> None:
     assert abs(canonical[..., 1].min()) < 1e-12
     np.testing.assert_allclose(canonical[0, 0, [0, 2]], 0.0, atol=1e-12)
     right_hip, left_hip, right_shoulder, left_shoulder = FACE_JOINTS
-    across = canonical[0, right_hip] - canonical[0, left_hip] + canonical[0, right_shoulder] - canonical[0, left_shoulder]
+    first = canonical[0]
+    across = first[right_hip] - first[left_hip] + first[right_shoulder] - first[left_shoulder]
     forward = np.cross([0.0, 1.0, 0.0], across)
     np.testing.assert_allclose(forward / np.linalg.norm(forward), [0.0, 0.0, 1.0], atol=1e-12)
+    features = F.joints_to_features(base)
     rng = item_rng(0, "canonical-invariance")
     for _ in range(3):
-        placed = _place(base, rng.uniform(-np.pi, np.pi), rng.uniform(-5, 5, size=3), rng.uniform(0.7, 1.4))
+        yaw, shift, scale = rng.uniform(-np.pi, np.pi), rng.uniform(-5, 5, 3), rng.uniform(0.7, 1.4)
+        placed = _place(base, yaw, shift, scale)
         np.testing.assert_allclose(F.canonicalize_joints(placed), canonical, atol=1e-9)
-        np.testing.assert_allclose(F.joints_to_features(placed), F.joints_to_features(base), atol=2e-5)
+        np.testing.assert_allclose(F.joints_to_features(placed), features, atol=2e-5)
+
+
+def test_clip_facing_exactly_minus_z_is_finite_and_continuous() -> None:
+    backwards = F.joints_to_features(walking_clip(num_frames=30, yaw0_deg=180.0))
+    nearly = F.joints_to_features(walking_clip(num_frames=30, yaw0_deg=180.0 - 1e-6))
+    np.testing.assert_allclose(backwards, nearly, atol=1e-5)
 
 
 @pytest.mark.parametrize(("sway_deg", "twist_deg"), [(0.0, 0.0), (10.0, 15.0)])
@@ -153,7 +162,8 @@ def test_turning_within_half_a_turn_round_trips() -> None:
     # The smoothed heading stays within (-180, 180) degrees of +Z: HumanML3D recovers it exactly.
     joints = walking_clip(num_frames=200, turn_deg_per_s=-15.0, sway_deg=5.0)
     feats = F.joints_to_features(joints)
-    np.testing.assert_allclose(F.features_to_joints(feats), F.canonicalize_joints(joints)[:-1], atol=1e-4)
+    canonical = F.canonicalize_joints(joints)
+    np.testing.assert_allclose(F.features_to_joints(feats), canonical[:-1], atol=1e-4)
     # Constant turning: away from the smoothing borders rot-vel is minus half the yaw step.
     np.testing.assert_allclose(feats[80:120, 0], np.deg2rad(15.0 / FPS) / 2, atol=1e-5)
 
@@ -187,13 +197,16 @@ def test_ric_is_the_pose_relative_to_the_pelvis_in_a_yaw_frame() -> None:
     ric = F.joints_to_features(joints)[:, F.RIC].reshape(-1, 21, 3)
     rel = canonical[:, 1:] - canonical[:, :1] * [1.0, 0.0, 1.0]
     np.testing.assert_allclose(ric[..., 1], rel[..., 1], atol=1e-5)
-    np.testing.assert_allclose(np.hypot(ric[..., 0], ric[..., 2]), np.hypot(rel[..., 0], rel[..., 2]), atol=1e-5)
+    np.testing.assert_allclose(
+        np.hypot(ric[..., 0], ric[..., 2]), np.hypot(rel[..., 0], rel[..., 2]), atol=1e-5
+    )
 
 
 def test_features_match_humanml3d_reference_values() -> None:
     # Entries of HumanML3D's own process_file output (run on this clip with its repository
     # code) at a few frames: root, ric, rot6d, local velocity and contacts.
-    joints = _place(walking_clip(num_frames=90, turn_deg_per_s=25.0, sway_deg=6.0, twist_deg=15.0), 0.7, np.array([2.0, 0.1, 1.0]), 1.05)
+    clip = walking_clip(num_frames=90, turn_deg_per_s=25.0, sway_deg=6.0, twist_deg=15.0)
+    joints = _place(clip, 0.7, np.array([2.0, 0.1, 1.0]), 1.05)
     feats = F.joints_to_features(joints)
     for (frame, dim), value in REFERENCE_VALUES.items():
         assert feats[frame, dim] == pytest.approx(value, abs=2e-5), (frame, dim)

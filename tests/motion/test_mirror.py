@@ -8,7 +8,13 @@ import pytest
 from motion import features as F
 from motion import mirror as M
 from motion.root import features_to_root
-from motion.skeleton import LEFT_JOINTS, PARENTS, LEFT_RIGHT_SWAP, bone_lengths, target_skeleton_positions
+from motion.skeleton import (
+    LEFT_JOINTS,
+    LEFT_RIGHT_SWAP,
+    PARENTS,
+    bone_lengths,
+    target_skeleton_positions,
+)
 from tests.motion.test_features import walking_clip
 
 CLIP = walking_clip(num_frames=100, turn_deg_per_s=30.0, sway_deg=8.0, twist_deg=15.0)
@@ -78,14 +84,15 @@ def test_mirror_features_swaps_contacts_and_flips_turning() -> None:
 def test_mirror_root_matches_root_of_mirrored_features() -> None:
     feats = F.joints_to_features(CLIP)
     root = features_to_root(feats)
-    np.testing.assert_allclose(M.mirror_root(root), features_to_root(M.mirror_features(feats)), atol=1e-6)
+    mirrored = features_to_root(M.mirror_features(feats))
+    np.testing.assert_allclose(M.mirror_root(root), mirrored, atol=1e-6)
     np.testing.assert_array_equal(M.mirror_root(M.mirror_root(root)), root)
 
 
 @pytest.mark.parametrize(
     ("caption", "expected"),
     [
-        ("a person turns left and waves the right hand", "a person turns right and waves the left hand"),
+        ("turns left, waves the right hand", "turns right, waves the left hand"),
         ("Left foot forward, then RIGHT", "Right foot forward, then LEFT"),
         ("spins clockwise, then Counterclockwise", "spins counterclockwise, then Clockwise"),
         ("circles counter-clockwise", "circles clockwise"),
