@@ -13,7 +13,15 @@ from functools import lru_cache
 
 import numpy as np
 
-from motion.features import FEATURE_DIM, FOOT_CONTACT, LOCAL_VEL, RIC, ROT6D
+from motion.features import (
+    FEATURE_DIM,
+    FOOT_CONTACT,
+    LOCAL_VEL,
+    RIC,
+    ROOT_LIN_VEL,
+    ROOT_ROT_VEL,
+    ROT6D,
+)
 from motion.skeleton import LEFT_RIGHT_SWAP, NUM_JOINTS
 
 _MIRROR_X = np.array([-1.0, 1.0, 1.0])
@@ -41,7 +49,8 @@ def _feature_permutation() -> tuple[np.ndarray, np.ndarray]:
     """For each mirrored feature dim, the source dim and its sign."""
     source = np.arange(FEATURE_DIM)
     sign = np.ones(FEATURE_DIM)
-    sign[0:2] = -1.0  # rotation velocity about +y, x linear velocity
+    sign[ROOT_ROT_VEL] = -1.0
+    sign[ROOT_LIN_VEL.start] = -1.0  # x; z stays
     body = np.arange(1, NUM_JOINTS)
     for block, joints, signs in (
         (RIC, body, _MIRROR_X),
