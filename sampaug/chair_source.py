@@ -1,0 +1,99 @@
+"""Seating models of a 3D-FUTURE folder, selected by their `model_info.json` category.
+
+Reads labels with `loco3dfront.model_info.ModelInfo` and meshes with `loco3dfront.meshes.load_obj`
+(the same readers the room builds use), then makes each mesh watertight and grids its SDF.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import trimesh
+
+from loco3dfront.meshes import RAW_MODEL_NAME, MeshLoadError, load_obj
+from loco3dfront.model_info import ModelInfo
+from sampaug.sdf import ChairSDF, compute_chair_sdf
+from sampaug.watertight import ChairRejected, make_watertight
+
+# 3D-FUTURE categories one can sit on upright (matched case-insensitively).
+SEATING_CATEGORIES: tuple[str, ...] = (
+    "Dining Chair",
+    "Lounge Chair / Cafe Chair / Office Chair",
+    "Lounge Chair / Book-chair / Computer Chair",
+    "Dressing Chair",
+    "Classic Chinese Chair",
+    "Barstool",
+    "Folding chair",
+    "Armchair",
+    "Three-Seat / Multi-seat Sofa",
+    "Three-Seat / Multi-person sofa",
+    "Two-seat Sofa",
+    "Loveseat Sofa",
+    "Footstool / Sofastool / Bed End Stool / Stool",
+    "Pier/Stool",
+)
+
+
+@dataclass(frozen=True)
+class ChairModel:
+    """One selected 3D-FUTURE model."""
+
+    model_id: str
+    category: str
+    super_category: str | None
+    obj_path: Path
+
+
+@dataclass(frozen=True)
+class LoadedChair:
+    """A chair ready for fitting: its watertight model-space mesh and SDF grid."""
+
+    model: ChairModel
+    mesh: trimesh.Trimesh
+    sdf: ChairSDF
+
+
+def select_chairs(future_dir: str | Path, categories: tuple[str, ...] = SEATING_CATEGORIES,
+                  skipped: Counter | None = None) -> list[ChairModel]:
+    """Models of `future_dir` whose category is in `categories`, sorted by model id.
+
+    Args:
+        future_dir: a 3D-FUTURE-model folder with `model_info.json`.
+        categories: category strings, compared case-insensitively.
+        skipped: when given, models whose `raw_model.obj` is missing are counted here under
+            "missing raw_model.obj" and left out; when None, a missing file raises.
+
+    Raises:
+        loco3dfront.model_info.ModelInfoError: `model_info.json` is missing or malformed.
+        FileNotFoundError: a selected model has no mesh and `skipped` is None.
+    """
+    future_dir = Path(future_dir)
+    wanted = {c.lower() for c in categories}
+    chairs = []
+    for model_id, entry in sorted(ModelInfo.for_future_dir(future_dir).entries.items()):
+        if entry.category is None or entry.category.lower() not in wanted:
+            continue
+        obj_path = future_dir / model_id / RAW_MODEL_NAME
+        if not obj_path.is_file():
+            if skipped is None:
+                raise FileNotFoundError(f"{obj_path}: listed in model_info.json but missing")
+            skipped["missing raw_model.obj"] += 1
+            continue
+        chairs.append(ChairModel(model_id, entry.category, entry.super_category, obj_path))
+    return chairs
+
+
+def load_chair(chair: ChairModel, resolution: int = 64, padding: float = 0.1) -> LoadedChair:
+    """Load, repair and grid one chair.
+
+    Raises:
+        ChairRejected: the mesh does not parse or cannot be made watertight (names the file).
+    """
+    try:
+        raw = load_obj(chair.obj_path)
+    except MeshLoadError as error:
+        raise ChairRejected(chair.obj_path, error.reason) from error
+    mesh = make_watertight(raw, chair.obj_path)
+    return LoadedChair(chair, mesh, compute_chair_sdf(mesh, chair.model_id, resolution, padding))

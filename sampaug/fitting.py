@@ -1,0 +1,356 @@
+"""Fit chairs to seated body-proxy points by contact and penetration losses (MOVER-style).
+
+The chair vertex transform is ``v' = R_y(yaw) diag(s, s*h, s) v + (tx, 0, tz)``: the chair stays
+on the floor, `s` (uniform scale) in [0.6, 1.4] and `h` (height scale) in [0.5, 1.0]. A coarse
+grid search over (yaw, s, h, tx, tz) seeds Adam, batched over chairs and candidates.
+
+Signed distance under non-uniform scale uses a locally planar approximation: a model-space
+distance `d` with unit gradient `n` becomes `d / |S^-1 n|` in the world (exact for planes, which
+is what chairs are mostly made of), clamped to [min scale, max scale] times `d`, the bounds that
+hold for any shape. `sampaug.verify` checks accepted fits against the exact transformed mesh.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+
+from motion.seeding import item_rng
+from sampaug.sdf import ChairSDF, GridSDFBatch
+
+YAW, TX, TZ, SCALE, HEIGHT = range(5)
+
+
+@dataclass(frozen=True)
+class FitConfig:
+    """Search grid, optimiser, loss weights and acceptance thresholds (metres, degrees)."""
+
+    buttocks_region: str = "buttocks"
+    thighs_region: str = "thighs"
+    back_region: str = "back"
+    lean_angle_deg: float = 10.0  # torso tilted back by more than this: the back must touch
+    yaw_span_deg: float = 40.0  # yaw grid around the body's facing direction
+    yaw_steps: int = 5
+    full_circle_yaw_steps: int = 12  # when the facing direction is unknown
+    scale_steps: int = 5
+    height_steps: int = 4
+    forward_steps: int = 5
+    forward_span: float = 0.3
+    lateral_steps: int = 3
+    lateral_span: float = 0.1
+    search_frames: int = 4
+    search_chunk_points: int = 1_000_000
+    top_k: int = 4
+    optimise_frames: int = 12
+    iterations: int = 60
+    lr: float = 0.01
+    gmof_rho: float = 0.05
+    contact_weight: float = 1.0
+    back_weight: float = 1.0
+    penetration_weight: float = 10.0
+    prior_weight: float = 0.01
+    scale_range: tuple[float, float] = (0.6, 1.4)
+    height_range: tuple[float, float] = (0.5, 1.0)
+    max_contact_distance: float = 0.02
+    penetration_depth: float = 0.03
+    max_penetrating_fraction: float = 0.05
+
+
+@dataclass(frozen=True)
+class FitParams:
+    """The chair transform's parameters (radians, metres, unitless scales)."""
+
+    yaw: float
+    tx: float
+    tz: float
+    scale: float
+    height_scale: float
+
+    def object_to_world(self) -> np.ndarray:
+        """(4, 4) float64 matrix taking raw_model.obj vertices (column vectors) to the world."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        rotation = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        matrix = np.eye(4)
+        matrix[:3, :3] = rotation * np.array([self.scale, self.scale * self.height_scale, self.scale])
+        matrix[:3, 3] = (self.tx, 0.0, self.tz)
+        return matrix
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The best fit of one chair; `reason` says why it was accepted or rejected."""
+
+    model_id: str
+    params: FitParams
+    object_to_world: np.ndarray
+    losses: dict[str, float]
+    accepted: bool
+    reason: str
+
+
+@dataclass(frozen=True)
+class _Targets:
+    """Seated points and per-point contact weights for the loss, as tensors."""
+
+    points: torch.Tensor  # (F, P, 3)
+    seat: torch.Tensor  # (F, P) 1 where the point must touch the seat
+    back: torch.Tensor  # (F, P) 1 where the point must touch the back (leaning frames)
+
+    def frames(self, index: np.ndarray) -> _Targets:
+        return _Targets(self.points[index], self.seat[index], self.back[index])
+
+
+def body_forward(points: np.ndarray, masks: dict[str, np.ndarray], config: FitConfig) -> np.ndarray | None:
+    """Per-frame horizontal unit facing direction (F, 3): buttocks towards thighs; None if unknown."""
+    if config.buttocks_region not in masks or config.thighs_region not in masks:
+        return None
+    buttocks, thighs = masks[config.buttocks_region], masks[config.thighs_region]
+    if not buttocks.any() or not thighs.any():
+        return None
+    direction = points[:, thighs].mean(axis=1) - points[:, buttocks].mean(axis=1)
+    direction[:, 1] = 0.0
+    norm = np.linalg.norm(direction, axis=1, keepdims=True)
+    if (norm < 1e-3).any():
+        return None
+    return direction / norm
+
+
+def leaning_frames(points: np.ndarray, masks: dict[str, np.ndarray], config: FitConfig) -> np.ndarray:
+    """(F,) bool: frames whose back points tilt backwards more than `lean_angle_deg`."""
+    back = masks.get(config.back_region)
+    forward = body_forward(points, masks, config)
+    if back is None or back.sum() < 2 or forward is None:
+        return np.zeros(len(points), dtype=bool)
+    back_points = points[:, back]
+    heights = back_points[..., 1]
+    upper = heights >= np.median(heights, axis=1, keepdims=True)
+    mean_upper = (back_points * upper[..., None]).sum(1) / np.maximum(upper.sum(1), 1)[:, None]
+    mean_lower = (back_points * ~upper[..., None]).sum(1) / np.maximum((~upper).sum(1), 1)[:, None]
+    spine = mean_upper - mean_lower
+    tilt = np.degrees(np.arctan2(-(spine * forward).sum(-1), spine[:, 1]))
+    return tilt > config.lean_angle_deg
+
+
+def contact_weights(
+    num_frames: int, masks: dict[str, np.ndarray], leaning: np.ndarray, config: FitConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """(F, P) float masks of seat contacts (buttocks, thighs) and back contacts (leaning frames)."""
+    num_points = len(next(iter(masks.values())))
+    seat = np.zeros(num_points, dtype=bool)
+    for region in (config.buttocks_region, config.thighs_region):
+        seat |= masks.get(region, np.zeros(num_points, dtype=bool))
+    back = masks.get(config.back_region, np.zeros(num_points, dtype=bool))
+    seat_w = np.broadcast_to(seat, (num_frames, num_points)).astype(np.float64)
+    back_w = (leaning[:, None] & back[None, :]).astype(np.float64)
+    return seat_w, back_w
+
+
+def _to_model(params: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
+    """World points (..., N, 3) into each candidate's (..., 5) chair model space."""
+    yaw = params[..., YAW, None]
+    c, s = torch.cos(yaw), torch.sin(yaw)
+    dx = points[..., 0] - params[..., TX, None]
+    dz = points[..., 2] - params[..., TZ, None]
+    scale, height = params[..., SCALE, None], params[..., HEIGHT, None]
+    return torch.stack(
+        [(c * dx - s * dz) / scale, points[..., 1] / (scale * height), (s * dx + c * dz) / scale], dim=-1
+    )
+
+
+def _norm3(v: torch.Tensor) -> torch.Tensor:
+    # torch.linalg.vector_norm is very slow on CPU for large (..., 3) tensors.
+    return torch.sqrt((v * v).sum(-1))
+
+
+def _world_sdf(batch: GridSDFBatch, params: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
+    """Approximate world signed distance (C, K, N) at points (N, 3) for candidates (C, K, 5)."""
+    num_chairs, num_candidates = params.shape[:2]
+    model = _to_model(params, points.expand(num_chairs, num_candidates, -1, -1))
+    distance, gradient = batch.sample(model.reshape(num_chairs, -1, 3))
+    distance = distance.reshape(num_chairs, num_candidates, -1)
+    normal = gradient.reshape(num_chairs, num_candidates, -1, 3)
+    normal = normal / _norm3(normal).clamp_min(1e-6)[..., None]
+    scale, height = params[..., SCALE, None], params[..., HEIGHT, None]
+    inv_scale = torch.stack([1.0 / scale, 1.0 / (scale * height), 1.0 / scale], dim=-1)
+    factor = 1.0 / _norm3(normal * inv_scale).clamp_min(1e-6)
+    factor = torch.minimum(torch.maximum(factor, scale * height), scale)
+    return distance * factor
+
+
+def _gmof(x: torch.Tensor, rho: float) -> torch.Tensor:
+    """Geman-McClure robust penalty (SMPLify), ~x^2 near 0 and saturating at rho^2."""
+    return rho**2 * x**2 / (x**2 + rho**2)
+
+
+def _weighted_mean(values: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
+    return (values * weights).sum((-2, -1)) / weights.sum().clamp_min(1.0)
+
+
+def _losses(batch: GridSDFBatch, params: torch.Tensor, targets: _Targets, config: FitConfig) -> dict[str, torch.Tensor]:
+    """Loss terms (C, K) of candidates `params` (C, K, 5)."""
+    num_frames, num_points = targets.points.shape[:2]
+    sdf = _world_sdf(batch, params, targets.points.reshape(-1, 3))
+    sdf = sdf.reshape(*params.shape[:2], num_frames, num_points)
+    contact = _weighted_mean(_gmof(sdf, config.gmof_rho), targets.seat)
+    back = _weighted_mean(_gmof(sdf, config.gmof_rho), targets.back)
+    penetration = torch.relu(-sdf).mean((-2, -1))
+    prior = (params[..., SCALE] - 1.0) ** 2 + (params[..., HEIGHT] - 1.0) ** 2
+    total = (config.contact_weight * contact + config.back_weight * back
+             + config.penetration_weight * penetration + config.prior_weight * prior)
+    return {"total": total, "contact": contact, "back_contact": back, "penetration": penetration,
+            "prior": prior, "sdf": sdf}
+
+
+def _search_grid(targets: _Targets, forward: np.ndarray | None, config: FitConfig) -> torch.Tensor:
+    """Candidate parameters (G, 5) around the seat contacts."""
+    seat_points = targets.points[targets.seat > 0].numpy()
+    anchor = seat_points.mean(axis=0)
+    if forward is None:
+        yaws = np.linspace(0.0, 2 * np.pi, config.full_circle_yaw_steps, endpoint=False)
+        ahead = np.array([0.0, 0.0, 1.0])
+    else:
+        ahead = forward.mean(axis=0)
+        ahead /= np.linalg.norm(ahead)
+        span = np.radians(config.yaw_span_deg)
+        yaws = np.arctan2(ahead[0], ahead[2]) + np.linspace(-span, span, config.yaw_steps)
+    side = np.array([ahead[2], 0.0, -ahead[0]])
+    axes = np.meshgrid(
+        yaws,
+        np.linspace(*config.scale_range, config.scale_steps),
+        np.linspace(*config.height_range, config.height_steps),
+        np.linspace(-config.forward_span, config.forward_span, config.forward_steps),
+        np.linspace(-config.lateral_span, config.lateral_span, config.lateral_steps),
+        indexing="ij",
+    )
+    yaw, scale, height, along, across = (a.ravel() for a in axes)
+    position = anchor + along[:, None] * ahead + across[:, None] * side
+    grid = np.stack([yaw, position[:, 0], position[:, 2], scale, height], axis=1)
+    return torch.as_tensor(grid, dtype=targets.points.dtype)
+
+
+@torch.no_grad()
+def _search(batch: GridSDFBatch, grid: torch.Tensor, targets: _Targets, config: FitConfig) -> torch.Tensor:
+    """The `top_k` grid candidates (C, K, 5) of each chair by total loss."""
+    num_chairs, points = len(batch.model_ids), targets.points.shape[0] * targets.points.shape[1]
+    chunk = max(1, config.search_chunk_points // (points * num_chairs))
+    totals = torch.cat([
+        _losses(batch, grid[start:start + chunk].expand(num_chairs, -1, -1), targets, config)["total"]
+        for start in range(0, len(grid), chunk)
+    ], dim=1)
+    best = torch.topk(totals, min(config.top_k, len(grid)), dim=1, largest=False, sorted=True).indices
+    return grid[best]
+
+
+def _optimise(batch: GridSDFBatch, start: torch.Tensor, targets: _Targets, config: FitConfig) -> torch.Tensor:
+    """Adam from candidates `start` (C, K, 5); each candidate's gradient is its own loss's."""
+    params = start.clone().requires_grad_(True)
+    optimiser = torch.optim.Adam([params], lr=config.lr)
+    low = torch.tensor([-torch.inf, -torch.inf, -torch.inf, config.scale_range[0], config.height_range[0]])
+    high = torch.tensor([torch.inf, torch.inf, torch.inf, config.scale_range[1], config.height_range[1]])
+    for _ in range(config.iterations):
+        optimiser.zero_grad()
+        _losses(batch, params, targets, config)["total"].sum().backward()
+        optimiser.step()
+        with torch.no_grad():
+            params.copy_(torch.maximum(torch.minimum(params, high.to(params.dtype)), low.to(params.dtype)))
+    return params.detach()
+
+
+@torch.no_grad()
+def _result(batch: GridSDFBatch, chair: int, params: torch.Tensor, targets: _Targets,
+            config: FitConfig) -> FitResult:
+    """Evaluate one chair's final candidate (5,) on all seated frames and decide acceptance."""
+    one = batch.subset([chair])
+    terms = _losses(one, params[None, None], targets, config)
+    sdf = terms.pop("sdf")[0, 0]
+    contact_mask = (targets.seat + targets.back) > 0
+    mean_contact = float(sdf.abs()[contact_mask].mean())
+    depth = (-sdf).amax(dim=1)
+    fraction = float((depth > config.penetration_depth).double().mean())
+    losses = {name: float(value[0, 0]) for name, value in terms.items()}
+    losses.update(mean_contact_distance=mean_contact, penetrating_frame_fraction=fraction,
+                  max_depth=float(depth.max().clamp_min(0.0)))
+    fit = FitParams(*(float(v) for v in params))
+    if mean_contact > config.max_contact_distance:
+        accepted, reason = False, (f"mean contact distance {mean_contact:.3f} m > "
+                                   f"{config.max_contact_distance:.3f} m")
+    elif fraction > config.max_penetrating_fraction:
+        accepted, reason = False, (f"{fraction:.1%} of seated frames penetrate deeper than "
+                                   f"{config.penetration_depth:.3f} m (> {config.max_penetrating_fraction:.0%})")
+    else:
+        accepted, reason = True, "accepted"
+    return FitResult(batch.model_ids[chair], fit, fit.object_to_world(), losses, accepted, reason)
+
+
+def _prepare(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], config: FitConfig,
+             seed: int, leaning: np.ndarray | None) -> tuple[_Targets, _Targets, _Targets, np.ndarray | None]:
+    """Validate inputs; targets for all frames, the optimisation subset and the search subset."""
+    points = np.asarray(seated_points, dtype=np.float64)
+    if points.ndim != 3 or points.shape[-1] != 3 or len(points) == 0:
+        raise ValueError(f"seated_points must have shape (F>0, P, 3), got {points.shape}")
+    if not np.isfinite(points).all():
+        raise ValueError("seated_points contain non-finite values")
+    masks = {name: np.asarray(mask, dtype=bool) for name, mask in contact_masks.items()}
+    for name, mask in masks.items():
+        if mask.shape != (points.shape[1],):
+            raise ValueError(f"contact mask {name!r} has shape {mask.shape}, expected ({points.shape[1]},)")
+    leaning = leaning_frames(points, masks, config) if leaning is None else np.asarray(leaning, dtype=bool)
+    seat, back = contact_weights(len(points), masks, leaning, config)
+    if not seat.any():
+        raise ValueError(f"no seat contact points: regions {config.buttocks_region!r} and "
+                         f"{config.thighs_region!r} are empty or missing")
+    everything = _Targets(*(torch.as_tensor(a, dtype=torch.float32) for a in (points, seat, back)))
+    rng = item_rng(seed, "chair-fit-frames")
+    chosen = np.sort(rng.choice(len(points), min(config.optimise_frames, len(points)), replace=False))
+    search = chosen[np.linspace(0, len(chosen) - 1, min(config.search_frames, len(chosen))).astype(int)]
+    forward = body_forward(points[chosen], masks, config)
+    return everything, everything.frames(chosen), everything.frames(search), forward
+
+
+def fit_chairs(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], chairs: list[ChairSDF],
+               config: FitConfig = FitConfig(), seed: int = 0,
+               leaning: np.ndarray | None = None) -> list[FitResult]:
+    """Fit every chair to the seated frames, batched over chairs and candidates.
+
+    Args:
+        seated_points: (F, P, 3) body-proxy points of the seated frames, world frame.
+        contact_masks: region name -> (P,) bool, e.g. from `BodyProxy.region_mask`.
+        chairs: grids of one resolution.
+        config: search, optimiser and acceptance settings.
+        seed: seeds the choice of frames used for search and optimisation.
+        leaning: (F,) bool frames that must touch the back; default `leaning_frames`.
+
+    Returns:
+        One `FitResult` per chair, in order.
+    """
+    everything, optimise, search, forward = _prepare(seated_points, contact_masks, config, seed, leaning)
+    batch = GridSDFBatch.from_chairs(chairs)
+    start = _search(batch, _search_grid(search, forward, config), search, config)
+    final = _optimise(batch, start, optimise, config)
+    best = _losses(batch, final, optimise, config)["total"].argmin(dim=1)
+    return [_result(batch, c, final[c, best[c]], everything, config) for c in range(len(chairs))]
+
+
+def fit_chairs_unbatched(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray],
+                         chairs: list[ChairSDF], config: FitConfig = FitConfig(), seed: int = 0,
+                         leaning: np.ndarray | None = None) -> list[FitResult]:
+    """`fit_chairs` one chair and one candidate at a time: the reference and benchmark baseline."""
+    everything, optimise, search, forward = _prepare(seated_points, contact_masks, config, seed, leaning)
+    grid = _search_grid(search, forward, config)
+    results = []
+    for chair in chairs:
+        batch = GridSDFBatch.from_chairs([chair])
+        start = _search(batch, grid, search, config)[0]
+        finals = [_optimise(batch, candidate[None, None], optimise, config)[0, 0] for candidate in start]
+        totals = [float(_losses(batch, f[None, None], optimise, config)["total"]) for f in finals]
+        results.append(_result(batch, 0, finals[int(np.argmin(totals))], everything, config))
+    return results
+
+
+def result_record(result: FitResult) -> dict:
+    """A JSON-friendly dict of a fit result (for reject tables and manifests)."""
+    return {"model_id": result.model_id, "params": asdict(result.params),
+            "object_to_world": result.object_to_world.tolist(), "losses": result.losses,
+            "accepted": result.accepted, "reason": result.reason}
