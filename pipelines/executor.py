@@ -45,11 +45,11 @@ from pipelines.manifest import (
 )
 from pipelines.progress import ShardProgress
 from pipelines.shards import (
-    COMPLETE_DIR,
     ShardMarker,
     atomic_write_bytes,
     conform_table,
     documented_schema,
+    marker_dir,
     read_valid_marker,
     remove_stale_tmp,
     shard_relpath,
@@ -129,6 +129,9 @@ class DatasetSpec:
         stats_split: the only split whose shards contribute statistics.
         rejects_table: table whose `reason_column` is counted into the manifest's `rejects`.
         extra: more JSON data for the manifest (e.g. text-encoder name, floor-map resolution).
+        stage: for a dataset built in several stages into one directory (e.g. rooms, then the
+            pairs that read them): the stage's name, which keeps its plan and markers apart.
+            `run_build` then leaves `manifest.json` alone; `merge_stage_manifests` writes it.
     """
 
     name: str
@@ -142,6 +145,11 @@ class DatasetSpec:
     rejects_table: str | None = "rejects"
     reason_column: str = "reason"
     extra: Mapping[str, Any] = field(default_factory=dict)
+    stage: str = ""
+
+    @property
+    def plan_name(self) -> str:
+        return f"_plan.{self.stage}.json" if self.stage else PLAN_NAME
 
     def __post_init__(self) -> None:
         if set(self.field_docs) != set(self.tables):
@@ -281,7 +289,7 @@ def execute_shard(job: _ShardJob) -> ShardMarker:
         rejects={str(k): v for k, v in rejects.items()},
         stats=_shard_stats(result, tables, spec, where) if task.split == spec.stats_split else {},
     )
-    write_marker(Path(job.out_dir), marker)
+    write_marker(Path(job.out_dir), marker, spec.stage)
     return marker
 
 
@@ -327,11 +335,11 @@ def _describe_change(old: Mapping[str, Any], new: Mapping[str, Any]) -> str:
     return "; ".join(changes) or "item ids, schemas or dataset spec differ"
 
 
-def _clear_build(out_dir: Path, tables: Sequence[str]) -> None:
-    """Remove only the files a build writes (never the whole directory)."""
-    for name in (MANIFEST_NAME, PLAN_NAME):
+def _clear_build(out_dir: Path, tables: Sequence[str], spec: DatasetSpec) -> None:
+    """Remove only the files a build (stage) writes (never the whole directory)."""
+    for name in (MANIFEST_NAME, spec.plan_name):
         (out_dir / name).unlink(missing_ok=True)
-    for directory in [out_dir / COMPLETE_DIR, *(out_dir / t for t in tables)]:
+    for directory in [marker_dir(out_dir, spec.stage), *(out_dir / t for t in tables)]:
         if not directory.is_dir():
             continue
         for path in [*directory.glob("*-of-*.json"), *directory.glob("*-of-*.parquet")]:
@@ -340,13 +348,13 @@ def _clear_build(out_dir: Path, tables: Sequence[str]) -> None:
             directory.rmdir()
 
 
-def _prepare_out_dir(out_dir: Path, record: Mapping[str, Any], overwrite: bool) -> None:
-    plan_path = out_dir / PLAN_NAME
+def _prepare_out_dir(out_dir: Path, record: Mapping[str, Any], spec: DatasetSpec, overwrite: bool) -> None:
+    plan_path = out_dir / spec.plan_name
     old = json.loads(plan_path.read_text()) if plan_path.is_file() else None
-    if old is None and (out_dir / COMPLETE_DIR).is_dir():
+    if old is None and any(marker_dir(out_dir, spec.stage).glob("*-of-*.json")):
         old = {"plan_hash": None, "tables": record["tables"]}
     if old is not None and overwrite:
-        _clear_build(out_dir, sorted({*old.get("tables", []), *record["tables"]}))
+        _clear_build(out_dir, sorted({*old.get("tables", []), *record["tables"]}), spec)
     elif old is not None and old["plan_hash"] != record["plan_hash"]:
         raise PlanChangedError(
             f"{out_dir} holds a build of a different plan ({_describe_change(old, record)}); "
@@ -469,10 +477,12 @@ def run_build(
     _check_tasks(tasks, spec)
     out_dir = Path(out_dir).resolve()  # workers (Ray ones too) may run from another cwd
     record = _plan_record(tasks, spec)
-    _prepare_out_dir(out_dir, record, config.overwrite)
+    _prepare_out_dir(out_dir, record, spec, config.overwrite)
     markers: dict[str, ShardMarker] = {}
     for task in tasks:
-        marker = read_valid_marker(out_dir, task.split, task.index, task.count, record["plan_hash"])
+        marker = read_valid_marker(
+            out_dir, task.split, task.index, task.count, record["plan_hash"], spec.stage
+        )
         if marker is not None:
             markers[task.name] = marker
     jobs = [
@@ -496,8 +506,51 @@ def run_build(
     if failures:
         raise BuildError(sorted(failures, key=lambda f: f.shard))
     manifest = _assemble_manifest(tasks, markers, spec, record)
-    write_manifest(out_dir, manifest)
+    if not spec.stage:
+        write_manifest(out_dir, manifest)
     return manifest
+
+
+def merge_stage_manifests(out_dir: Path, stages: Mapping[str, Manifest]) -> Manifest:
+    """One `manifest.json` for a dataset built in stages (stage name -> its `run_build` result).
+
+    Tables, statistics, rejects and counts are united; the config holds each stage's config.
+    """
+    manifests = list(stages.values())
+    first = manifests[0]
+    for m in manifests[1:]:
+        if (m.dataset, m.schema_version, m.fps, m.joint_names) != (
+            first.dataset, first.schema_version, first.fps, first.joint_names
+        ):
+            raise ValueError(f"stages of {first.dataset!r} disagree on dataset, schema, fps or joints")
+    tables = {t: f for m in manifests for t, f in m.tables.items()}
+    if sum(len(m.tables) for m in manifests) != len(tables):
+        raise ValueError("two stages write the same table")
+    rejects: dict[str, Counter[str]] = {}
+    counts: dict[str, Counter[str]] = {}
+    for m in manifests:
+        for split, c in m.rejects.items():
+            rejects.setdefault(split, Counter()).update(c)
+        for split, c in m.counts.items():
+            counts.setdefault(split, Counter()).update(c)
+    configs = {name: m.config for name, m in stages.items()}
+    merged = Manifest(
+        dataset=first.dataset,
+        schema_version=first.schema_version,
+        fps=first.fps,
+        joint_names=first.joint_names,
+        tables=dict(sorted(tables.items())),
+        field_docs={t: d for m in manifests for t, d in sorted(m.field_docs.items())},
+        stats={k: v for m in manifests for k, v in m.stats.items()},
+        rejects={s: dict(sorted(c.items())) for s, c in sorted(rejects.items())},
+        counts={s: dict(sorted(c.items())) for s, c in sorted(counts.items())},
+        config=configs,
+        config_hash=config_hash(configs),
+        plan_hash=hashlib.sha256("".join(m.plan_hash for m in manifests).encode()).hexdigest(),
+        extra={k: v for m in manifests for k, v in m.extra.items()},
+    )
+    write_manifest(Path(out_dir), merged)
+    return merged
 
 
 def _check_tasks(tasks: Sequence[ShardTask], spec: DatasetSpec) -> None:

@@ -52,8 +52,13 @@ def shard_relpath(table: str, split: str, index: int, count: int) -> str:
     return f"{table}/{shard_stem(split, index, count)}.parquet"
 
 
-def marker_path(dataset_dir: Path, split: str, index: int, count: int) -> Path:
-    return Path(dataset_dir) / COMPLETE_DIR / f"{shard_stem(split, index, count)}.json"
+def marker_dir(dataset_dir: Path, stage: str = "") -> Path:
+    """Where a build (or one stage of a multi-stage build) keeps its completion markers."""
+    return Path(dataset_dir) / COMPLETE_DIR / stage if stage else Path(dataset_dir) / COMPLETE_DIR
+
+
+def marker_path(dataset_dir: Path, split: str, index: int, count: int, stage: str = "") -> Path:
+    return marker_dir(dataset_dir, stage) / f"{shard_stem(split, index, count)}.json"
 
 
 def documented_schema(
@@ -221,20 +226,21 @@ class ShardMarker:
         )
 
 
-def write_marker(dataset_dir: Path, marker: ShardMarker) -> None:
+def write_marker(dataset_dir: Path, marker: ShardMarker, stage: str = "") -> None:
     text = json.dumps(marker.to_json(), indent=1, sort_keys=True) + "\n"
-    atomic_write_bytes(marker_path(dataset_dir, marker.split, marker.index, marker.count), text.encode())
+    path = marker_path(dataset_dir, marker.split, marker.index, marker.count, stage)
+    atomic_write_bytes(path, text.encode())
 
 
 def read_valid_marker(
-    dataset_dir: Path, split: str, index: int, count: int, plan_hash: str
+    dataset_dir: Path, split: str, index: int, count: int, plan_hash: str, stage: str = ""
 ) -> ShardMarker | None:
     """The shard's marker if it belongs to `plan_hash` and every listed file still hashes the same.
 
     Anything else (no marker, unreadable marker, other plan, missing or changed file) is None:
     the shard must be (re)built.
     """
-    path = marker_path(dataset_dir, split, index, count)
+    path = marker_path(dataset_dir, split, index, count, stage)
     try:
         marker = ShardMarker.from_json(json.loads(path.read_text()))
     except (OSError, ValueError, KeyError, TypeError):

@@ -170,3 +170,38 @@ def test_ray_backend_starts_and_stops_a_cluster_when_none_runs(tmp_path, ctl):
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.split()[-1] == "3"
+
+
+def _stage_shard(task: ShardTask) -> dict:
+    """A second stage: one `summary` row per item, in its own table."""
+    return {"tables": {"summary": {"item_id": list(task.item_ids), "reason": ["none"] * len(task.item_ids)}}}
+
+
+def test_two_stages_share_a_directory_resume_separately_and_merge_one_manifest(tmp_path, ctl):
+    import dataclasses
+
+    import pyarrow as pa
+
+    from pipelines.executor import DatasetSpec, merge_stage_manifests
+    from pipelines.manifest import open_dataset
+
+    out = tmp_path / "out"
+    first_spec = dataclasses.replace(fake_dataset.spec(), stage="first")
+    second_spec = DatasetSpec(
+        name="fake", schema_version="1.0",
+        tables={"summary": pa.schema([("item_id", pa.string()), ("reason", pa.string())])},
+        field_docs={"summary": {"item_id": "item id", "reason": "placeholder reason"}},
+        rejects_table=None, stage="second",
+    )
+    second_tasks = plan_shards({"train": ["a", "b", "c"]}, 2, "fake", {"k": 1})
+    first = run_build(fake_dataset.tasks(ctl), fake_dataset.build_shard, out, first_spec, QUIET)
+    second = run_build(second_tasks, _stage_shard, out, second_spec, QUIET)
+    assert not (out / "manifest.json").exists()
+    merged = merge_stage_manifests(out, {"first": first, "second": second})
+    assert sorted(merged.tables) == ["pairs", "rejects", "summary"]
+    assert set(merged.config) == {"first", "second"}
+    assert open_dataset(out).num_rows("summary") == 3
+    assert (out / "_complete" / "first").is_dir() and (out / "_complete" / "second").is_dir()
+    calls = _calls(ctl)
+    run_build(fake_dataset.tasks(ctl), fake_dataset.build_shard, out, first_spec, QUIET)
+    assert _calls(ctl) == calls  # the first stage resumed from its own markers
