@@ -7,6 +7,7 @@ import numpy as np
 # Rates closer than this (relative) are treated as equal, so a "Frame Time: 0.05" file is
 # not interpolated on its way to 20 fps.
 _SAME_RATE_TOLERANCE = 1e-6
+_FRAME_TOLERANCE = 1e-4
 
 
 def resampled_length(num_frames: int, src_fps: float, dst_fps: float) -> int:
@@ -14,7 +15,8 @@ def resampled_length(num_frames: int, src_fps: float, dst_fps: float) -> int:
     if num_frames < 1:
         return 0
     duration = (num_frames - 1) / src_fps
-    return int(np.floor(duration * dst_fps + 1e-9)) + 1
+    # The tolerance absorbs frame times printed with few digits (0.0333333 for 30 fps).
+    return int(np.floor(duration * dst_fps + _FRAME_TOLERANCE)) + 1
 
 
 def resample_positions(joints: np.ndarray, src_fps: float, dst_fps: float) -> np.ndarray:
@@ -39,7 +41,7 @@ def resample_positions(joints: np.ndarray, src_fps: float, dst_fps: float) -> np
     if abs(src_fps - dst_fps) <= _SAME_RATE_TOLERANCE * dst_fps or len(joints) < 2:
         return joints.copy()
     num_out = resampled_length(len(joints), src_fps, dst_fps)
-    source_index = np.arange(num_out) * (src_fps / dst_fps)
+    source_index = np.minimum(np.arange(num_out) * (src_fps / dst_fps), len(joints) - 1)
     lower = np.minimum(np.floor(source_index).astype(np.int64), len(joints) - 2)
     weight = (source_index - lower).reshape((-1,) + (1,) * (joints.ndim - 1))
     return (1.0 - weight) * joints[lower] + weight * joints[lower + 1]

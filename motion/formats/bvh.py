@@ -390,8 +390,9 @@ def read_bvh(
     )
 
 
-def _children() -> list[list[int]]:
-    return [[c for c in range(NUM_JOINTS) if PARENTS[c] == j] for j in range(NUM_JOINTS)]
+_CHILDREN: list[list[int]] = [
+    [c for c in range(NUM_JOINTS) if PARENTS[c] == j] for j in range(NUM_JOINTS)
+]
 
 
 def _write_joint(out: io.StringIO, j: int, offsets_cm: np.ndarray, children: list[list[int]],
@@ -446,7 +447,7 @@ def write_bvh(
     out = io.StringIO()
     out.write("HIERARCHY\n")
     order: list[int] = []
-    _write_joint(out, 0, offsets * scale, _children(), 0, order)
+    _write_joint(out, 0, offsets * scale, _CHILDREN, 0, order)
     out.write(f"MOTION\nFrames: {num_frames}\nFrame Time: {1.0 / fps:.8f}\n")
     euler = Rotation.from_matrix(local_rotations[:, order].reshape(-1, 3, 3)).as_euler(
         WRITE_EULER_ORDER, degrees=True
@@ -517,11 +518,10 @@ def solve_local_rotations(joints: np.ndarray, offsets: np.ndarray) -> np.ndarray
     """
     joints = np.asarray(joints, dtype=np.float64)
     num_frames = joints.shape[0]
-    children = _children()
     global_rot = np.empty((num_frames, NUM_JOINTS, 3, 3))
     for j in range(NUM_JOINTS):  # parents precede children in HumanML3D order
         parent_rot = np.broadcast_to(np.eye(3), (num_frames, 3, 3)) if j == 0 else global_rot[:, PARENTS[j]]
-        kids = children[j]
+        kids = _CHILDREN[j]
         if len(kids) > 1:
             global_rot[:, j] = _kabsch(offsets[kids], joints[:, kids] - joints[:, j : j + 1])
         elif kids:

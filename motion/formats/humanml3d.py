@@ -288,7 +288,8 @@ def _read_captions(path: Path, skips: SkipLog | None, motion_id: str) -> list[Ca
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as error:
-        raise MotionInputError(path, f"missing or unreadable text file: {error}",
+        detail = error.strerror if isinstance(error, OSError) else str(error)
+        raise MotionInputError(path, f"missing or unreadable text file: {detail}",
                                kind="missing_text") from None
     captions = []
     for number, line in enumerate(lines, 1):
