@@ -171,8 +171,11 @@ def _parse_hierarchy(text: str, path: Path) -> _Hierarchy:
     return _Hierarchy(out["names"], out["parents"], np.array(out["offsets"]), out["channels"])
 
 
-def _parse_motion(text: str, num_channels: int, path: Path, first_line: int) -> tuple[float, np.ndarray]:
-    """Frame time and (F, C) channel values of the MOTION section (``first_line``: its file line)."""
+def _parse_motion(
+    text: str, num_channels: int, path: Path, first_line: int
+) -> tuple[float, np.ndarray]:
+    """Frame time and (F, C) channel values of the MOTION text starting at file line
+    ``first_line``."""
     rows = [(n, line) for n, line in enumerate(text.splitlines(), first_line) if line.strip()]
     frames = _FRAMES.match(rows[0][1]) if rows else None
     frame_time = _FRAME_TIME.match(rows[1][1]) if len(rows) > 1 else None
@@ -207,7 +210,8 @@ def _parse_motion(text: str, num_channels: int, path: Path, first_line: int) -> 
         values = np.array(fields, dtype=np.float64).reshape(num_frames, num_channels)
     except ValueError:
         number = next(n for (n, _), row in zip(data, fields) if not _all_numeric(row))
-        raise MotionInputError(path, f"line {number}: non-numeric value", kind="bad_motion") from None
+        raise MotionInputError(path, f"line {number}: non-numeric value",
+                               kind="bad_motion") from None
     bad = ~np.isfinite(values).all(axis=1)
     if bad.any():
         number = data[int(np.flatnonzero(bad)[0])][0]
@@ -395,8 +399,8 @@ _CHILDREN: list[list[int]] = [
 ]
 
 
-def _write_joint(out: io.StringIO, j: int, offsets_cm: np.ndarray, children: list[list[int]],
-                 depth: int, order: list[int]) -> None:
+def _write_joint(out: io.StringIO, j: int, offsets_cm: np.ndarray, depth: int,
+                 order: list[int]) -> None:
     """Write joint j's block; append the joints in file (depth-first) order to ``order``."""
     order.append(j)
     pad = "\t" * depth
@@ -406,9 +410,9 @@ def _write_joint(out: io.StringIO, j: int, offsets_cm: np.ndarray, children: lis
     out.write(f"{pad}{keyword} {JOINT_NAMES[j]}\n{pad}{{\n")
     out.write(f"{pad}\tOFFSET {' '.join(f'{v:.6f}' for v in offsets_cm[j])}\n")
     out.write(f"{pad}\tCHANNELS {channels} {rotation_channels}\n")
-    for child in children[j]:
-        _write_joint(out, child, offsets_cm, children, depth + 1, order)
-    if not children[j]:
+    for child in _CHILDREN[j]:
+        _write_joint(out, child, offsets_cm, depth + 1, order)
+    if not _CHILDREN[j]:
         out.write(f"{pad}\tEnd Site\n{pad}\t{{\n{pad}\t\tOFFSET 0.000000 0.000000 0.000000\n"
                   f"{pad}\t}}\n")
     out.write(f"{pad}}}\n")
@@ -435,7 +439,8 @@ def write_bvh(
     root_positions = np.asarray(root_positions, dtype=np.float64)
     offsets = target_offsets() if offsets is None else np.asarray(offsets, dtype=np.float64)
     num_frames = local_rotations.shape[0]
-    if local_rotations.shape != (num_frames, NUM_JOINTS, 3, 3) or root_positions.shape != (num_frames, 3):
+    if (local_rotations.shape != (num_frames, NUM_JOINTS, 3, 3)
+            or root_positions.shape != (num_frames, 3)):
         raise ValueError(f"expected (T, 22, 3, 3) rotations and (T, 3) root positions, got "
                          f"{local_rotations.shape} and {root_positions.shape}")
     if offsets.shape != (NUM_JOINTS, 3):
@@ -447,7 +452,7 @@ def write_bvh(
     out = io.StringIO()
     out.write("HIERARCHY\n")
     order: list[int] = []
-    _write_joint(out, 0, offsets * scale, _CHILDREN, 0, order)
+    _write_joint(out, 0, offsets * scale, 0, order)
     out.write(f"MOTION\nFrames: {num_frames}\nFrame Time: {1.0 / fps:.8f}\n")
     euler = Rotation.from_matrix(local_rotations[:, order].reshape(-1, 3, 3)).as_euler(
         WRITE_EULER_ORDER, degrees=True
@@ -474,7 +479,11 @@ def _shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _kabsch(rest: np.ndarray, observed: np.ndarray) -> np.ndarray:
-    """(T, 3, 3) rotations R minimising sum_k |R rest_k - observed_tk|^2; rest (K, 3), observed (T, K, 3)."""
+    """(T, 3, 3) rotations R minimising sum_k |R rest_k - observed_tk|^2.
+
+    Args:
+        rest: (K, 3) rest vectors; observed: (T, K, 3) their observed counterparts.
+    """
     covariance = np.einsum("tka,kb->tab", observed, rest)
     u, _, vt = np.linalg.svd(covariance)
     sign = np.sign(np.linalg.det(u @ vt))
@@ -520,7 +529,8 @@ def solve_local_rotations(joints: np.ndarray, offsets: np.ndarray) -> np.ndarray
     num_frames = joints.shape[0]
     global_rot = np.empty((num_frames, NUM_JOINTS, 3, 3))
     for j in range(NUM_JOINTS):  # parents precede children in HumanML3D order
-        parent_rot = np.broadcast_to(np.eye(3), (num_frames, 3, 3)) if j == 0 else global_rot[:, PARENTS[j]]
+        parent_rot = (np.broadcast_to(np.eye(3), (num_frames, 3, 3)) if j == 0
+                      else global_rot[:, PARENTS[j]])
         kids = _CHILDREN[j]
         if len(kids) > 1:
             global_rot[:, j] = _kabsch(offsets[kids], joints[:, kids] - joints[:, j : j + 1])

@@ -130,7 +130,9 @@ class SkeletonMatch:
     source_index: np.ndarray
 
 
-def _resolve(table: dict[str, tuple[str, ...] | None], keys: dict[str, int]) -> tuple[np.ndarray, list[str]]:
+def _resolve(
+    table: dict[str, tuple[str, ...] | None], keys: dict[str, int]
+) -> tuple[np.ndarray, list[str]]:
     """Source index per SMPL joint under one table, and the SMPL joints it cannot find."""
     index = np.full(NUM_JOINTS, -1, dtype=np.int64)
     missing = []

@@ -275,7 +275,8 @@ def _load_npy(path: Path, what: str) -> np.ndarray:
 
 
 def _check_array(array: np.ndarray, shape: tuple[int | None, ...], path: Path) -> None:
-    if array.ndim != len(shape) or any(s is not None and a != s for a, s in zip(array.shape, shape)):
+    mismatch = any(s is not None and a != s for a, s in zip(array.shape, shape))
+    if array.ndim != len(shape) or mismatch:
         wanted = "(" + ", ".join("T" if s is None else str(s) for s in shape) + ")"
         raise MotionInputError(path, f"expected shape {wanted}, got {array.shape}",
                                kind="bad_shape")

@@ -173,4 +173,5 @@ def test_writer_rejects_bad_clips(tmp_path):
     with pytest.raises(ValueError, match="not written"):
         write_humanml3d(tmp_path, [good], {"train": ["000300", "999999"]})
     with pytest.raises(ValueError, match="safe file name"):
-        write_humanml3d(tmp_path, [HumanML3DClip("../x", _walk(50), None, good.captions, Path("x"))], {})
+        unsafe = HumanML3DClip("../x", _walk(50), None, good.captions, Path("x"))
+        write_humanml3d(tmp_path, [unsafe], {})
