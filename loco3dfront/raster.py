@@ -14,6 +14,7 @@ import numpy as np
 from loco3dfront.grid import Grid
 
 _INSIDE_EPS = 1e-9
+_RANGE_SLACK = 1e-6
 
 
 def _ragged(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -27,11 +28,12 @@ def _interior_samples(triangles: np.ndarray, grid: Grid) -> tuple[np.ndarray, np
     """(row, col, y) of cell centres inside the triangles' xz projections."""
     rows, cols = grid.shape
     u_row, u_col = grid.continuous(triangles[:, :, [0, 2]])
-    # Centre of cell j sits at continuous coordinate j + 0.5.
-    c0 = np.maximum(np.ceil(u_col.min(axis=1) - 0.5), 0).astype(np.int64)
-    c1 = np.minimum(np.floor(u_col.max(axis=1) - 0.5), cols - 1).astype(np.int64)
-    r0 = np.maximum(np.ceil(u_row.min(axis=1) - 0.5), 0).astype(np.int64)
-    r1 = np.minimum(np.floor(u_row.max(axis=1) - 0.5), rows - 1).astype(np.int64)
+    # Centre of cell j sits at continuous coordinate j + 0.5; the slack keeps centres on a
+    # bounding-box border as candidates, the barycentric test decides them.
+    c0 = np.maximum(np.ceil(u_col.min(axis=1) - 0.5 - _RANGE_SLACK), 0).astype(np.int64)
+    c1 = np.minimum(np.floor(u_col.max(axis=1) - 0.5 + _RANGE_SLACK), cols - 1).astype(np.int64)
+    r0 = np.maximum(np.ceil(u_row.min(axis=1) - 0.5 - _RANGE_SLACK), 0).astype(np.int64)
+    r1 = np.minimum(np.floor(u_row.max(axis=1) - 0.5 + _RANGE_SLACK), rows - 1).astype(np.int64)
     x, y, z = triangles[:, :, 0], triangles[:, :, 1], triangles[:, :, 2]
     det = (x[:, 1] - x[:, 0]) * (z[:, 2] - z[:, 0]) - (x[:, 2] - x[:, 0]) * (z[:, 1] - z[:, 0])
     n_col = np.maximum(c1 - c0 + 1, 0)
@@ -67,9 +69,11 @@ def _edge_points(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.
 
 def _touched_cells(points: np.ndarray, grid: Grid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(row, col, y) of the cells each point touches (two or four when it lies on a border)."""
-    u_row, u_col = grid.continuous(points[:, [0, 2]])
-    row_a, col_a = np.floor(u_row), np.floor(u_col)
-    row_b, col_b = np.ceil(u_row) - 1, np.ceil(u_col) - 1
+    # Centred coordinates are negated exactly by mirroring, so border ties resolve symmetrically.
+    v_row, v_col = grid.centred(points[:, [0, 2]])
+    half_rows, half_cols = grid.shape[0] // 2, grid.shape[1] // 2
+    row_a, col_a = np.floor(v_row) + half_rows, np.floor(v_col) + half_cols
+    row_b, col_b = np.ceil(v_row) - 1 + half_rows, np.ceil(v_col) - 1 + half_cols
     on_border = (row_a != row_b) | (col_a != col_b)
     rb, ca, cb, ra = row_b[on_border], col_a[on_border], col_b[on_border], row_a[on_border]
     yb = points[on_border, 1]
