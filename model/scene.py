@@ -86,8 +86,9 @@ class ControlNetDenoiser(SceneModule):
         super().__init__(scene, floor_map, root_mean, root_std)
         latent = base.cfg.latent_dim
         self.base = base
-        self.branch_embedding = copy.deepcopy(base.embedding)
-        self.branch_layers = copy.deepcopy(base.layers)
+        # The copies train even when the base they come from is frozen.
+        self.branch_embedding = copy.deepcopy(base.embedding).requires_grad_(True)
+        self.branch_layers = copy.deepcopy(base.layers).requires_grad_(True)
         self.map_in = nn.Linear(scene.map_channels, latent)
         self.zero_linears = nn.ModuleList(nn.Linear(latent, latent) for _ in base.layers)
         for linear in self.zero_linears:

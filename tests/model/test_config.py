@@ -1,0 +1,28 @@
+import json
+
+import pytest
+
+from model.config import RunConfig, preset
+
+
+def test_json_round_trip(tmp_path):
+    cfg = preset("small")
+    cfg.scene.branch = "single"
+    cfg.write_json(tmp_path / "config.json")
+    again = RunConfig.from_dict(json.loads((tmp_path / "config.json").read_text()))
+    assert again == cfg and again.scene.branch == "single"
+
+
+def test_unknown_keys_and_presets_fail_loudly():
+    data = preset("paper").to_dict()
+    data["denoiser"]["latnt_dim"] = 3
+    with pytest.raises(ValueError, match="latnt_dim"):
+        RunConfig.from_dict(data)
+    with pytest.raises(ValueError, match="preset"):
+        preset("huge")
+
+
+def test_paper_sizes():
+    d = preset("paper").denoiser
+    assert (d.latent_dim, d.num_layers, d.num_heads, d.ff_dim, d.dropout) == (512, 8, 4, 1024, 0.1)
+    assert preset("paper").diffusion.num_steps == 1000

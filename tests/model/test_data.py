@@ -1,0 +1,83 @@
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+import torch
+
+from model.config import FloorMapConfig
+from model.data import NavPairDataset, StepBatchSampler, caption_index, collate
+from model.shards import ShardError, read_manifest
+from model.synthetic import SyntheticConfig, write_synthetic_dataset
+
+
+def test_batch_contract(nav_data):
+    dataset = NavPairDataset(nav_data, "train", FloorMapConfig(size=32, resolution=0.25))
+    items = [dataset[(i, 0)] for i in range(5)]
+    batch = collate(items)
+    lengths = torch.tensor([it["root"].shape[0] for it in items])
+    assert batch["root"].shape == (5, int(lengths.max()), 5)
+    assert torch.equal(batch["length"], lengths)
+    assert torch.equal(batch["valid"].sum(1), lengths)
+    assert batch["floor_map"].shape == (5, 1, 32, 32)
+    assert len(batch["texts"]) == 5 and all(isinstance(t, str) for t in batch["texts"])
+    # Padding is zero and the first frame is the normalised start pose.
+    assert batch["root"][~batch["valid"]].abs().sum() == 0
+    torch.testing.assert_close(batch["root"][:, 0], batch["start"])
+
+
+def test_normalisation_uses_manifest_stats(nav_data):
+    dataset = NavPairDataset(nav_data, "train")
+    mean, std = read_manifest(nav_data).mean_std("root")
+    raw = dataset.pairs.roots[: dataset.pairs.lengths[0]]
+    np.testing.assert_allclose(dataset[0]["root"].numpy(), (raw - mean) / std, rtol=1e-6)
+
+
+def test_pad_to_fixed_length(nav_data):
+    dataset = NavPairDataset(nav_data, "test")
+    batch = collate([dataset[0], dataset[1]], pad_to=196)
+    assert batch["root"].shape[1] == 196 and batch["valid"].shape == (2, 196)
+
+
+def test_step_batch_sampler_is_a_function_of_step_and_splits_ranks():
+    full = StepBatchSampler(10, 4, seed=3)
+    resumed = StepBatchSampler(10, 4, seed=3, start_step=5)
+    assert next(iter(resumed)) == full.batch(5)
+    epoch0 = [i for step in range(2) for i, e in full.batch(step) if e == 0]
+    assert len(set(epoch0)) == len(epoch0) == 8
+    ranks = [StepBatchSampler(10, 5, seed=3, rank=r, world=2).batch(0) for r in range(2)]
+    assert not {i for i, _ in ranks[0]} & {i for i, _ in ranks[1]}
+
+
+def test_caption_choice_is_seeded():
+    picks = [caption_index(0, "pair", epoch, 3) for epoch in range(30)]
+    assert picks == [caption_index(0, "pair", epoch, 3) for epoch in range(30)]
+    assert len(set(picks)) > 1
+
+
+def test_long_clips_are_counted_not_silently_dropped(nav_data):
+    dataset = NavPairDataset(nav_data, "train", max_frames=50)
+    assert sum(dataset.skipped.values()) > 0
+    assert len(dataset) + sum(dataset.skipped.values()) == 24
+    assert int(dataset.pairs.lengths.max()) <= 50
+
+
+def test_root_length_mismatch_names_the_shard(tmp_path):
+    root = write_synthetic_dataset(tmp_path, SyntheticConfig(pairs_per_split=(4, 2, 2), shards_per_split=1))
+    path = read_manifest(root).shard_paths("pairs", "train")[0]
+    table = pq.read_table(path)
+    bad = table.column("root").to_pylist()
+    bad[0] = bad[0][:-5]
+    pq.write_table(table.set_column(table.schema.get_field_index("root"), "root",
+                                    pa.array(bad, pa.list_(pa.float32()))), path)
+    with pytest.raises(ShardError, match=f"{path.name}.*root has"):
+        NavPairDataset(root, "train")
+
+
+def test_missing_room_is_reported(tmp_path):
+    root = write_synthetic_dataset(tmp_path, SyntheticConfig(pairs_per_split=(4, 2, 2)))
+    rooms = read_manifest(root).shard_paths("rooms")[0]
+    table = pq.read_table(rooms)
+    renamed = pa.array([f"other_{r}" for r in table.column("room_id").to_pylist()])
+    pq.write_table(table.set_column(table.schema.get_field_index("room_id"), "room_id", renamed), rooms)
+    with pytest.raises(ShardError, match="rooms table lacks"):
+        NavPairDataset(root, "train", FloorMapConfig(size=16))

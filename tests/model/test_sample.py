@@ -1,0 +1,51 @@
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from model.cli import main
+from model.shards import read_manifest
+
+
+@pytest.fixture(scope="module")
+def scene_checkpoint(nav_data, tmp_path_factory):
+    runs = tmp_path_factory.mktemp("runs")
+    common = ["--data", str(nav_data), "--config", "small", "--steps", "2", "--batch-size", "4",
+              "--text-encoder", "hash", "--log-every", "1"]
+    main(["train", "--stage", "nav-base", "--out", str(runs / "nav-base"), *common])
+    main(["train", "--stage", "nav-scene", "--out", str(runs / "nav-scene"), *common])
+    return runs / "nav-scene" / "last.pt"
+
+
+def _pairs(nav_data):
+    table = pq.read_table(read_manifest(nav_data).shard_paths("pairs", "test"))
+    return {r["sample_id"]: r for r in table.to_pylist()}
+
+
+@pytest.mark.parametrize("scale", ["1.0", "3.0"])
+def test_sample_cli_imposes_start_and_goal(nav_data, scene_checkpoint, tmp_path, scale):
+    out = tmp_path / "samples.parquet"
+    main(["sample", "--checkpoint", str(scene_checkpoint), "--data", str(nav_data), "--split", "test",
+          "--limit", "3", "--steps", "3", "--guidance-scale", scale, "--out", str(out)])
+    rows = pq.read_table(out).to_pylist()
+    pairs = _pairs(nav_data)
+    assert len(rows) == 3
+    for row in rows:
+        pair = pairs[row["sample_id"]]
+        root = np.asarray(row["root"], dtype=np.float32).reshape(-1, 5)
+        assert row["num_frames"] == pair["num_frames"] == len(root)
+        np.testing.assert_allclose(root[0], pair["start_pose"], atol=1e-5)
+        np.testing.assert_allclose(root[-1], pair["goal_pose"], atol=1e-5)
+        assert np.isfinite(root).all() and not np.allclose(root[1:-1], 0)
+        assert row["text"] in pair["texts"]
+
+
+def test_samples_are_seeded_per_pair(nav_data, scene_checkpoint, tmp_path):
+    def run(limit, batch):
+        out = tmp_path / f"s{limit}-{batch}.parquet"
+        main(["sample", "--checkpoint", str(scene_checkpoint), "--data", str(nav_data), "--limit", str(limit),
+              "--steps", "2", "--batch-size", str(batch), "--out", str(out)])
+        return {r["sample_id"]: np.asarray(r["root"]) for r in pq.read_table(out).to_pylist()}
+
+    alone, batched = run(1, 1), run(3, 3)
+    (sample_id, root), = alone.items()
+    np.testing.assert_allclose(batched[sample_id], root, atol=1e-4)

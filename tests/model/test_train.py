@@ -1,0 +1,103 @@
+import csv
+import json
+import os
+import socket
+
+import pytest
+import torch
+import torch.multiprocessing as mp
+
+from model.checkpoint import load_checkpoint, model_from_checkpoint
+from model.config import RunConfig
+from model.train import Trainer, train
+
+
+def _losses(run) -> list[tuple[int, str]]:
+    with (run / "loss.csv").open() as f:
+        return [(int(r["step"]), r["loss"]) for r in csv.DictReader(f)]
+
+
+def test_nav_base_writes_curve_checkpoints_and_config(nav_data, tmp_path, make_config):
+    cfg = make_config("nav-base")
+    cfg.train.steps = 4
+    last = train(cfg, nav_data, tmp_path / "nav-base")
+    run = tmp_path / "nav-base"
+    assert last == run / "last.pt" and (run / "step-000003.pt").is_file()
+    assert [s for s, _ in _losses(run)] == [1, 2, 3, 4]
+    saved = load_checkpoint(last)
+    assert saved["step"] == 4 and RunConfig.from_dict(saved["config"]) == cfg
+    assert RunConfig.from_dict(json.loads((run / "config.json").read_text())) == cfg
+    trained = model_from_checkpoint(last)
+    assert trained.step == 4 and not trained.model.training
+    with pytest.raises(FileExistsError, match="--resume"):
+        Trainer(cfg, nav_data, run)
+
+
+def test_resume_continues_exactly_like_an_uninterrupted_run(nav_data, tmp_path, make_config):
+    cfg = make_config("nav-base")
+    cfg.train.steps = 6
+    train(cfg, nav_data, tmp_path / "full")
+    cfg.train.steps = 3
+    train(cfg, nav_data, tmp_path / "split")
+    train(cfg, nav_data, tmp_path / "split", resume=True, steps=6)
+    assert _losses(tmp_path / "split") == _losses(tmp_path / "full")
+    full, split = load_checkpoint(tmp_path / "full" / "last.pt"), load_checkpoint(tmp_path / "split" / "last.pt")
+    for key in ("model", "ema"):
+        for name, value in full[key].items():
+            assert torch.equal(value, split[key][name]), (key, name)
+
+
+def test_nav_scene_keeps_base_bit_identical_and_trains_branch(nav_data, tmp_path, make_config):
+    base_cfg = make_config("nav-base")
+    base_cfg.train.steps = 2
+    train(base_cfg, nav_data, tmp_path / "nav-base")
+    base = load_checkpoint(tmp_path / "nav-base" / "last.pt")["ema"]
+    cfg = make_config("nav-scene", "controlnet")
+    cfg.train.steps = 3
+    cfg.denoiser.dropout = 0.3  # ignored: the base checkpoint's denoiser config wins
+    train(cfg, nav_data, tmp_path / "nav-scene")  # finds the base at RUN/../nav-base/last.pt
+    saved = load_checkpoint(tmp_path / "nav-scene" / "last.pt")
+    assert RunConfig.from_dict(saved["config"]).denoiser == base_cfg.denoiser
+    for key in ("model", "ema"):
+        for name, value in base.items():
+            assert torch.equal(saved[key][f"base.{name}"], value), (key, name)
+    branch = "branch_layers.0.linear1.weight"
+    assert not torch.equal(saved["model"][branch], base["layers.0.linear1.weight"])
+    assert saved["model"]["zero_linears.0.weight"].abs().sum() > 0
+
+
+def test_nav_scene_without_base_names_the_missing_file(nav_data, tmp_path, make_config):
+    with pytest.raises(FileNotFoundError, match="nav-base"):
+        Trainer(make_config("nav-scene", "controlnet"), nav_data, tmp_path / "nav-scene")
+
+
+@pytest.mark.parametrize("branch", ["single", "controlnet-one-stage"])
+def test_scene_variants_train_from_scratch(nav_data, tmp_path, make_config, branch):
+    cfg = make_config("nav-scene", branch.split("-")[0])
+    cfg.scene.one_stage = branch.endswith("one-stage")
+    cfg.train.steps = 2
+    train(cfg, nav_data, tmp_path / branch)
+    assert len(_losses(tmp_path / branch)) == 2
+
+
+def _ddp_worker(rank: int, world: int, port: int, data, out, cfg_dict) -> None:
+    os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK=str(rank),
+                      WORLD_SIZE=str(world), LOCAL_RANK=str(rank))
+    torch.set_num_threads(1)
+    trainer = Trainer(RunConfig.from_dict(cfg_dict), data, out)
+    trainer.run()
+    torch.save(trainer.model.state_dict(), out.parent / f"rank{rank}.pt")
+    torch.distributed.destroy_process_group()
+
+
+def test_two_process_ddp_with_gloo(nav_data, tmp_path, make_config):
+    cfg = make_config("nav-base")
+    cfg.train.steps = 2
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    mp.spawn(_ddp_worker, args=(2, port, nav_data, tmp_path / "ddp", cfg.to_dict()), nprocs=2)
+    assert [s for s, _ in _losses(tmp_path / "ddp")] == [1, 2]
+    rank0, rank1 = torch.load(tmp_path / "rank0.pt"), torch.load(tmp_path / "rank1.pt")
+    for name, value in rank0.items():
+        assert torch.equal(value, rank1[name]), name
