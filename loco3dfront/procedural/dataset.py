@@ -124,5 +124,6 @@ def generate_dataset(out_dir: Path, houses: int, seed: int, config: ProceduralCo
         rooms += len(house.rooms)
         furniture += sum(len(room.furniture) for room in house.rooms)
     summary = DatasetSummary(str(front_dir), str(future_dir), houses, rooms, furniture, sum(map(len, catalog.values())))
-    (out_dir / "procedural_summary.json").write_text(json.dumps(asdict(summary), indent=1), encoding="utf-8")
+    counts = {k: v for k, v in asdict(summary).items() if not k.endswith("_dir")}  # no paths: same seed, same bytes
+    (out_dir / "procedural_summary.json").write_text(json.dumps({"seed": seed, **counts}, indent=1), encoding="utf-8")
     return summary

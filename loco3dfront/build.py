@@ -1,0 +1,260 @@
+"""The Loco-3D-FRONT build: rooms -> floor maps (stage `rooms`), clips -> placed pairs (`pairs`).
+
+Both stages are plain per-shard functions (`build_rooms_shard`, `build_pairs_shard`) that the
+executor in `pipelines` runs locally or on Ray; this module only plans items and splits and turns
+items into rows. Splits are disjoint by motion (a clip and its mirror together, sub-clips with
+their source motion) and by house (so by room): a clip is only placed into rooms of its split.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from loco3dfront.floormap import FloorMap, FloorMapConfig, rasterize_room
+from loco3dfront.front import HouseFormatError, ReadConfig, read_house, room_filter_reason
+from loco3dfront.grid import Grid
+from loco3dfront.meshes import MeshLibrary, MeshLoadError
+from loco3dfront.model_info import ModelInfo, ModelInfoError
+from loco3dfront.pairs import PairConfig, place_clip
+from loco3dfront.room_types import DEFAULT_ROOM_GROUPS
+from loco3dfront.selection import SelectionConfig, locomotion_reason
+from motion.errors import MotionInputError
+from motion.features import joints_to_features
+from motion.formats.humanml3d import SkipLog, iter_humanml3d
+from motion.mirror import MIRROR_PREFIX
+from motion.seeding import item_rng
+
+DATASET = "loco3dfront"
+SCHEMA_VERSION = "1.0"
+SPLITS = ("train", "val", "test")
+
+
+@dataclass(frozen=True)
+class SplitConfig:
+    """Fractions of motions (and of houses) in val and test; the rest is train."""
+
+    val: float = 0.05
+    test: float = 0.10
+
+
+@dataclass(frozen=True)
+class BuildConfig:
+    """Everything that determines a Loco-3D-FRONT build's bytes.
+
+    Args:
+        humanml3d, front, future: the HumanML3D folder, 3D-FRONT house JSON folder and
+            3D-FUTURE-model folder (real or procedural).
+        out: the dataset directory (the pairs stage reads the rooms stage's table from it).
+        seed: global seed; every item's generator derives from it and the item id.
+        max_motions: keep only the first N motion files (sorted ids) when set (debug runs).
+    """
+
+    humanml3d: str
+    front: str
+    future: str
+    out: str
+    seed: int = 0
+    fps: float = 20.0
+    max_motions: int | None = None
+    motions_per_shard: int = 24
+    houses_per_shard: int = 8
+    room_groups: tuple[str, ...] = tuple(DEFAULT_ROOM_GROUPS)
+    min_room_area: float = 6.0
+    max_room_area: float = 200.0
+    splits: SplitConfig = SplitConfig()
+    selection: SelectionConfig = SelectionConfig()
+    pairs: PairConfig = PairConfig()
+    floormap: FloorMapConfig = FloorMapConfig()
+    reader: ReadConfig = ReadConfig()
+
+
+def assign_split(seed: int, key: str, splits: SplitConfig) -> str:
+    """Deterministic split of an item from its own generator."""
+    u = item_rng(seed, f"split:{key}").random()
+    return "test" if u < splits.test else "val" if u < splits.test + splits.val else "train"
+
+
+# --- stage 1: rooms ---------------------------------------------------------------------------
+
+ROOMS_SCHEMA = pa.schema([
+    ("room_id", pa.string()), ("mirrored", pa.bool_()), ("split", pa.string()),
+    ("room_type", pa.string()), ("house_path", pa.string()), ("instance_id", pa.string()),
+    ("floor_height", pa.float64()), ("area_m2", pa.float64()), ("num_furniture", pa.int32()),
+    ("resolution", pa.float64()), ("origin_x", pa.float64()), ("origin_z", pa.float64()),
+    ("center_x", pa.float64()), ("center_z", pa.float64()),
+    ("height", pa.int32()), ("width", pa.int32()),
+    ("floor", pa.list_(pa.uint8())), ("walkable", pa.list_(pa.uint8())),
+    ("signed_distance", pa.list_(pa.float32())),
+    ("height_min", pa.list_(pa.float32())), ("height_max", pa.list_(pa.float32())),
+])
+ROOMS_DOCS = {
+    "room_id": "<house JSON stem>_<room instanceid> (ATISS)",
+    "mirrored": "true for the room with x negated (the frame of mirrored pairs)",
+    "split": "train/val/test, by house",
+    "room_type": "3D-FRONT room type",
+    "house_path": "source house JSON, relative to the manifest's config.rooms.front",
+    "instance_id": "the room's instanceid in that JSON",
+    "floor_height": "world y of the floor (m); pairs' canonical_to_world lifts motions onto it",
+    "area_m2": "floor polygon area",
+    "num_furniture": "valid furniture instances read",
+    "resolution": "cell size (m)",
+    "origin_x": "world x of cell (0,0)'s outer corner", "origin_z": "world z of cell (0,0)'s outer corner",
+    "center_x": "world x of the grid centre", "center_z": "world z of the grid centre",
+    "height": "rows H (along +z)", "width": "columns W (along +x)",
+    "floor": "H x W uint8, 1 where the cell centre is inside the floor polygon",
+    "walkable": "H x W uint8, floor minus footprints of furniture a standing person cannot pass",
+    "signed_distance": "H x W float32 m, + in walkable cells (distance to non-walkable), - outside",
+    "height_min": "H x W float32 m above floor, lowest occupied obstacle height (+inf: none)",
+    "height_max": "H x W float32 m above floor, highest occupied obstacle height (-inf: none)",
+}
+ROOM_REJECTS_SCHEMA = pa.schema([("item", pa.string()), ("reason", pa.string()), ("details", pa.string())])
+ROOM_REJECTS_DOCS = {
+    "item": "house JSON name (or room id)", "reason": "why it was dropped", "details": "message"
+}
+
+
+def house_items(config: BuildConfig) -> dict[str, list[str]]:
+    """House JSON stems by split."""
+    stems = sorted(p.stem for p in Path(config.front).glob("*.json"))
+    items: dict[str, list[str]] = {s: [] for s in SPLITS}
+    for stem in stems:
+        items[assign_split(config.seed, f"house:{stem}", config.splits)].append(stem)
+    return items
+
+
+@lru_cache(maxsize=4)
+def _future(future_dir: str) -> tuple[ModelInfo, MeshLibrary]:
+    return ModelInfo.for_future_dir(Path(future_dir)), MeshLibrary(Path(future_dir))
+
+
+def _room_row(room, floor_map: FloorMap, split: str, front: Path) -> dict:
+    grid = floor_map.grid
+    return {
+        "room_id": room.room_id, "mirrored": floor_map.mirrored, "split": split,
+        "room_type": room.room_type, "house_path": str(Path(room.house_path).relative_to(front)),
+        "instance_id": room.instance_id, "floor_height": float(room.floor_height),
+        "area_m2": float(room.area), "num_furniture": len(room.furniture),
+        "resolution": grid.resolution, "origin_x": grid.origin[0], "origin_z": grid.origin[1],
+        "center_x": grid.center[0], "center_z": grid.center[1],
+        "height": grid.shape[0], "width": grid.shape[1],
+        "floor": floor_map.floor.astype(np.uint8), "walkable": floor_map.walkable.astype(np.uint8),
+        "signed_distance": floor_map.signed_distance, "height_min": floor_map.height_min,
+        "height_max": floor_map.height_max,
+    }
+
+
+def build_rooms_shard(task) -> dict:
+    """Read and rasterise the houses of one shard: room rows (and mirrored), skips as rejects."""
+    config: BuildConfig = task.config
+    front = Path(config.front)
+    rows, rejects = [], []
+    counts: Counter[str] = Counter()
+    try:
+        model_info, meshes = _future(config.future)
+    except ModelInfoError as error:
+        raise RuntimeError(f"{config.future}: {error}") from error
+    groups = frozenset(config.room_groups)
+    for stem in task.item_ids:
+        path = front / f"{stem}.json"
+        try:
+            house = read_house(path, Path(config.future), model_info, meshes, config.reader)
+        except HouseFormatError as error:
+            rejects.append({"item": path.name, "reason": "bad_house_json", "details": str(error)})
+            continue
+        for where, detail in house.skip_details:
+            counts[f"skipped:{detail.split(':', 1)[0]}"] += 1
+        for room in house.rooms:
+            reason = room_filter_reason(room, groups, config.min_room_area, config.max_room_area)
+            if reason:
+                counts[f"filtered:{reason}"] += 1
+                continue
+            try:
+                floor_map = rasterize_room(room, config.floormap)
+            except MeshLoadError as error:
+                rejects.append({"item": room.room_id, "reason": "bad_model_mesh", "details": str(error)})
+                continue
+            rows.append(_room_row(room, floor_map, task.split, front))
+            rows.append(_room_row(room, floor_map.mirrored_map(), task.split, front))
+            counts["rooms"] += 1
+    return {"tables": {"rooms": _columns(rows, ROOMS_SCHEMA), "room_rejects": _columns(rejects, ROOM_REJECTS_SCHEMA)},
+            "counts": dict(counts)}
+
+
+def _columns(rows: list[dict], schema: pa.Schema) -> dict[str, list]:
+    return {name: [row[name] for row in rows] for name in schema.names}
+
+
+def floor_map_from_row(row: dict) -> FloorMap:
+    """A FloorMap rebuilt from a `rooms` table row."""
+    shape = (int(row["height"]), int(row["width"]))
+    grid = Grid((row["center_x"], row["center_z"]), shape, float(row["resolution"]))
+    arr = lambda name, dtype: np.asarray(row[name], dtype=dtype).reshape(shape)  # noqa: E731
+    return FloorMap(
+        room_id=row["room_id"], grid=grid, floor=arr("floor", bool), walkable=arr("walkable", bool),
+        signed_distance=arr("signed_distance", np.float32), height_min=arr("height_min", np.float32),
+        height_max=arr("height_max", np.float32), mirrored=bool(row["mirrored"]),
+    )
+
+
+# --- stage 2: pairs ---------------------------------------------------------------------------
+
+PAIRS_SCHEMA = pa.schema([
+    ("sample_id", pa.string()), ("motion_id", pa.string()), ("source_motion_id", pa.string()),
+    ("room_id", pa.string()), ("mirrored", pa.bool_()), ("split", pa.string()),
+    ("texts", pa.list_(pa.string())), ("fps", pa.float32()), ("num_frames", pa.int32()),
+    ("joints_world", pa.list_(pa.float32())), ("root", pa.list_(pa.float32())),
+    ("features", pa.list_(pa.float32())), ("canonical_to_world", pa.list_(pa.float64())),
+    ("start_pose", pa.list_(pa.float32())), ("goal_pose", pa.list_(pa.float32())),
+])
+PAIRS_DOCS = {
+    "sample_id": "<motion_id>@<room_id>, '#M' appended for the mirrored room",
+    "motion_id": "clip id (HumanML3D id, _<first>_<end> for caption sub-clips, M prefix mirrored)",
+    "source_motion_id": "the HumanML3D motion file the clip comes from",
+    "room_id": "rooms.room_id; with `mirrored` it names the rooms row (the mirrored room frame)",
+    "mirrored": "left-right mirrored motion, captions and room (x negated)",
+    "split": "train/val/test: disjoint by motion and by room",
+    "texts": "captions (mirrored for mirrored rows)",
+    "fps": "frames per second (20)",
+    "num_frames": "N: frames of joints_world, root and features (HumanML3D new_joints length)",
+    "joints_world": "N x 22 x 3 float32, room frame (mirrored room frame for mirrored rows), "
+                    "recovered from `features` and mapped by canonical_to_world",
+    "root": "N x 5 float32 [x, y, z, cos(theta), sin(theta)] of the pelvis, canonical frame",
+    "features": "N x 263 float32 HumanML3D features",
+    "canonical_to_world": "4 x 4 float64 row-major: canonical motion frame -> room frame",
+    "start_pose": "5 float32, root[0]",
+    "goal_pose": "5 float32, root[N-1]",
+}
+REJECTS_SCHEMA = pa.schema([("item", pa.string()), ("reason", pa.string()), ("details", pa.string())])
+REJECTS_DOCS = {"item": "motion or clip id", "reason": "why it has no pairs", "details": "message"}
+
+
+def motion_items(config: BuildConfig) -> tuple[dict[str, list[str]], dict[str, int]]:
+    """Motion file ids by split, and what planning left out (mirrored copies: we mirror)."""
+    ids = sorted(p.stem for p in (Path(config.humanml3d) / "new_joints").glob("*.npy"))
+    present = set(ids)
+    kept = [i for i in ids if not (i.startswith(MIRROR_PREFIX) and i[len(MIRROR_PREFIX):] in present)]
+    if config.max_motions is not None:
+        kept = kept[: config.max_motions]
+    items: dict[str, list[str]] = {s: [] for s in SPLITS}
+    for motion_id in kept:
+        items[assign_split(config.seed, f"motion:{motion_id}", config.splits)].append(motion_id)
+    return items, {"mirror_files_left_out": len(ids) - len(present - set()) + len(present) - len(ids)
+                   + sum(1 for i in ids if i not in set(kept) and i.startswith(MIRROR_PREFIX))}
+
+
+@lru_cache(maxsize=4)
+def _split_rooms(out: str, split: str) -> tuple[tuple[str, ...], dict[str, FloorMap]]:
+    from pipelines.manifest import read_table  # noqa: PLC0415 - see note below
+
+    raise NotImplementedError
+
+
+def build_pairs_shard(task) -> dict:
+    """Select, place and mirror the clips of one shard's motion files."""
+    raise NotImplementedError
