@@ -13,7 +13,7 @@ from model.checkpoint import model_from_checkpoint
 from model.config import RunConfig, preset
 from model.data import NavPairDataset, StepBatchSampler, collate
 from model.diffusion import GaussianDiffusion, classifier_free
-from model.nav import nav_condition
+from model.nav import nav_condition, uses_floor_map
 from model.synthetic import write_synthetic_dataset
 from model.text import build_text_encoder
 from model.train import Trainer
@@ -54,7 +54,8 @@ def sampling_time(checkpoint: Path, data: Path, step_counts: tuple[int, ...] = (
     """Seconds per trajectory (batch of one, classifier-free guidance) at each step count."""
     trained = model_from_checkpoint(checkpoint)
     run = trained.config
-    dataset = NavPairDataset(data, "test", None, run.denoiser.max_frames, 0, (trained.root_mean, trained.root_std))
+    dataset = NavPairDataset(data, "test", run.floor_map if uses_floor_map(run) else None,
+                             run.denoiser.max_frames, 0, (trained.root_mean, trained.root_std))
     batch = collate([dataset[0]])
     text = build_text_encoder(run.text_encoder)
     cond = trained.model.prepare(nav_condition(batch, text.encode(batch["texts"])))
