@@ -2,8 +2,11 @@
 
 Layout under ``root``::
 
-    new_joints/<id>.npy       (T, 22, 3) float32 joint positions, y up, 20 fps
-    new_joint_vecs/<id>.npy   (T-1, 263) float32 features (optional folder)
+    new_joints/<id>.npy       (N, 22, 3) float32 joint positions, y up, 20 fps
+    new_joint_vecs/<id>.npy   (N, 263) float32 features (optional folder)
+
+As in HumanML3D, both hold N frames: features are extracted from the N+1 processed frames of a
+motion, and `new_joints` are the joints recovered from those features (`recover_from_ric`).
     texts/<id>.txt            lines ``caption#word/POS word/POS ...#start#end`` (seconds)
     train.txt val.txt test.txt train_val.txt all.txt   one id per line
     Mean.npy Std.npy          (263,) feature statistics (optional)
@@ -13,8 +16,8 @@ Mirrored motions are ordinary ids with an ``M`` prefix (``M000021``) next to the
 Cutting follows the HumanML3D/MDM loaders: a caption with ``start#end`` of ``0.0#0.0`` (``nan``
 counts as 0) describes the whole motion; any other caption describes frames
 ``int(start*fps):int(end*fps)``, which become their own clip ``<id>_<first>_<end>`` (the end
-clamped to the motion; captions with equal spans share a clip; features are cut to
-``[first:end-1]`` so they keep one row fewer than the joints). A motion with no whole-motion
+clamped to the motion; captions with equal spans share a clip; joints and features are cut
+alike). A motion with no whole-motion
 caption yields only its sub-clips, as in MDM.
 
 Lengths: clips under ``min_frames`` are skipped ("too_short"); clips with ``drop_frames`` (200,
@@ -326,7 +329,7 @@ def load_motion(
     if (root / FEATURES_DIR).is_dir():
         features_path = root / FEATURES_DIR / f"{motion_id}.npy"
         features = _load_npy(features_path, "features")
-        _check_array(features, (len(joints) - 1, FEATURE_DIM), features_path)
+        _check_array(features, (len(joints), FEATURE_DIM), features_path)
     captions = _read_captions(root / TEXTS_DIR / f"{motion_id}.txt", skips, motion_id)
     return joints, features, captions
 
@@ -352,7 +355,7 @@ def cut_clips(
         clips.append(HumanML3DClip(
             f"{motion_id}_{first}_{end}",
             joints[first:end],
-            None if features is None else features[first : max(end - 1, first)],
+            None if features is None else features[first:end],
             span_captions,
             source,
         ))
@@ -372,7 +375,7 @@ def _fit_length(
         return clip, ""
     first = int(item_rng(seed, clip.motion_id).integers(0, length - max_frames + 1))
     joints = clip.joints[first : first + max_frames]
-    features = None if clip.features is None else clip.features[first : first + max_frames - 1]
+    features = None if clip.features is None else clip.features[first : first + max_frames]
     return HumanML3DClip(clip.motion_id, joints, features, clip.captions, clip.source), ""
 
 
@@ -472,8 +475,8 @@ def _check_clip(clip: HumanML3DClip) -> None:
         raise ValueError(f"{clip.motion_id}: joints must be finite (T, 22, 3), got {joints.shape}")
     if clip.features is not None:
         features = np.asarray(clip.features)
-        if features.shape != (len(joints) - 1, FEATURE_DIM) or not np.isfinite(features).all():
-            raise ValueError(f"{clip.motion_id}: features must be finite (T-1, {FEATURE_DIM}), "
+        if features.shape != (len(joints), FEATURE_DIM) or not np.isfinite(features).all():
+            raise ValueError(f"{clip.motion_id}: features must be finite (N, {FEATURE_DIM}), "
                              f"got {features.shape}")
     if not clip.captions:
         raise ValueError(f"{clip.motion_id}: no captions")

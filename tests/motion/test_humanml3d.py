@@ -131,11 +131,11 @@ def test_tokenizer_tags_and_lemmas():
 def test_write_read_round_trip_with_features_and_sub_clips(tmp_path):
     rng = np.random.default_rng(0)
     clips = [
-        HumanML3DClip("000100", _walk(50), rng.normal(size=(49, 263)).astype(np.float32),
+        HumanML3DClip("000100", _walk(50), rng.normal(size=(50, 263)).astype(np.float32),
                       [Caption("a person walks.", []), Caption("a person turns.", [], 1.0, 2.0)],
                       Path("unused")),
         HumanML3DClip("M000100", _walk(45)[:, :, ::-1].copy(),
-                      rng.normal(size=(44, 263)).astype(np.float32),
+                      rng.normal(size=(45, 263)).astype(np.float32),
                       [Caption("walks back and forth", ["walk/VERB"], 0.0, 0.0)], Path("unused")),
     ]
     mean, std = np.zeros(263), np.ones(263)
@@ -148,17 +148,17 @@ def test_write_read_round_trip_with_features_and_sub_clips(tmp_path):
     np.testing.assert_array_equal(got["000100"].joints, clips[0].joints)
     np.testing.assert_array_equal(got["000100"].features, clips[0].features)
     np.testing.assert_array_equal(got["000100_20_40"].joints, clips[0].joints[20:40])
-    np.testing.assert_array_equal(got["000100_20_40"].features, clips[0].features[20:39])
+    np.testing.assert_array_equal(got["000100_20_40"].features, clips[0].features[20:40])
     assert got["000100"].captions[0].tokens == ["a/DET", "person/NOUN", "walk/VERB"]
     assert got["M000100"].captions[0].tokens == ["walk/VERB"]
     np.testing.assert_array_equal(result.std, std)
 
 
 def test_bad_features_are_skipped(tmp_path):
-    clip = HumanML3DClip("000200", _walk(50), np.zeros((49, 263), np.float32),
+    clip = HumanML3DClip("000200", _walk(50), np.zeros((50, 263), np.float32),
                          [Caption("a person walks.", [])], Path("unused"))
     write_humanml3d(tmp_path, [clip], {"all": ["000200"]})
-    np.save(tmp_path / "new_joint_vecs" / "000200.npy", np.zeros((50, 263), np.float32))
+    np.save(tmp_path / "new_joint_vecs" / "000200.npy", np.zeros((49, 263), np.float32))
     result = read_humanml3d(tmp_path, split="all")
     assert result.clips == [] and result.skipped == {"bad_shape": 1}
     (tmp_path / "new_joint_vecs" / "000200.npy").unlink()
