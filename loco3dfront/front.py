@@ -325,20 +325,24 @@ class RoomScan:
             self.skips.update(house.skips)
             self.skip_details.extend(house.skip_details)
             for room in house.rooms:
-                reason = self._filter_reason(room, groups)
+                reason = room_filter_reason(room, groups, self.min_area, self.max_area)
                 if reason:
                     self.filtered[reason] += 1
                 else:
                     yield room
 
-    def _filter_reason(self, room: Room, groups: frozenset[str] | None) -> str | None:
-        if groups is not None and not (room_groups(room.room_type) & groups):
-            return "room_type"
-        if room.area < self.min_area:
-            return "area_too_small"
-        if room.area > self.max_area:
-            return "area_too_large"
-        return None
+
+def room_filter_reason(
+    room: Room, groups: frozenset[str] | None, min_area: float, max_area: float
+) -> str | None:
+    """None when the room is of one of `groups` (None: any) and its area in range, else why not."""
+    if groups is not None and not (room_groups(room.room_type) & groups):
+        return "room_type"
+    if room.area < min_area:
+        return "area_too_small"
+    if room.area > max_area:
+        return "area_too_large"
+    return None
 
 
 def iter_rooms(

@@ -24,16 +24,24 @@ def _ragged(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return owner, np.arange(int(counts.sum())) - np.repeat(starts, counts)
 
 
+def _min3(a: np.ndarray) -> np.ndarray:
+    return np.minimum(np.minimum(a[:, 0], a[:, 1]), a[:, 2])  # faster than a.min(axis=1) for (T, 3)
+
+
+def _max3(a: np.ndarray) -> np.ndarray:
+    return np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])
+
+
 def _interior_samples(triangles: np.ndarray, grid: Grid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(row, col, y) of cell centres inside the triangles' xz projections."""
     rows, cols = grid.shape
     u_row, u_col = grid.continuous(triangles[:, :, [0, 2]])
     # Centre of cell j sits at continuous coordinate j + 0.5; the slack keeps centres on a
     # bounding-box border as candidates, the barycentric test decides them.
-    c0 = np.maximum(np.ceil(u_col.min(axis=1) - 0.5 - _RANGE_SLACK), 0).astype(np.int64)
-    c1 = np.minimum(np.floor(u_col.max(axis=1) - 0.5 + _RANGE_SLACK), cols - 1).astype(np.int64)
-    r0 = np.maximum(np.ceil(u_row.min(axis=1) - 0.5 - _RANGE_SLACK), 0).astype(np.int64)
-    r1 = np.minimum(np.floor(u_row.max(axis=1) - 0.5 + _RANGE_SLACK), rows - 1).astype(np.int64)
+    c0 = np.maximum(np.ceil(_min3(u_col) - 0.5 - _RANGE_SLACK), 0).astype(np.int64)
+    c1 = np.minimum(np.floor(_max3(u_col) - 0.5 + _RANGE_SLACK), cols - 1).astype(np.int64)
+    r0 = np.maximum(np.ceil(_min3(u_row) - 0.5 - _RANGE_SLACK), 0).astype(np.int64)
+    r1 = np.minimum(np.floor(_max3(u_row) - 0.5 + _RANGE_SLACK), rows - 1).astype(np.int64)
     x, y, z = triangles[:, :, 0], triangles[:, :, 1], triangles[:, :, 2]
     det = (x[:, 1] - x[:, 0]) * (z[:, 2] - z[:, 0]) - (x[:, 2] - x[:, 0]) * (z[:, 1] - z[:, 0])
     n_col = np.maximum(c1 - c0 + 1, 0)
@@ -52,10 +60,10 @@ def _interior_samples(triangles: np.ndarray, grid: Grid) -> tuple[np.ndarray, np
     return row[inside], col[inside], height[inside]
 
 
-def _edge_points(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.ndarray:
-    """All vertices plus interior points every <= `spacing` (xz) along edges longer than it."""
-    start = vertices[faces].reshape(-1, 3)
-    end = vertices[faces[:, [1, 2, 0]]].reshape(-1, 3)
+def _edge_points(vertices: np.ndarray, faces: np.ndarray, triangles: np.ndarray, spacing: float) -> np.ndarray:
+    """All used vertices plus interior points every <= `spacing` (xz) along edges longer than it."""
+    start = triangles.reshape(-1, 3)
+    end = triangles[:, [1, 2, 0]].reshape(-1, 3)
     length = np.hypot(end[:, 0] - start[:, 0], end[:, 2] - start[:, 2])
     segments = np.ceil(length / spacing).astype(np.int64)
     long_edges = np.flatnonzero(segments >= 2)
@@ -63,7 +71,8 @@ def _edge_points(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.
     edge = long_edges[owner]
     t = ((local + 1) / segments[edge])[:, None]
     inner = start[edge] + t * (end[edge] - start[edge])
-    used = np.unique(faces)
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces.ravel()] = True
     return np.concatenate([vertices[used], inner])
 
 
@@ -95,8 +104,9 @@ def mesh_samples(vertices: np.ndarray, faces: np.ndarray, grid: Grid, edge_spaci
     faces = np.asarray(faces, dtype=np.int64)
     if len(faces) == 0:
         return np.zeros(0, np.int64), np.zeros(0)
-    inner = _interior_samples(vertices[faces], grid)
-    touched = _touched_cells(_edge_points(vertices, faces, edge_spacing), grid)
+    triangles = vertices[faces]
+    inner = _interior_samples(triangles, grid)
+    touched = _touched_cells(_edge_points(vertices, faces, triangles, edge_spacing), grid)
     row = np.concatenate([inner[0], touched[0]])
     col = np.concatenate([inner[1], touched[1]])
     height = np.concatenate([inner[2], touched[2]])

@@ -2,7 +2,8 @@
 
 from loco3dfront.procedural.config import ProceduralConfig
 from loco3dfront.procedural.dataset import DatasetSummary, generate_dataset
-from loco3dfront.procedural.houses import HouseSpec, PlacedFurniture, RoomSpec, generate_house
+from loco3dfront.procedural.furnish import PlacedFurniture
+from loco3dfront.procedural.houses import HouseSpec, RoomSpec, generate_house
 from loco3dfront.procedural.models import CatalogModel, build_catalog
 
 __all__ = [

@@ -9,7 +9,7 @@ from shapely.geometry import Polygon, box
 
 from loco3dfront.procedural.config import ProceduralConfig
 from loco3dfront.procedural.furnish import Furnisher, PlacedFurniture
-from loco3dfront.procedural.layout import Opening, RoomPlan, house_layout
+from loco3dfront.procedural.layout import RoomPlan, house_layout
 from loco3dfront.procedural.models import CatalogModel, uuid_from_rng
 from motion.seeding import item_rng
 
@@ -180,6 +180,3 @@ def generate_house(seed: int, index: int, catalog: dict[str, list[CatalogModel]]
         _furnish(furnisher, room_rng, room_type, clutter)
         rooms.append(RoomSpec(f"{room_type}-{1000 + number}", room_type, plan, furnisher.placed))
     return HouseSpec(uid=uid, rooms=rooms, ceiling_height=config.ceiling_height)
-
-
-__all__ = ["HouseSpec", "Opening", "PlacedFurniture", "RoomSpec", "generate_house"]
