@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.parquet as pq
 
 from loco3dfront.floormap import FloorMap, FloorMapConfig, rasterize_room
 from loco3dfront.front import HouseFormatError, ReadConfig, read_house, room_filter_reason
@@ -234,27 +235,80 @@ REJECTS_SCHEMA = pa.schema([("item", pa.string()), ("reason", pa.string()), ("de
 REJECTS_DOCS = {"item": "motion or clip id", "reason": "why it has no pairs", "details": "message"}
 
 
-def motion_items(config: BuildConfig) -> tuple[dict[str, list[str]], dict[str, int]]:
-    """Motion file ids by split, and what planning left out (mirrored copies: we mirror)."""
+def motion_items(config: BuildConfig) -> tuple[dict[str, list[str]], int]:
+    """Motion file ids by split, and how many mirrored copies were left out (we mirror)."""
     ids = sorted(p.stem for p in (Path(config.humanml3d) / "new_joints").glob("*.npy"))
     present = set(ids)
     kept = [i for i in ids if not (i.startswith(MIRROR_PREFIX) and i[len(MIRROR_PREFIX):] in present)]
+    mirrored_copies = len(ids) - len(kept)
     if config.max_motions is not None:
         kept = kept[: config.max_motions]
     items: dict[str, list[str]] = {s: [] for s in SPLITS}
     for motion_id in kept:
         items[assign_split(config.seed, f"motion:{motion_id}", config.splits)].append(motion_id)
-    return items, {"mirror_files_left_out": len(ids) - len(present - set()) + len(present) - len(ids)
-                   + sum(1 for i in ids if i not in set(kept) and i.startswith(MIRROR_PREFIX))}
+    return items, mirrored_copies
 
 
 @lru_cache(maxsize=4)
-def _split_rooms(out: str, split: str) -> tuple[tuple[str, ...], dict[str, FloorMap]]:
-    from pipelines.manifest import read_table  # noqa: PLC0415 - see note below
+def _split_rooms(out: str, split: str) -> tuple[tuple[str, ...], dict[str, FloorMap], dict[str, float]]:
+    """The split's non-mirrored floor maps, read back from the rooms stage's shards."""
+    maps: dict[str, FloorMap] = {}
+    heights: dict[str, float] = {}
+    for path in sorted((Path(out) / "rooms").glob(f"{split}-*-of-*.parquet")):
+        table = pq.read_table(path, filters=[("mirrored", "=", False)])
+        for row in table.to_pylist():
+            maps[row["room_id"]] = floor_map_from_row(row)
+            heights[row["room_id"]] = float(row["floor_height"])
+    return tuple(sorted(maps)), maps, heights
 
-    raise NotImplementedError
+
+def _clip_features(clip) -> np.ndarray:
+    if clip.features is not None:
+        return np.asarray(clip.features, dtype=np.float32)
+    return joints_to_features(clip.joints)
 
 
 def build_pairs_shard(task) -> dict:
-    """Select, place and mirror the clips of one shard's motion files."""
-    raise NotImplementedError
+    """Read, select, place and mirror the clips of one shard's motion files."""
+    config: BuildConfig = task.config
+    room_ids, maps, heights = _split_rooms(config.out, task.split)
+    rows, rejects = [], []
+    counts: Counter[str] = Counter()
+    for motion_id in task.item_ids:
+        skips = SkipLog()
+        clips = list(iter_humanml3d(
+            Path(config.humanml3d), ids=[motion_id], min_frames=config.selection.min_frames,
+            max_frames=config.selection.max_frames, fps=config.fps, seed=config.seed, skips=skips,
+        ))
+        for item, kind, detail in skips.entries():
+            rejects.append({"item": item, "reason": kind, "details": detail})
+        for clip in clips:
+            texts = [c.text for c in clip.captions]
+            reason = locomotion_reason(texts, len(clip.joints), config.selection)
+            if reason is not None:
+                counts[f"selection_dropped:{reason}"] += 1
+                continue
+            counts["selection_kept"] += 1
+            if not room_ids:
+                rejects.append({"item": clip.motion_id, "reason": "no_rooms_in_split", "details": task.split})
+                continue
+            try:
+                features = _clip_features(clip)
+            except ValueError as error:
+                rejects.append({"item": clip.motion_id, "reason": "bad_motion", "details": str(error)})
+                continue
+            placed = place_clip(clip.motion_id, texts, features, list(room_ids), maps.__getitem__,
+                                heights.__getitem__, config.seed, config.fps, config.pairs)
+            counts["candidates_evaluated"] += placed.candidates_evaluated
+            counts["body_checks"] += placed.body_checks
+            counts.update({f"room_failures:{r}": n for r, n in placed.failures.items()})
+            if placed.reject_reason is not None:
+                rejects.append({"item": clip.motion_id, "reason": placed.reject_reason,
+                                "details": placed.reject_details})
+                continue
+            counts["clips_placed"] += 1
+            for row in placed.rows:
+                rows.append({**row, "source_motion_id": motion_id, "split": task.split})
+    counts["pairs"] = len(rows)
+    return {"tables": {"pairs": _columns(rows, PAIRS_SCHEMA), "rejects": _columns(rejects, REJECTS_SCHEMA)},
+            "counts": dict(counts)}

@@ -85,6 +85,7 @@ def place_clip(
     features: np.ndarray,
     room_ids: list[str],
     floor_map_of,
+    floor_height_of,
     seed: int,
     fps: float,
     config: PairConfig = PairConfig(),
@@ -97,6 +98,7 @@ def place_clip(
         features: its HumanML3D features (N, 263); the placed joints are recovered from them.
         room_ids: candidate rooms of the clip's split, in a stable order.
         floor_map_of: room id -> FloorMap (non-mirrored).
+        floor_height_of: room id -> world y of its floor (the placement is lifted onto it).
         seed: global seed; each (clip, room) attempt has its own generator.
     """
     out = ClipPlacements()
@@ -119,12 +121,12 @@ def place_clip(
         if not isinstance(result, Placement):
             out.failures[result.reason] += 1
             continue
-        out.rows.append(
-            pair_row(motion_id, room_id, False, texts, features, result.canonical_to_world, fps)
-        )
+        to_world = result.canonical_to_world.copy()
+        to_world[1, 3] = floor_height_of(room_id)
+        out.rows.append(pair_row(motion_id, room_id, False, texts, features, to_world, fps))
         out.rows.append(
             pair_row(mirror_motion_id(motion_id), room_id, True, mirrored_texts, mirrored_features,
-                     mirror_transform(result.canonical_to_world), fps)
+                     mirror_transform(to_world), fps)
         )
         accepted += 1
         if accepted == config.rooms_per_clip:

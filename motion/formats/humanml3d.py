@@ -85,10 +85,16 @@ class SkipLog:
 
     counts: Counter[str] = field(default_factory=Counter)
     details: list[tuple[str, str]] = field(default_factory=list)
+    kinds: list[str] = field(default_factory=list)
 
     def add(self, item_id: str, kind: str, detail: str) -> None:
         self.counts[kind] += 1
         self.details.append((item_id, detail))
+        self.kinds.append(kind)
+
+    def entries(self) -> Iterator[tuple[str, str, str]]:
+        """(item id, kind, detail) of every skip, in order."""
+        return ((i, k, d) for (i, d), k in zip(self.details, self.kinds))
 
 
 @dataclass

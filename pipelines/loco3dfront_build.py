@@ -1,0 +1,78 @@
+"""Runs the Loco-3D-FRONT build: the rooms stage, then the pairs stage, one manifest."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from loco3dfront import build as loco
+from pipelines.executor import (
+    DatasetSpec,
+    ExecutorConfig,
+    StatsColumn,
+    merge_stage_manifests,
+    plan_shards,
+    run_build,
+)
+from pipelines.manifest import Manifest, to_jsonable
+
+ROOMS_SPEC = dict(
+    tables={"rooms": loco.ROOMS_SCHEMA, "room_rejects": loco.ROOM_REJECTS_SCHEMA},
+    field_docs={"rooms": loco.ROOMS_DOCS, "room_rejects": loco.ROOM_REJECTS_DOCS},
+    rejects_table="room_rejects",
+)
+PAIRS_SPEC = dict(
+    tables={"pairs": loco.PAIRS_SCHEMA, "rejects": loco.REJECTS_SCHEMA},
+    field_docs={"pairs": loco.PAIRS_DOCS, "rejects": loco.REJECTS_DOCS},
+    stats_columns={
+        "root": StatsColumn("pairs", "root", 5),
+        "features": StatsColumn("pairs", "features", 263),
+    },
+)
+
+
+def build_loco3dfront(config: loco.BuildConfig, executor: ExecutorConfig = ExecutorConfig()) -> Manifest:
+    """Build (or resume) Loco-3D-FRONT into `config.out`; writes the manifest and `config.json`."""
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(to_jsonable(config), indent=1, sort_keys=True) + "\n")
+    extra = {"floor_map_resolution": config.floormap.resolution, "front": config.front,
+             "future": config.future, "humanml3d": config.humanml3d}
+    rooms_spec = DatasetSpec(name=loco.DATASET, schema_version=loco.SCHEMA_VERSION, stage="rooms",
+                             extra=extra, **ROOMS_SPEC)
+    room_tasks = plan_shards(loco.house_items(config), config.houses_per_shard, loco.DATASET, config)
+    rooms = run_build(room_tasks, loco.build_rooms_shard, out, rooms_spec, executor)
+    items, mirrored_copies = loco.motion_items(config)
+    pairs_spec = DatasetSpec(name=loco.DATASET, schema_version=loco.SCHEMA_VERSION, stage="pairs",
+                             extra={**extra, "mirrored_copies_left_out": mirrored_copies}, **PAIRS_SPEC)
+    pair_tasks = plan_shards(items, config.motions_per_shard, loco.DATASET, config)
+    pairs = run_build(pair_tasks, loco.build_pairs_shard, out, pairs_spec, executor)
+    return merge_stage_manifests(out, {"rooms": rooms, "pairs": pairs})
+
+
+def summary(manifest: Manifest, seconds: float) -> dict:
+    """What a data engineer wants to see after a build."""
+    counts: dict[str, int] = {}
+    for split_counts in manifest.counts.values():
+        for key, value in split_counts.items():
+            counts[key] = counts.get(key, 0) + value
+    rejects: dict[str, int] = {}
+    for split_rejects in manifest.rejects.values():
+        for key, value in split_rejects.items():
+            rejects[key] = rejects.get(key, 0) + value
+    return {
+        "dataset": manifest.dataset,
+        "pairs": {s: manifest.num_rows("pairs", s) for s in manifest.splits()},
+        "rooms": {s: manifest.num_rows("rooms", s) for s in manifest.splits()},
+        "rejects": dict(sorted(rejects.items())),
+        "counts": dict(sorted(counts.items())),
+        "seconds": round(seconds, 1),
+    }
+
+
+def timed_build(config: loco.BuildConfig, executor: ExecutorConfig) -> dict:
+    """Build and return the summary."""
+    start = time.perf_counter()
+    manifest = build_loco3dfront(config, executor)
+    return summary(manifest, time.perf_counter() - start)
