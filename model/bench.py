@@ -20,19 +20,20 @@ from model.train import Trainer
 
 
 def loader_throughput(data: Path, cfg: RunConfig, batches: int = 20) -> dict:
-    """Samples/s of the training loader with floor-map crops, first epoch (crops computed) and
-    later (crops cached)."""
+    """Floor-map crops resampled per second (cache empty), and training-loader samples/s with
+    crops (cached after their first use, as in training)."""
     dataset = NavPairDataset(data, "train", cfg.floor_map, cfg.denoiser.max_frames, cfg.train.seed)
-    batch_size = cfg.train.batch_size
-    rates = {}
-    for name in ("loader_samples_per_s_uncached", "loader_samples_per_s_cached"):
-        sampler = StepBatchSampler(len(dataset), batch_size, cfg.train.seed)
-        loader = iter(DataLoader(dataset, batch_sampler=sampler, collate_fn=collate))
-        start = time.perf_counter()
-        for _ in range(batches):
-            next(loader)
-        rates[name] = batches * batch_size / (time.perf_counter() - start)
-    return rates
+    start = time.perf_counter()
+    for index in range(len(dataset)):
+        dataset.crop(index)
+    crops_per_s = len(dataset) / (time.perf_counter() - start)
+    sampler = StepBatchSampler(len(dataset), cfg.train.batch_size, cfg.train.seed)
+    loader = iter(DataLoader(dataset, batch_sampler=sampler, collate_fn=collate))
+    start = time.perf_counter()
+    for _ in range(batches):
+        next(loader)
+    return {"loader_crops_per_s": crops_per_s,
+            "loader_samples_per_s": batches * cfg.train.batch_size / (time.perf_counter() - start)}
 
 
 def train_throughput(data: Path, cfg: RunConfig, run_dir: Path, steps: int = 5) -> dict:

@@ -34,6 +34,7 @@ class SampleConfig:
         guidance_scale: classifier-free guidance (None = the checkpoint's).
         batch_size: trajectories per forward pass.
         seed: global seed; each pair's noise comes from (seed, sample_id).
+        device: where the network runs ("cuda" when available by default).
     """
 
     split: str = "test"
@@ -42,6 +43,7 @@ class SampleConfig:
     guidance_scale: float | None = None
     batch_size: int = 32
     seed: int = 0
+    device: str = "cuda" if torch.cuda.is_available() else "cpu"
 
 
 def _generators(seed: int, sample_ids: list[str]) -> list[torch.Generator]:
@@ -55,16 +57,19 @@ def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: Sam
     run = trained.config
     diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.steps or run.diffusion.sample_steps)
     scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
-    denoiser = classifier_free(trained.model, scale)
+    model = trained.model.to(cfg.device)
+    denoiser = classifier_free(model, scale)
     count = len(dataset) if cfg.limit is None else min(cfg.limit, len(dataset))
     rows: dict[str, list] = {name: [] for name in SAMPLES_SCHEMA.names}
     for begin in range(0, count, cfg.batch_size):
         batch = collate([dataset[i] for i in range(begin, min(begin + cfg.batch_size, count))],
                         pad_to=run.denoiser.max_frames)
-        cond = trained.model.prepare(nav_condition(batch, text.encode(batch["texts"])))
+        batch = {k: v.to(cfg.device) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
+        cond = model.prepare(nav_condition(batch, text.encode(batch["texts"]).to(cfg.device)))
         x0 = diffusion.sample(denoiser, tuple(batch["root"].shape), cond, known=cond["known"],
-                              known_mask=cond["known_mask"], generator=_generators(cfg.seed, batch["sample_ids"]))
-        root = (x0 * trained.root_std + trained.root_mean).numpy().astype(np.float32)
+                              known_mask=cond["known_mask"], generator=_generators(cfg.seed, batch["sample_ids"]),
+                              device=cfg.device)
+        root = (x0.cpu() * trained.root_std + trained.root_mean).numpy().astype(np.float32)
         for i, length in enumerate(batch["length"].tolist()):
             rows["sample_id"].append(batch["sample_ids"][i])
             rows["text"].append(batch["texts"][i])

@@ -26,9 +26,10 @@ from model.config import RunConfig
 from model.data import NavPairDataset, StepBatchSampler, collate
 from model.diffusion import TEXT_DROPPED, GaussianDiffusion
 from model.nav import build_nav_model, nav_condition, needs_base_checkpoint, uses_floor_map
-from model.text import TextEncoder, build_text_encoder
+from model.text import CachedTextEncoder, TextEncoder, build_text_encoder
 
 LOSS_COLUMNS = ["step", "loss", "samples_per_s"]
+TEXT_CACHE = "text_embeddings.pt"
 
 
 @dataclass(frozen=True)
@@ -138,7 +139,7 @@ class Trainer:
             self.step = int(resumed["step"])
         self.wrapped: nn.Module = (DistributedDataParallel(model) if self.dist.world > 1 else model)
         self.diffusion = GaussianDiffusion.cosine(cfg.diffusion.num_steps)
-        self.text = text_encoder or build_text_encoder(cfg.text_encoder)
+        self.text = text_encoder or build_text_encoder(cfg.text_encoder, self.out / TEXT_CACHE)
         if self.dist.is_main:
             self.out.mkdir(parents=True, exist_ok=True)
             cfg.write_json(self.out / "config.json")
@@ -179,6 +180,8 @@ class Trainer:
             "root_mean": self.dataset.mean, "root_std": self.dataset.std,
         }
         save_checkpoint(self.out / "last.pt", payload)
+        if isinstance(self.text, CachedTextEncoder):
+            self.text.save()
         if self.step % self.cfg.train.save_every == 0:
             save_checkpoint(self.out / f"step-{self.step:06d}.pt", payload)
 
