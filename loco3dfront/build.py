@@ -168,8 +168,7 @@ def build_rooms_shard(task) -> dict:
         except HouseFormatError as error:
             rejects.append({"item": path.name, "reason": "bad_house_json", "details": str(error)})
             continue
-        for where, detail in house.skip_details:
-            counts[f"skipped:{detail.split(':', 1)[0]}"] += 1
+        counts.update({f"skipped:{reason}": n for reason, n in house.skips.items()})
         for room in house.rooms:
             reason = room_filter_reason(room, groups, config.min_room_area, config.max_room_area)
             if reason:

@@ -1,0 +1,58 @@
+"""Tiny procedural sources for build tests: houses, a HumanML3D folder with bad entries."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from loco3dfront.procedural import ProceduralConfig, generate_dataset
+from motion.features import features_to_joints, joints_to_features
+from motion.formats.humanml3d import Caption, HumanML3DClip, write_humanml3d
+from motion.synth.locomotion import synthesize_locomotion
+
+
+def write_houses(root: Path, houses: int, seed: int = 0) -> tuple[Path, Path]:
+    """Procedural 3D-FRONT + 3D-FUTURE folders under `root`."""
+    generate_dataset(root, houses, seed, ProceduralConfig())
+    return root / "3D-FRONT", root / "3D-FUTURE-model"
+
+
+def write_locomotion(root: Path, clips: int, seed: int = 0) -> Path:
+    """A HumanML3D folder of synthesized locomotion clips (joints recovered from features)."""
+    written = []
+    for i in range(clips):
+        clip = synthesize_locomotion(f"{i:06d}", seed)
+        features = joints_to_features(clip.joints)
+        written.append(HumanML3DClip(f"{i:06d}", features_to_joints(features), features,
+                                     [Caption(t, []) for t in clip.captions], Path("synth")))
+    folder = root / "HumanML3D"
+    write_humanml3d(folder, written, {"all": [c.motion_id for c in written]})
+    return folder
+
+
+def corrupt_house(front: Path) -> Path:
+    """Add a house JSON that does not parse."""
+    path = front / "zz-corrupt.json"
+    path.write_text('{"uid": "broken", "furniture": [')
+    return path
+
+
+def remove_one_model(future: Path) -> str:
+    """Delete the OBJ of the first model in model_info.json that has one; returns its jid."""
+    for entry in json.loads((future / "model_info.json").read_text()):
+        obj = future / entry["model_id"] / "raw_model.obj"
+        if obj.exists():
+            obj.unlink()
+            return entry["model_id"]
+    raise AssertionError("no model to remove")
+
+
+def add_nan_clip(folder: Path, motion_id: str = "999999") -> str:
+    """A clip whose joints hold NaN."""
+    joints = np.full((60, 22, 3), np.nan, dtype=np.float32)
+    np.save(folder / "new_joints" / f"{motion_id}.npy", joints)
+    np.save(folder / "new_joint_vecs" / f"{motion_id}.npy", np.zeros((60, 263), np.float32))
+    (folder / "texts" / f"{motion_id}.txt").write_text("a person walks forward.#a/DET person/NOUN walk/VERB forward/ADV#0.0#0.0\n")
+    return motion_id

@@ -1,0 +1,163 @@
+"""The Loco-3D-FRONT build end to end on tiny procedural sources."""
+
+import dataclasses
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import shapely
+import trimesh
+from shapely.geometry import MultiPoint
+
+from loco3dfront.build import BuildConfig
+from loco3dfront.categories import blocks_walking
+from loco3dfront.front import read_house
+from loco3dfront.pairs import PairConfig
+from loco3dfront.placement import apply_transform
+from motion.features import features_to_joints
+from motion.mirror import mirror_caption, mirror_joints
+from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
+from pipelines.executor import ExecutorConfig
+from pipelines.loco3dfront_build import build_loco3dfront
+from pipelines.manifest import open_dataset, read_table
+from tests.helpers import sources
+
+QUIET = ExecutorConfig(progress=False)
+FOOT_MARGIN = 0.05
+BODY = [j for j in range(NUM_JOINTS) if j not in FOOT_JOINTS]
+
+
+@pytest.fixture(scope="module")
+def src(tmp_path_factory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("sources")
+    front, future = sources.write_houses(root, houses=4, seed=1)
+    humanml3d = sources.write_locomotion(root, clips=6, seed=2)
+    nan_id = sources.add_nan_clip(humanml3d)
+    bad_json = sources.corrupt_house(front)
+    missing = sources.remove_one_model(future)
+    return {"front": front, "future": future, "humanml3d": humanml3d, "root": root,
+            "nan_id": nan_id, "bad_json": bad_json, "missing_jid": missing}
+
+
+def _config(src, out: Path) -> BuildConfig:
+    return BuildConfig(
+        humanml3d=str(src["humanml3d"]), front=str(src["front"]), future=str(src["future"]),
+        out=str(out), seed=3, motions_per_shard=2, houses_per_shard=2,
+        pairs=PairConfig(rooms_per_clip=3),
+    )
+
+
+@pytest.fixture(scope="module")
+def built(src, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("loco") / "loco3dfront"
+    build_loco3dfront(_config(src, out), QUIET)
+    return out
+
+
+def _hashes(out: Path) -> dict[str, str]:
+    manifest = open_dataset(out)
+    return {f.path: f.sha256 for files in manifest.tables.values() for f in files}
+
+
+def _footprint(mesh: trimesh.Trimesh, floor_y: float, low: float = 0.02, high: float = 1.9):
+    """Exact xz footprint of the mesh triangles that reach into the blocking height band."""
+    tris = mesh.triangles
+    heights = tris[:, :, 1] - floor_y
+    band = (heights.max(axis=1) >= low) & (heights.min(axis=1) <= high)
+    polygons = [shapely.Polygon(t[:, [0, 2]]).buffer(0) for t in tris[band]]
+    return shapely.union_all([p for p in polygons if not p.is_empty])
+
+
+def test_every_pair_is_collision_free_against_the_source_geometry(built, src):
+    pairs = read_table(built, "pairs").to_pylist()
+    assert len(pairs) > 0
+    houses = {}
+    for row in [r for r in pairs if not r["mirrored"]]:
+        room_row = pq.read_table(built / "rooms", filters=[("room_id", "=", row["room_id"])]).to_pylist()[0]
+        path = src["front"] / room_row["house_path"]
+        house = houses.setdefault(path, read_house(path, src["future"]))
+        room = next(r for r in house.rooms if r.room_id == row["room_id"])
+        n = row["num_frames"]
+        joints = np.asarray(row["joints_world"]).reshape(n, 22, 3)
+        # Stored joints are the stored features recovered and placed.
+        c2w = np.asarray(row["canonical_to_world"]).reshape(4, 4)
+        recovered = features_to_joints(np.asarray(row["features"]).reshape(n, 263))
+        np.testing.assert_allclose(joints, apply_transform(c2w, recovered), atol=1e-4)
+        feet = MultiPoint(joints[:, FOOT_JOINTS][..., [0, 2]].reshape(-1, 2))
+        assert room.floor.contains(feet)
+        assert room.floor.boundary.distance(feet) >= FOOT_MARGIN - 1e-6
+        body = joints[:, BODY].reshape(-1, 3)
+        for item in room.furniture:
+            mesh = item.mesh()
+            if blocks_walking(item.category):
+                footprint = _footprint(mesh, room.floor_height)
+                if not footprint.is_empty:
+                    assert footprint.distance(feet) >= FOOT_MARGIN - 1e-6, item.category
+            if mesh.is_watertight:
+                assert not mesh.contains(body).any(), f"{row['sample_id']}: body inside {item.category}"
+
+
+def test_mirror_of_a_mirrored_row_equals_its_original(built):
+    rows = {r["sample_id"]: r for r in read_table(built, "pairs").to_pylist()}
+    mirrored = [r for r in rows.values() if r["mirrored"]]
+    assert mirrored and len(mirrored) * 2 == len(rows)
+    for m in mirrored:
+        original = rows[m["sample_id"][1:-2]]
+        n = m["num_frames"]
+        assert n == original["num_frames"] and m["room_id"] == original["room_id"]
+        back = mirror_joints(np.asarray(m["joints_world"]).reshape(n, 22, 3))
+        np.testing.assert_allclose(back, np.asarray(original["joints_world"]).reshape(n, 22, 3), atol=1e-4)
+        assert [mirror_caption(t) for t in m["texts"]] == original["texts"]
+        assert m["split"] == original["split"]
+
+
+def test_splits_are_disjoint_by_motion_and_by_room(built):
+    pairs = read_table(built, "pairs", columns=["source_motion_id", "room_id", "split"]).to_pylist()
+    rooms = read_table(built, "rooms", columns=["room_id", "split"]).to_pylist()
+    room_split = {r["room_id"]: r["split"] for r in rooms}
+    motion_split = {}
+    for p in pairs:
+        assert room_split[p["room_id"]] == p["split"]
+        assert motion_split.setdefault(p["source_motion_id"], p["split"]) == p["split"]
+
+
+def test_bad_inputs_are_counted_and_the_rest_completes(built, src):
+    manifest = open_dataset(built)
+    reasons = {r for split in manifest.rejects.values() for r in split}
+    assert "bad_house_json" in reasons and "non_finite" in reasons
+    room_rejects = read_table(built, "room_rejects").to_pylist()
+    assert any(r["item"] == src["bad_json"].name for r in room_rejects)
+    rejects = read_table(built, "rejects").to_pylist()
+    assert any(r["item"] == src["nan_id"] and src["nan_id"] in r["details"] for r in rejects)
+    counts = {k: v for split in manifest.counts.values() for k, v in split.items()}
+    assert counts.get("skipped:missing_model", 0) >= 1
+    assert manifest.num_rows("pairs") > 0
+    assert set(manifest.stats) == {"root", "features"}
+
+
+def test_one_and_two_workers_and_resume_give_identical_shards(built, src, tmp_path):
+    other = tmp_path / "two"
+    build_loco3dfront(_config(src, other), dataclasses.replace(QUIET, workers=2))
+    assert _hashes(other) == _hashes(built)
+    # A build killed part-way: half the pairs shards and their markers gone, a stale temporary.
+    for marker in sorted((other / "_complete" / "pairs").glob("*.json"))[::2]:
+        (other / "pairs" / marker.name.replace(".json", ".parquet")).unlink()
+        marker.unlink()
+    (other / "pairs" / ".train-00000-of-00009.parquet.tmp-1").write_bytes(b"partial")
+    (other / "manifest.json").unlink()
+    build_loco3dfront(_config(src, other), QUIET)
+    assert _hashes(other) == _hashes(built)
+    content = lambda out: {k: v for k, v in json.loads((out / "manifest.json").read_text()).items()
+                           if k not in ("config", "config_hash", "plan_hash", "extra")}  # paths differ
+    assert content(other) == content(built)
+    assert not list(other.rglob("*.tmp-*"))
+
+
+@pytest.mark.ray
+def test_ray_backend_writes_the_same_shards(built, src, tmp_path):
+    out = tmp_path / "ray"
+    build_loco3dfront(_config(src, out), ExecutorConfig(backend="ray", workers=2, progress=False))
+    assert _hashes(out) == _hashes(built)
