@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 from pathlib import Path
 
 from model.config import RunConfig, preset
@@ -72,6 +73,7 @@ def main(argv: list[str] | None = None) -> None:
     _sample_parser(sub)
     _bench_parser(sub)
     args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     if args.command == "train":
         from model.train import train
 

@@ -6,12 +6,14 @@ compact arrays; floor-map crops are resampled lazily per pair and cached.
 
 from __future__ import annotations
 
+import logging
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
 import numpy as np
+import pyarrow as pa
 import torch
 from torch.utils.data import Dataset, Sampler
 
@@ -26,6 +28,7 @@ PAIR_COLUMNS = [
 ]
 ROOM_COLUMNS = ["room_id", "mirrored", "resolution", "origin_x", "origin_z", "height", "width", "walkable"]
 ROOT_DIM = 5
+log = logging.getLogger(__name__)
 
 
 def caption_index(seed: int, sample_id: str, epoch: int, num_texts: int) -> int:
@@ -46,38 +49,56 @@ class _Pairs:
     goal: np.ndarray
 
 
+def _fixed_lists(path: Path, batch: pa.RecordBatch, name: str, size: int) -> np.ndarray:
+    column = batch.column(name)
+    if np.any(column.value_lengths().to_numpy(zero_copy_only=False) != size):
+        raise ShardError(f"{path}: column {name!r} must hold {size} values per row")
+    return column.flatten().to_numpy(zero_copy_only=False).reshape(-1, size)
+
+
 def _load_pairs(paths: list[Path], max_frames: int, skipped: Counter) -> _Pairs:
-    cols: dict[str, list] = {name: [] for name in PAIR_COLUMNS}
+    parts: dict[str, list] = {k: [] for k in ("ids", "rooms", "texts", "lengths", "roots", "c2w", "start", "goal")}
     for path, batch in iter_record_batches(paths, PAIR_COLUMNS):
-        rows = batch.to_pydict()
-        for i, sample_id in enumerate(rows["sample_id"]):
-            frames = int(rows["num_frames"][i])
-            if len(rows["root"][i]) != frames * ROOT_DIM:
-                raise ShardError(
-                    f"{path}: pair {sample_id}: root has {len(rows['root'][i])} values, "
-                    f"expected num_frames*5 = {frames * ROOT_DIM}"
-                )
-            if frames < 2 or frames > max_frames:
-                skipped[f"num_frames outside [2, {max_frames}]"] += 1
-                continue
-            if not rows["texts"][i]:
-                skipped["no caption"] += 1
-                continue
-            for name in PAIR_COLUMNS:
-                cols[name].append(rows[name][i])
-    if not cols["sample_id"]:
+        ids = batch.column("sample_id").to_pylist()
+        frames = batch.column("num_frames").to_numpy(zero_copy_only=False).astype(np.int64)
+        counts = batch.column("root").value_lengths().to_numpy(zero_copy_only=False)
+        bad = np.flatnonzero(counts != frames * ROOT_DIM)
+        if bad.size:
+            i = int(bad[0])
+            raise ShardError(f"{path}: pair {ids[i]}: root has {counts[i]} values, "
+                             f"expected num_frames*5 = {frames[i] * ROOT_DIM}")
+        texts = batch.column("texts").to_pylist()
+        too_long = (frames < 2) | (frames > max_frames)
+        no_text = np.array([not t for t in texts]) & ~too_long
+        for reason, flags in ((f"num_frames outside [2, {max_frames}]", too_long), ("no caption", no_text)):
+            if flags.any():
+                skipped[reason] += int(flags.sum())
+        keep = ~(too_long | no_text)
+        rows = np.flatnonzero(keep)
+        roots = batch.column("root").flatten().to_numpy(zero_copy_only=False)
+        parts["roots"].append(roots[np.repeat(keep, counts)].reshape(-1, ROOT_DIM))
+        parts["ids"] += [ids[i] for i in rows]
+        mirrored = batch.column("mirrored").to_pylist()
+        room_ids = batch.column("room_id").to_pylist()
+        parts["rooms"] += [(room_ids[i], bool(mirrored[i])) for i in rows]
+        parts["texts"] += [texts[i] for i in rows]
+        parts["lengths"].append(frames[keep])
+        parts["c2w"].append(_fixed_lists(path, batch, "canonical_to_world", 16)[keep])
+        parts["start"].append(_fixed_lists(path, batch, "start_pose", ROOT_DIM)[keep])
+        parts["goal"].append(_fixed_lists(path, batch, "goal_pose", ROOT_DIM)[keep])
+    if not parts["ids"]:
         raise ShardError(f"no usable pairs in {[str(p) for p in paths]} (skipped: {dict(skipped)})")
-    lengths = np.asarray(cols["num_frames"], dtype=np.int64)
+    lengths = np.concatenate(parts["lengths"])
     return _Pairs(
-        sample_ids=cols["sample_id"],
-        room_keys=[(r, bool(m)) for r, m in zip(cols["room_id"], cols["mirrored"])],
-        texts=cols["texts"],
+        sample_ids=parts["ids"],
+        room_keys=parts["rooms"],
+        texts=parts["texts"],
         lengths=lengths,
         offsets=np.concatenate([[0], np.cumsum(lengths)]),
-        roots=np.concatenate([np.asarray(r, dtype=np.float32) for r in cols["root"]]).reshape(-1, ROOT_DIM),
-        canonical_to_world=np.asarray(cols["canonical_to_world"], dtype=np.float64).reshape(-1, 4, 4),
-        start=np.asarray(cols["start_pose"], dtype=np.float32),
-        goal=np.asarray(cols["goal_pose"], dtype=np.float32),
+        roots=np.concatenate(parts["roots"]).astype(np.float32),
+        canonical_to_world=np.concatenate(parts["c2w"]).astype(np.float64).reshape(-1, 4, 4),
+        start=np.concatenate(parts["start"]).astype(np.float32),
+        goal=np.concatenate(parts["goal"]).astype(np.float32),
     )
 
 
@@ -85,20 +106,19 @@ def load_room_maps(manifest: Manifest, keys: set[tuple[str, bool]]) -> dict[tupl
     """Walkable maps of the rooms `keys` ((room_id, mirrored)) from the `rooms` table."""
     rooms: dict[tuple[str, bool], RoomMap] = {}
     for path, batch in iter_record_batches(manifest.shard_paths("rooms"), ROOM_COLUMNS):
-        rows = batch.to_pydict()
-        for i, room_id in enumerate(rows["room_id"]):
-            key = (room_id, bool(rows["mirrored"][i]))
+        room_ids, mirrored = batch.column("room_id").to_pylist(), batch.column("mirrored").to_pylist()
+        for i, key in enumerate(zip(room_ids, map(bool, mirrored))):
             if key not in keys:
                 continue
-            height, width = int(rows["height"][i]), int(rows["width"][i])
-            walkable = np.asarray(rows["walkable"][i], dtype=np.uint8)
+            height, width = batch.column("height")[i].as_py(), batch.column("width")[i].as_py()
+            walkable = batch.column("walkable")[i].values.to_numpy(zero_copy_only=False).astype(np.uint8)
             if walkable.size != height * width:
                 raise ShardError(f"{path}: room {key}: walkable has {walkable.size} cells, expected {height}x{width}")
             rooms[key] = RoomMap(
                 walkable=torch.from_numpy(walkable.reshape(height, width)),
-                resolution=float(rows["resolution"][i]),
-                origin_x=float(rows["origin_x"][i]),
-                origin_z=float(rows["origin_z"][i]),
+                resolution=float(batch.column("resolution")[i].as_py()),
+                origin_x=float(batch.column("origin_x")[i].as_py()),
+                origin_z=float(batch.column("origin_z")[i].as_py()),
             )
     missing = keys - set(rooms)
     if missing:
@@ -127,6 +147,9 @@ class NavPairDataset(Dataset):
             raise ShardError(f"{self.manifest.root / 'manifest.json'}: no pairs shards for split {split!r}")
         self.skipped: Counter = Counter()
         self.pairs = _load_pairs(paths, max_frames, self.skipped)
+        if self.skipped:
+            log.warning("%s split %r: skipped %d pairs: %s", self.manifest.root, split,
+                        sum(self.skipped.values()), dict(self.skipped))
         if root_stats is None:
             root_stats = tuple(torch.from_numpy(s) for s in self.manifest.mean_std("root"))
         self.mean, self.std = root_stats

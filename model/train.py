@@ -137,14 +137,16 @@ class Trainer:
             self.ema.n_averaged.fill_(resumed["ema_count"])
             self.optimizer.load_state_dict(resumed["optimizer"])
             self.step = int(resumed["step"])
-        self.wrapped: nn.Module = (DistributedDataParallel(model) if self.dist.world > 1 else model)
+        self.wrapped: nn.Module = model
+        if self.dist.world > 1:
+            ids = [self.dist.device.index] if self.dist.device.type == "cuda" else None
+            self.wrapped = DistributedDataParallel(model, device_ids=ids)
         self.diffusion = GaussianDiffusion.cosine(cfg.diffusion.num_steps)
         self.text = text_encoder or build_text_encoder(cfg.text_encoder, self.out / TEXT_CACHE)
         if self.dist.is_main:
             self.out.mkdir(parents=True, exist_ok=True)
             cfg.write_json(self.out / "config.json")
             _loss_log(self.out, self.step if resumed is not None else None)
-        self.skipped = dict(self.dataset.skipped)
 
     def _loader(self) -> DataLoader:
         tc = self.cfg.train

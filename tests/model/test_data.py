@@ -54,8 +54,9 @@ def test_caption_choice_is_seeded():
     assert len(set(picks)) > 1
 
 
-def test_long_clips_are_counted_not_silently_dropped(nav_data):
+def test_long_clips_are_counted_not_silently_dropped(nav_data, caplog):
     dataset = NavPairDataset(nav_data, "train", max_frames=50)
+    assert "skipped" in caplog.text and "num_frames outside" in caplog.text
     assert sum(dataset.skipped.values()) > 0
     assert len(dataset) + sum(dataset.skipped.values()) == 24
     assert int(dataset.pairs.lengths.max()) <= 50
