@@ -12,6 +12,7 @@ hold for any shape. `sampaug.verify` checks accepted fits against the exact tran
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -44,12 +45,14 @@ class FitConfig:
     search_chunk_points: int = 1_000_000
     top_k: int = 4
     optimise_frames: int = 12
-    iterations: int = 60
+    iterations: int = 50
     lr: float = 0.01
-    gmof_rho: float = 0.05
+    final_lr_fraction: float = 0.05  # cosine decay of the learning rate down to this fraction
+    contact_rho: float = 0.05
     contact_weight: float = 1.0
     back_weight: float = 1.0
-    penetration_weight: float = 10.0
+    underside_weight: float = 0.1
+    penetration_weight: float = 1.0
     prior_weight: float = 0.01
     scale_range: tuple[float, float] = (0.6, 1.4)
     height_range: tuple[float, float] = (0.5, 1.0)
@@ -164,8 +167,9 @@ def _norm3(v: torch.Tensor) -> torch.Tensor:
     return torch.sqrt((v * v).sum(-1))
 
 
-def _world_sdf(batch: GridSDFBatch, params: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
-    """Approximate world signed distance (C, K, N) at points (N, 3) for candidates (C, K, 5)."""
+def _world_sdf(batch: GridSDFBatch, params: torch.Tensor, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Approximate world signed distance (C, K, N) at points (N, 3) for candidates (C, K, 5), and
+    the y component of the chair's unit outward normal there (yaw and positive scales keep its sign)."""
     num_chairs, num_candidates = params.shape[:2]
     model = _to_model(params, points.expand(num_chairs, num_candidates, -1, -1))
     distance, gradient = batch.sample(model.reshape(num_chairs, -1, 3))
@@ -176,12 +180,17 @@ def _world_sdf(batch: GridSDFBatch, params: torch.Tensor, points: torch.Tensor) 
     inv_scale = torch.stack([1.0 / scale, 1.0 / (scale * height), 1.0 / scale], dim=-1)
     factor = 1.0 / _norm3(normal * inv_scale).clamp_min(1e-6)
     factor = torch.minimum(torch.maximum(factor, scale * height), scale)
-    return distance * factor
+    return distance * factor, normal[..., 1]
 
 
-def _gmof(x: torch.Tensor, rho: float) -> torch.Tensor:
-    """Geman-McClure robust penalty (SMPLify), ~x^2 near 0 and saturating at rho^2."""
-    return rho**2 * x**2 / (x**2 + rho**2)
+def _robust_distance(x: torch.Tensor, rho: float) -> torch.Tensor:
+    """|x| near 0, saturating at `rho`: far points (a thigh past the seat edge) cannot dominate.
+
+    Linear rather than Geman-McClure's quadratic near 0, so the contact pull does not vanish
+    against the penetration term's constant push and Adam settles within millimetres.
+    """
+    magnitude = x.abs()
+    return rho * magnitude / (magnitude + rho)
 
 
 def _weighted_mean(values: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
@@ -191,16 +200,21 @@ def _weighted_mean(values: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
 def _losses(batch: GridSDFBatch, params: torch.Tensor, targets: _Targets, config: FitConfig) -> dict[str, torch.Tensor]:
     """Loss terms (C, K) of candidates `params` (C, K, 5)."""
     num_frames, num_points = targets.points.shape[:2]
-    sdf = _world_sdf(batch, params, targets.points.reshape(-1, 3))
+    sdf, normal_y = _world_sdf(batch, params, targets.points.reshape(-1, 3))
     sdf = sdf.reshape(*params.shape[:2], num_frames, num_points)
-    contact = _weighted_mean(_gmof(sdf, config.gmof_rho), targets.seat)
-    back = _weighted_mean(_gmof(sdf, config.gmof_rho), targets.back)
+    normal_y = normal_y.reshape(sdf.shape)
+    contact = _weighted_mean(_robust_distance(sdf, config.contact_rho), targets.seat)
+    # Seat contacts must touch a surface facing up: otherwise a thin seat can be "touched" from
+    # below with the slab hidden inside the body, where no surface point sees it.
+    underside = _weighted_mean(torch.relu(-normal_y), targets.seat)
+    back = _weighted_mean(_robust_distance(sdf, config.contact_rho), targets.back)
     penetration = torch.relu(-sdf).mean((-2, -1))
     prior = (params[..., SCALE] - 1.0) ** 2 + (params[..., HEIGHT] - 1.0) ** 2
     total = (config.contact_weight * contact + config.back_weight * back
+             + config.underside_weight * underside
              + config.penetration_weight * penetration + config.prior_weight * prior)
-    return {"total": total, "contact": contact, "back_contact": back, "penetration": penetration,
-            "prior": prior, "sdf": sdf}
+    return {"total": total, "contact": contact, "back_contact": back, "underside": underside,
+            "penetration": penetration, "prior": prior, "sdf": sdf}
 
 
 def _search_grid(targets: _Targets, forward: np.ndarray | None, config: FitConfig) -> torch.Tensor:
@@ -247,12 +261,16 @@ def _optimise(batch: GridSDFBatch, start: torch.Tensor, targets: _Targets, confi
     """Adam from candidates `start` (C, K, 5); each candidate's gradient is its own loss's."""
     params = start.clone().requires_grad_(True)
     optimiser = torch.optim.Adam([params], lr=config.lr)
+    floor = config.final_lr_fraction
+    schedule = torch.optim.lr_scheduler.LambdaLR(
+        optimiser, lambda i: floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * i / config.iterations)))
     low = torch.tensor([-torch.inf, -torch.inf, -torch.inf, config.scale_range[0], config.height_range[0]])
     high = torch.tensor([torch.inf, torch.inf, torch.inf, config.scale_range[1], config.height_range[1]])
     for _ in range(config.iterations):
         optimiser.zero_grad()
         _losses(batch, params, targets, config)["total"].sum().backward()
         optimiser.step()
+        schedule.step()
         with torch.no_grad():
             params.copy_(torch.maximum(torch.minimum(params, high.to(params.dtype)), low.to(params.dtype)))
     return params.detach()
