@@ -1,4 +1,4 @@
-"""Command line: `python -m loco3dfront {rooms, show-room} ...` (build and inspect come later)."""
+"""Command line: `python -m loco3dfront {rooms, show-room, build, inspect} ...`."""
 
 from __future__ import annotations
 
@@ -51,6 +51,41 @@ def _show_room(args: argparse.Namespace) -> int:
     return 0
 
 
+def _build(args: argparse.Namespace) -> int:
+    # The executor lives in `pipelines` (which imports this package); the CLI is only a front door.
+    from pipelines.loco3dfront_build import build_from_args  # noqa: PLC0415
+
+    return build_from_args(args)
+
+
+def _inspect(args: argparse.Namespace) -> int:
+    from loco3dfront.inspect import inspect_pair  # noqa: PLC0415
+
+    try:
+        path = inspect_pair(args.data, args.sample_id, args.out)
+    except (FileNotFoundError, KeyError, HouseFormatError, MeshLoadError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(json.dumps({"sample_id": args.sample_id, "png": str(path)}))
+    return 0
+
+
+def add_build_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of `build` (also used by `make datasets`)."""
+    parser.add_argument("--humanml3d", type=Path, required=True, help="HumanML3D folder")
+    parser.add_argument("--front", type=Path, required=True, help="3D-FRONT house JSON folder")
+    parser.add_argument("--future", type=Path, required=True, help="3D-FUTURE-model folder")
+    parser.add_argument("--out", type=Path, required=True, help="dataset directory (e.g. data/loco3dfront)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rooms-per-clip", type=int, default=10)
+    parser.add_argument("--max-motions", type=int, default=None, help="first N motion files only")
+    parser.add_argument("--motions-per-shard", type=int, default=24)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--backend", choices=("local", "ray"), default="local")
+    parser.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    parser.add_argument("--overwrite", action="store_true", help="discard a build of another plan in --out")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser with one subparser per command."""
     parser = argparse.ArgumentParser(prog="python -m loco3dfront", description=__doc__)
@@ -71,6 +106,16 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--resolution", type=float, default=FloorMapConfig.resolution)
     show.add_argument("--mirrored", action="store_true", help="draw the mirrored room (x negated)")
     show.set_defaults(run=_show_room)
+
+    build = commands.add_parser("build", help="build the Loco-3D-FRONT shards")
+    add_build_arguments(build)
+    build.set_defaults(run=_build)
+
+    inspect = commands.add_parser("inspect", help="draw a built pair top-down to a PNG")
+    inspect.add_argument("data", type=Path, help="data root or the loco3dfront dataset directory")
+    inspect.add_argument("sample_id")
+    inspect.add_argument("--out", type=Path, required=True, help="PNG path")
+    inspect.set_defaults(run=_inspect)
     return parser
 
 

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import time
 from pathlib import Path
 
 from loco3dfront import build as loco
+from loco3dfront.pairs import PairConfig
 from pipelines.executor import (
     DatasetSpec,
     ExecutorConfig,
@@ -76,3 +78,16 @@ def timed_build(config: loco.BuildConfig, executor: ExecutorConfig) -> dict:
     start = time.perf_counter()
     manifest = build_loco3dfront(config, executor)
     return summary(manifest, time.perf_counter() - start)
+
+
+def build_from_args(args: argparse.Namespace) -> int:
+    """`python -m loco3dfront build ...`: build and print the summary."""
+    config = loco.BuildConfig(
+        humanml3d=str(args.humanml3d), front=str(args.front), future=str(args.future),
+        out=str(args.out), seed=args.seed, max_motions=args.max_motions,
+        motions_per_shard=args.motions_per_shard, pairs=PairConfig(rooms_per_clip=args.rooms_per_clip),
+    )
+    executor = ExecutorConfig(backend=args.backend, workers=args.workers, address=args.address,
+                              overwrite=args.overwrite)
+    print(json.dumps(timed_build(config, executor), indent=1))
+    return 0
