@@ -344,6 +344,8 @@ def fit_chairs(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], 
         One `FitResult` per chair, in order.
     """
     everything, optimise, search, forward = _prepare(seated_points, contact_masks, config, seed, leaning)
+    if not chairs:
+        return []
     batch = GridSDFBatch.from_chairs(chairs)
     start = _search(batch, _search_grid(search, forward, config), search, config)
     final = _optimise(batch, start, optimise, config)
