@@ -54,7 +54,7 @@ def run_config_from_args(args: argparse.Namespace) -> RunConfig:
     trainer, so that it also extends a resumed run)."""
     cfg = preset(args.config)
     cfg.stage = args.stage
-    cfg.scene.branch = args.scene_branch
+    cfg.scene.branch = args.scene_branch if args.stage == "nav-scene" else "none"
     cfg.scene.one_stage = args.one_stage
     if args.text_encoder:
         cfg.text_encoder = args.text_encoder

@@ -18,7 +18,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 from torch.nn.parallel import DistributedDataParallel
-from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
+from torch.optim.swa_utils import AveragedModel
 from torch.utils.data import DataLoader
 
 from model.checkpoint import load_checkpoint, save_checkpoint
@@ -59,6 +59,20 @@ def init_distributed() -> DistInfo:
 def step_seed(seed: int, rank: int, step: int) -> int:
     """A 63-bit seed for one rank's step."""
     return int(np.random.SeedSequence([seed, rank, step]).generate_state(2, np.uint64)[0] >> np.uint64(1))
+
+
+def ema_update(decay: float):
+    """AveragedModel `avg_fn` for an EMA whose decay warms up as min(decay, (1 + n) / (10 + n)),
+    so early checkpoints are not dominated by the initial weights. lerp leaves parameters that
+    did not change (a frozen base) bit-identical."""
+
+    def avg_fn(averaged: torch.Tensor, current: torch.Tensor, num_averaged: torch.Tensor) -> torch.Tensor:
+        if not averaged.is_floating_point():  # e.g. batch norm's step counter
+            return current
+        n = float(num_averaged)
+        return torch.lerp(averaged, current, 1.0 - min(decay, (1.0 + n) / (10.0 + n)))
+
+    return avg_fn
 
 
 def default_base_checkpoint(out: Path) -> Path:
@@ -126,7 +140,7 @@ class Trainer:
                                       cfg.denoiser.max_frames, tc.seed)
         torch.manual_seed(tc.seed)
         model = build_nav_model(cfg, self.dataset.mean, self.dataset.std, base_state).to(self.dist.device)
-        self.ema = AveragedModel(model, multi_avg_fn=get_ema_multi_avg_fn(tc.ema_decay), use_buffers=True)
+        self.ema = AveragedModel(model, avg_fn=ema_update(tc.ema_decay), use_buffers=True)
         self.trainable = [p for p in model.parameters() if p.requires_grad]
         self.optimizer = torch.optim.AdamW(self.trainable, lr=tc.lr, weight_decay=tc.weight_decay)
         self.model = model

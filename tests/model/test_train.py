@@ -101,3 +101,15 @@ def test_two_process_ddp_with_gloo(nav_data, tmp_path, make_config):
     rank0, rank1 = torch.load(tmp_path / "rank0.pt"), torch.load(tmp_path / "rank1.pt")
     for name, value in rank0.items():
         assert torch.equal(value, rank1[name]), name
+
+
+def test_ema_warms_up_and_keeps_unchanged_weights_exact():
+    from model.train import ema_update
+
+    avg = ema_update(0.999)
+    early = avg(torch.zeros(3), torch.ones(3), torch.tensor(0))
+    torch.testing.assert_close(early, torch.full((3,), 0.9))  # decay (1 + 0) / (10 + 0)
+    late = avg(torch.zeros(3), torch.ones(3), torch.tensor(10**6))
+    torch.testing.assert_close(late, torch.full((3,), 0.001))
+    x = torch.randn(1000)
+    assert torch.equal(avg(x.clone(), x, torch.tensor(5)), x)
