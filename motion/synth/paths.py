@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
@@ -24,12 +25,12 @@ class RootPath:
         """Number of frames."""
         return int(self.position.shape[0])
 
-    @property
+    @cached_property
     def times(self) -> np.ndarray:
         """Frame times in seconds."""
         return np.arange(self.num_frames) / FPS
 
-    @property
+    @cached_property
     def speed(self) -> np.ndarray:
         """Ground speed (m/s) per frame."""
         step = np.linalg.norm(np.diff(self.position, axis=0), axis=-1) * FPS
@@ -42,9 +43,12 @@ class RootPath:
 
     def at(self, t: float) -> tuple[np.ndarray, float, float]:
         """Position, facing and speed at time `t` (seconds, clamped to the path)."""
-        times = self.times
-        pos = np.array([np.interp(t, times, self.position[:, k]) for k in range(3)])
-        return pos, float(np.interp(t, times, self.facing)), float(np.interp(t, times, self.speed))
+        f = float(np.clip(t * FPS, 0, self.num_frames - 1))
+        i = min(int(f), self.num_frames - 2)
+        w = f - i
+        pos = (1 - w) * self.position[i] + w * self.position[i + 1]
+        facing = (1 - w) * self.facing[i] + w * self.facing[i + 1]
+        return pos, float(facing), float((1 - w) * self.speed[i] + w * self.speed[i + 1])
 
     def crop(self, start: int) -> "RootPath":
         """The path from frame `start` on."""
