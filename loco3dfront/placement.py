@@ -1,10 +1,12 @@
 """Collision-free placement of a canonical locomotion clip into a room's floor map.
 
 Candidates are every floor-map cell centre as the canonical origin, times `num_yaws` yaw angles.
-The foot test for all translations of one yaw is one FFT correlation of the unsafe-cell mask with
+The foot test for all translations of one yaw is an FFT correlation of the unsafe-cell mask with
 the clip's foot-cell kernel (a translation is valid when no foot cell of any frame lands on an
-unsafe cell); the survivors are then checked whole-body against the 2.5-D obstacle map in
-vectorised batches, in a seeded random order, and the first valid one is the placement.
+unsafe cell), done for a batch of yaws at once; the survivors are then checked whole-body against
+the 2.5-D obstacle map in vectorised batches, in a seeded random order, and the first valid one
+is the placement. Yaw batches are visited in a seeded random order and the search stops at the
+first batch that yields a placement, so easy rooms cost one batch.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
+from scipy import fft as sp_fft
 
 from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
 
@@ -24,9 +26,10 @@ class PlacementConfig:
     """Placement rules (defaults: the official Loco-3D-FRONT margin of 5 cm for the feet)."""
 
     num_yaws: int = 36
+    yaw_batch: int = 6
     foot_margin: float = 0.05
     body_clearance: float = 0.02
-    max_body_checks: int = 512
+    max_body_checks: int = 512  # whole-body checks per room attempt, over all yaw batches
     body_batch: int = 64
     floor_contact_height: float = 0.05
     max_airborne_frames: int = 10
@@ -97,18 +100,46 @@ def _foot_offsets(foot_xz: np.ndarray, yaw: float, resolution: float) -> np.ndar
     return np.unique(offsets, axis=0)
 
 
-def foot_valid_translations(unsafe: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Boolean (H, W): origin cells for which no offset lands on an unsafe or outside cell."""
+def foot_valid_translations(unsafe: np.ndarray, offsets: list[np.ndarray] | np.ndarray) -> np.ndarray:
+    """Origin cells for which no offset lands on an unsafe or outside cell.
+
+    Args:
+        unsafe: (H, W) float32, 1 on unsafe cells.
+        offsets: one (K, 2) integer (row, col) offset array, or a list of them (one per yaw).
+
+    Returns:
+        (H, W) bool for one offset array, (B, H, W) for a list. One FFT convolution for the
+        batch (map spectrum once, kernels batched in a common box); off-grid cells are unsafe, so
+        an origin is only valid where its own kernel box lies inside the grid.
+    """
+    single = isinstance(offsets, np.ndarray)
+    batch = [offsets] if single else offsets
     height, width = unsafe.shape
-    lo, hi = offsets.min(axis=0), offsets.max(axis=0)
-    pad_top, pad_left = max(0, -lo[0]), max(0, -lo[1])
-    pad_bottom, pad_right = max(0, hi[0]), max(0, hi[1])
-    padded = np.pad(unsafe, ((pad_top, pad_bottom), (pad_left, pad_right)), constant_values=1.0)
-    kernel = np.zeros((hi[0] - lo[0] + 1, hi[1] - lo[1] + 1), dtype=np.float32)
-    kernel[offsets[:, 0] - lo[0], offsets[:, 1] - lo[1]] = 1.0
-    hits = signal.correlate(padded, kernel, mode="valid", method="fft")
-    r0, c0 = pad_top + lo[0], pad_left + lo[1]
-    return hits[r0 : r0 + height, c0 : c0 + width] < 0.5
+    valid = np.zeros((len(batch), height, width), dtype=bool)
+    fits = [np.all(o.max(axis=0) - o.min(axis=0) < (height, width)) for o in batch]
+    if not any(fits):
+        return valid[0] if single else valid
+    lo = np.min([o.min(axis=0) for o in batch], axis=0)
+    hi = np.max([o.max(axis=0) for o in batch], axis=0)
+    kh, kw = hi[0] - lo[0] + 1, hi[1] - lo[1] + 1
+    # Correlation = convolution with the flipped kernel.
+    kernels = np.zeros((len(batch), kh, kw), dtype=np.float32)
+    for k, o in enumerate(batch):
+        kernels[k, hi[0] - o[:, 0], hi[1] - o[:, 1]] = 1.0
+    shape = (sp_fft.next_fast_len(height + kh - 1, real=True),
+             sp_fft.next_fast_len(width + kw - 1, real=True))
+    spectrum = sp_fft.rfft2(unsafe, shape) * sp_fft.rfft2(kernels, shape, axes=(-2, -1))
+    full = sp_fft.irfft2(spectrum, shape, axes=(-2, -1))
+    # Full-convolution index of origin (r, c) is (r + hi_r, c + hi_c); clipped indices only
+    # occur outside each kernel's in-grid origin box, which is masked below.
+    rows = np.clip(np.arange(height) + hi[0], 0, shape[0] - 1)
+    cols = np.clip(np.arange(width) + hi[1], 0, shape[1] - 1)
+    hits = full[:, rows][:, :, cols]
+    for k, o in enumerate(batch):
+        if fits[k]:
+            (r0, c0), (r1, c1) = -o.min(axis=0), (height, width) - o.max(axis=0)
+            valid[k, r0:r1, c0:c1] = hits[k, r0:r1, c0:c1] < 0.5
+    return valid[0] if single else valid
 
 
 def _body_collides(
@@ -155,15 +186,37 @@ def place_in_room(
     inside_room = floor_map.floor
     height, width = unsafe.shape
     foot_xz = joints[:, FOOT_JOINTS][..., [0, 2]].reshape(-1, 2)
-    yaws = rng.uniform(0.0, 2 * np.pi / config.num_yaws) + np.arange(config.num_yaws) * (
-        2 * np.pi / config.num_yaws
-    )
-    valid = np.stack([foot_valid_translations(unsafe, _foot_offsets(foot_xz, y, res)) for y in yaws])
-    evaluated = int(valid.size)
-    candidates = np.argwhere(valid)
-    if len(candidates) == 0:
-        return PlacementFailure("no_foot_placement", evaluated, 0)
-    order = rng.permutation(len(candidates))[: config.max_body_checks]
+    step = 2 * np.pi / config.num_yaws
+    yaws = rng.uniform(0.0, step) + np.arange(config.num_yaws) * step
+    # Batches of neighbouring yaws share a tight kernel box; batches are visited in random order.
+    batches = [yaws[k : k + config.yaw_batch] for k in range(0, config.num_yaws, config.yaw_batch)]
+    evaluated = checked = 0
+    any_foot = False
+    for b in rng.permutation(len(batches)):
+        batch_yaws = batches[b]
+        valid = foot_valid_translations(unsafe, [_foot_offsets(foot_xz, y, res) for y in batch_yaws])
+        evaluated += int(valid.size)
+        candidates = np.argwhere(valid)
+        any_foot |= len(candidates) > 0
+        budget = config.max_body_checks - checked
+        placement = _first_body_free(joints, floor_map, inside_room, batch_yaws, candidates, rng, budget, config)
+        checked += placement[1]
+        if placement[0] is not None:
+            yaw, tx, tz = placement[0]
+            matrix = canonical_to_world_matrix(yaw, tx, tz)
+            return Placement(yaw, (tx, tz), matrix, evaluated, checked)
+    reason = "body_collision" if any_foot else "no_foot_placement"
+    return PlacementFailure(reason, evaluated, checked)
+
+
+def _first_body_free(
+    joints: np.ndarray, floor_map, inside_room: np.ndarray, yaws: np.ndarray,
+    candidates: np.ndarray, rng: np.random.Generator, budget: int, config: PlacementConfig,
+) -> tuple[tuple[float, float, float] | None, int]:
+    """The first foot-valid candidate (yaw index, row, col), in seeded random order, whose whole
+    body is free, checking at most `budget`; with the number of candidates checked."""
+    res = floor_map.resolution
+    order = rng.permutation(len(candidates))[: max(0, budget)]
     checked = 0
     for start in range(0, len(order), config.body_batch):
         batch = candidates[order[start : start + config.body_batch]]
@@ -182,6 +235,5 @@ def place_in_room(
         free = np.flatnonzero(~collides)
         if len(free):
             k = free[0]
-            matrix = canonical_to_world_matrix(float(yaw[k]), float(tx[k]), float(tz[k]))
-            return Placement(float(yaw[k]), (float(tx[k]), float(tz[k])), matrix, evaluated, checked)
-    return PlacementFailure("body_collision", evaluated, checked)
+            return (float(yaw[k]), float(tx[k]), float(tz[k])), checked
+    return None, checked

@@ -83,6 +83,14 @@ def test_foot_fft_equals_bruteforce():
             slow[r, c] = inside.all() and not unsafe[rr, cc].any()
     np.testing.assert_array_equal(fast, slow)
     assert slow.any() and not slow.all()
+    # A batch with a wider kernel (too wide to fit) and a shifted one gives the same per-kernel masks.
+    wide = np.array([[0, -25], [0, 25]])
+    shifted = offsets + np.array([3, -2])
+    batch = foot_valid_translations(unsafe, [offsets, wide, shifted])
+    np.testing.assert_array_equal(batch[0], slow)
+    assert not batch[1].any()
+    np.testing.assert_array_equal(batch[2], foot_valid_translations(unsafe, shifted))
+    np.testing.assert_array_equal(batch[2][:-3, 2:], slow[3:, :-2])
 
 
 def test_placement_is_collision_free_by_geometry():
@@ -96,7 +104,7 @@ def test_placement_is_collision_free_by_geometry():
     for p in world[:, FOOT_JOINTS].reshape(-1, 3):
         assert free.contains(Point(p[0], p[2]))
         assert free.boundary.distance(Point(p[0], p[2])) >= 0.05
-    assert result.candidates_evaluated == 36 * 80 * 80
+    assert result.candidates_evaluated % (6 * 80 * 80) == 0  # whole yaw batches over all cells
 
 
 def test_too_long_clip_fails_with_reason():
