@@ -134,6 +134,12 @@ class Trainer:
             cfg, base_state = _with_base(cfg, Path(base) if base else default_base_checkpoint(self.out))
         if steps is not None:
             cfg.train.steps = steps
+        self.text = text_encoder or build_text_encoder(cfg.text_encoder, self.out / TEXT_CACHE)
+        if resumed is None and base_state is None:
+            cfg.denoiser.text_dim = self.text.dim
+        elif cfg.denoiser.text_dim != self.text.dim:
+            raise ValueError(f"text encoder gives {self.text.dim}-d embeddings, the model expects "
+                             f"{cfg.denoiser.text_dim} ({cfg.text_encoder})")
         self.cfg = cfg
         tc = cfg.train
         self.dataset = NavPairDataset(data, "train", cfg.floor_map if uses_floor_map(cfg) else None,
@@ -156,7 +162,6 @@ class Trainer:
             ids = [self.dist.device.index] if self.dist.device.type == "cuda" else None
             self.wrapped = DistributedDataParallel(model, device_ids=ids)
         self.diffusion = GaussianDiffusion.cosine(cfg.diffusion.num_steps)
-        self.text = text_encoder or build_text_encoder(cfg.text_encoder, self.out / TEXT_CACHE)
         if self.dist.is_main:
             self.out.mkdir(parents=True, exist_ok=True)
             cfg.write_json(self.out / "config.json")
