@@ -42,9 +42,11 @@ class FitConfig:
     lateral_steps: int = 3
     lateral_span: float = 0.1
     search_frames: int = 4
+    search_points: int = 48  # proxy points per frame in the search (half contacts where possible)
     search_chunk_points: int = 1_000_000
     top_k: int = 4
     optimise_frames: int = 12
+    optimise_points: int = 256
     iterations: int = 50
     lr: float = 0.01
     final_lr_fraction: float = 0.05  # cosine decay of the learning rate down to this fraction
@@ -54,6 +56,7 @@ class FitConfig:
     underside_weight: float = 0.1
     penetration_weight: float = 1.0
     prior_weight: float = 0.01
+    facing_prior: float = 5.0  # relative to the scale priors, inside prior_weight
     scale_range: tuple[float, float] = (0.6, 1.4)
     height_range: tuple[float, float] = (0.5, 1.0)
     max_contact_distance: float = 0.02
@@ -100,9 +103,11 @@ class _Targets:
     points: torch.Tensor  # (F, P, 3)
     seat: torch.Tensor  # (F, P) 1 where the point must touch the seat
     back: torch.Tensor  # (F, P) 1 where the point must touch the back (leaning frames)
+    facing_yaw: float | None  # yaw that turns the chair front (+Z) to the body's facing
 
-    def frames(self, index: np.ndarray) -> _Targets:
-        return _Targets(self.points[index], self.seat[index], self.back[index])
+    def subset(self, frames: np.ndarray, points: np.ndarray) -> _Targets:
+        grid = np.ix_(frames, points)
+        return _Targets(self.points[grid], self.seat[grid], self.back[grid], self.facing_yaw)
 
 
 def body_forward(points: np.ndarray, masks: dict[str, np.ndarray], config: FitConfig) -> np.ndarray | None:
@@ -210,6 +215,10 @@ def _losses(batch: GridSDFBatch, params: torch.Tensor, targets: _Targets, config
     back = _weighted_mean(_robust_distance(sdf, config.contact_rho), targets.back)
     penetration = torch.relu(-sdf).mean((-2, -1))
     prior = (params[..., SCALE] - 1.0) ** 2 + (params[..., HEIGHT] - 1.0) ** 2
+    if targets.facing_yaw is not None:
+        # People face the front of what they sit on; without this a chair without arms may turn
+        # by ten degrees or so at no cost in contact.
+        prior = prior + config.facing_prior * (1.0 - torch.cos(params[..., YAW] - targets.facing_yaw))
     total = (config.contact_weight * contact + config.back_weight * back
              + config.underside_weight * underside
              + config.penetration_weight * penetration + config.prior_weight * prior)
@@ -217,18 +226,17 @@ def _losses(batch: GridSDFBatch, params: torch.Tensor, targets: _Targets, config
             "penetration": penetration, "prior": prior, "sdf": sdf}
 
 
-def _search_grid(targets: _Targets, forward: np.ndarray | None, config: FitConfig) -> torch.Tensor:
+def _search_grid(targets: _Targets, config: FitConfig) -> torch.Tensor:
     """Candidate parameters (G, 5) around the seat contacts."""
     seat_points = targets.points[targets.seat > 0].numpy()
     anchor = seat_points.mean(axis=0)
-    if forward is None:
+    if targets.facing_yaw is None:
         yaws = np.linspace(0.0, 2 * np.pi, config.full_circle_yaw_steps, endpoint=False)
         ahead = np.array([0.0, 0.0, 1.0])
     else:
-        ahead = forward.mean(axis=0)
-        ahead /= np.linalg.norm(ahead)
+        ahead = np.array([np.sin(targets.facing_yaw), 0.0, np.cos(targets.facing_yaw)])
         span = np.radians(config.yaw_span_deg)
-        yaws = np.arctan2(ahead[0], ahead[2]) + np.linspace(-span, span, config.yaw_steps)
+        yaws = targets.facing_yaw + np.linspace(-span, span, config.yaw_steps)
     side = np.array([ahead[2], 0.0, -ahead[0]])
     axes = np.meshgrid(
         yaws,
@@ -303,7 +311,7 @@ def _result(batch: GridSDFBatch, chair: int, params: torch.Tensor, targets: _Tar
 
 
 def _prepare(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], config: FitConfig,
-             seed: int, leaning: np.ndarray | None) -> tuple[_Targets, _Targets, _Targets, np.ndarray | None]:
+             seed: int, leaning: np.ndarray | None) -> tuple[_Targets, _Targets, _Targets]:
     """Validate inputs; targets for all frames, the optimisation subset and the search subset."""
     points = np.asarray(seated_points, dtype=np.float64)
     if points.ndim != 3 or points.shape[-1] != 3 or len(points) == 0:
@@ -319,12 +327,27 @@ def _prepare(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], co
     if not seat.any():
         raise ValueError(f"no seat contact points: regions {config.buttocks_region!r} and "
                          f"{config.thighs_region!r} are empty or missing")
-    everything = _Targets(*(torch.as_tensor(a, dtype=torch.float32) for a in (points, seat, back)))
-    rng = item_rng(seed, "chair-fit-frames")
+    rng = item_rng(seed, "chair-fit-subsets")
     chosen = np.sort(rng.choice(len(points), min(config.optimise_frames, len(points)), replace=False))
-    search = chosen[np.linspace(0, len(chosen) - 1, min(config.search_frames, len(chosen))).astype(int)]
     forward = body_forward(points[chosen], masks, config)
-    return everything, everything.frames(chosen), everything.frames(search), forward
+    facing = None if forward is None else float(np.arctan2(*forward.sum(axis=0)[[0, 2]]))
+    everything = _Targets(*(torch.as_tensor(a, dtype=torch.float32) for a in (points, seat, back)), facing)
+    search = chosen[np.linspace(0, len(chosen) - 1, min(config.search_frames, len(chosen))).astype(int)]
+    contact = (seat + back).any(axis=0)
+    optimise_targets = everything.subset(chosen, _point_subset(contact, config.optimise_points, rng))
+    search_targets = everything.subset(search, _point_subset(contact, config.search_points, rng))
+    return everything, optimise_targets, search_targets
+
+
+def _point_subset(contact: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Sorted indices of at most `count` points, half of them contacts where there are enough."""
+    if count >= len(contact):
+        return np.arange(len(contact))
+    contacts, others = np.flatnonzero(contact), np.flatnonzero(~contact)
+    num_contacts = min(len(contacts), max(count // 2, count - len(others)))
+    picked = [rng.choice(contacts, num_contacts, replace=False),
+              rng.choice(others, count - num_contacts, replace=False)]
+    return np.sort(np.concatenate(picked))
 
 
 def fit_chairs(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], chairs: list[ChairSDF],
@@ -343,11 +366,11 @@ def fit_chairs(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], 
     Returns:
         One `FitResult` per chair, in order.
     """
-    everything, optimise, search, forward = _prepare(seated_points, contact_masks, config, seed, leaning)
+    everything, optimise, search = _prepare(seated_points, contact_masks, config, seed, leaning)
     if not chairs:
         return []
     batch = GridSDFBatch.from_chairs(chairs)
-    start = _search(batch, _search_grid(search, forward, config), search, config)
+    start = _search(batch, _search_grid(search, config), search, config)
     final = _optimise(batch, start, optimise, config)
     best = _losses(batch, final, optimise, config)["total"].argmin(dim=1)
     return [_result(batch, c, final[c, best[c]], everything, config) for c in range(len(chairs))]
@@ -357,8 +380,8 @@ def fit_chairs_unbatched(seated_points: np.ndarray, contact_masks: dict[str, np.
                          chairs: list[ChairSDF], config: FitConfig = FitConfig(), seed: int = 0,
                          leaning: np.ndarray | None = None) -> list[FitResult]:
     """`fit_chairs` one chair and one candidate at a time: the reference and benchmark baseline."""
-    everything, optimise, search, forward = _prepare(seated_points, contact_masks, config, seed, leaning)
-    grid = _search_grid(search, forward, config)
+    everything, optimise, search = _prepare(seated_points, contact_masks, config, seed, leaning)
+    grid = _search_grid(search, config)
     results = []
     for chair in chairs:
         batch = GridSDFBatch.from_chairs([chair])
