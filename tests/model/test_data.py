@@ -82,3 +82,27 @@ def test_missing_room_is_reported(tmp_path):
     pq.write_table(table.set_column(table.schema.get_field_index("room_id"), "room_id", renamed), rooms)
     with pytest.raises(ShardError, match="rooms table lacks"):
         NavPairDataset(root, "train", FloorMapConfig(size=16))
+
+
+def test_crop_and_trajectory_share_coordinates(nav_data):
+    cfg = FloorMapConfig(size=256, resolution=0.05, interpolation="nearest")
+    dataset = NavPairDataset(nav_data, "train", cfg)
+    table = pq.read_table(read_manifest(nav_data).shard_paths("pairs", "train"), columns=["sample_id", "joints_world"])
+    pelvis_world = {sid: np.asarray(j, dtype=np.float64).reshape(-1, 22, 3)[:, 0]
+                    for sid, j in zip(table.column("sample_id").to_pylist(), table.column("joints_world").to_pylist())}
+    agree = []
+    for index in range(len(dataset)):
+        room = dataset.rooms[dataset.pairs.room_keys[index]]
+        world = pelvis_world[dataset.pairs.sample_ids[index]]
+        cols = np.floor((world[:, 0] - room.origin_x) / room.resolution).astype(int)
+        rows = np.floor((world[:, 2] - room.origin_z) / room.resolution).astype(int)
+        inside = (rows >= 0) & (rows < room.walkable.shape[0]) & (cols >= 0) & (cols < room.walkable.shape[1])
+        in_room = np.zeros(len(world))
+        in_room[inside] = room.walkable.numpy()[rows[inside], cols[inside]]
+        canonical = dataset.pairs.roots[dataset.pairs.offsets[index]: dataset.pairs.offsets[index + 1]][:, [0, 2]]
+        crop = dataset.crop(index).numpy()
+        c = np.floor((canonical[:, 0] - cfg.center_x + cfg.extent) / cfg.resolution).astype(int)
+        r = np.floor((canonical[:, 1] - cfg.center_z + cfg.extent) / cfg.resolution).astype(int)
+        agree.append(np.mean(crop[r, c] == in_room))
+    # Cell boundaries may round differently after rotation; everything else must agree.
+    assert np.mean(agree) > 0.97 and min(agree) > 0.8
