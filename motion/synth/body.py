@@ -9,7 +9,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d, maximum_filter1d
 
 from motion.synth.footsteps import FootTrack
-from motion.synth.frames import body_rotation, heading, normalize, rot_x, rot_y
+from motion.synth.frames import body_rotation, heading, normalize, rot_x, rot_y, wrap_angle
 from motion.synth.ik import max_reach, solve_two_bone
 from motion.synth.posing import (
     LEFT_ARM, LEFT_LEG, RIGHT_ARM, RIGHT_LEG, LimbPose, Trunk, assemble, bone_length, pose_trunk,
@@ -138,9 +138,11 @@ def solve_body(plan: BodyPlan) -> tuple[np.ndarray, np.ndarray]:
 
 
 def knee_fronts(pelvis_yaw: np.ndarray, feet: tuple[FootTrack, FootTrack]) -> tuple[np.ndarray, ...]:
-    """Knees point between the pelvis heading and each foot's heading."""
+    """Knees point halfway from the pelvis heading towards each foot's heading (the twist
+    between them capped at 60 degrees, so fast turning steps never flip a knee)."""
     out = []
     for foot in feet:
-        toe = foot.toe_direction * np.array([1.0, 0.0, 1.0])
-        out.append(normalize(normalize(toe) + heading(pelvis_yaw)))
+        foot_yaw = np.arctan2(foot.toe_direction[:, 0], foot.toe_direction[:, 2])
+        twist = np.clip(wrap_angle(foot_yaw - pelvis_yaw), -np.pi / 3, np.pi / 3)
+        out.append(heading(pelvis_yaw + 0.5 * twist))
     return tuple(out)

@@ -73,3 +73,31 @@ def locomotion_captions(spec: LocomotionSpec, rng: np.random.Generator, count: i
     picks = rng.choice(len(options), size=min(count, len(options)), replace=False)
     subjects = rng.choice(SUBJECTS, size=len(picks))
     return [f"{subject} {options[i]}" for subject, i in zip(subjects, picks)]
+
+
+STYLE_PHRASES: dict[str, tuple[str, ...]] = {
+    "hands_on_lap": ("with their hands on their lap", "resting their hands on their thighs"),
+    "arms_crossed": ("with arms crossed", "crossing their arms"),
+    "leaning_back": ("and leans back", "leaning back in the seat"),
+    "legs_crossed": ("with the {side} leg crossed over the other", "crossing the {side} leg over the other"),
+}
+
+
+def _seated(styles: list[str], crossed: str, rng: np.random.Generator) -> str:
+    parts = [str(rng.choice(STYLE_PHRASES[s])).format(side=crossed) for s in styles]
+    return parts[0] if len(parts) == 1 else f"{parts[0]}, then {parts[1].removeprefix('and ')}"
+
+
+def take_captions(cycles: list[tuple[list[str], str]], rng: np.random.Generator,
+                  count: int = 3) -> list[str]:
+    """Paraphrases of a sitting take; `cycles` holds each sit's style names and crossed leg."""
+    seat = ("chair", "seat")
+    out = []
+    for _ in range(count):
+        subject = str(rng.choice(SUBJECTS))
+        thing = str(rng.choice(seat))
+        text = f"{subject} walks to a {thing}, turns around and sits down {_seated(*cycles[0], rng)}"
+        for styles, crossed in cycles[1:]:
+            text += f", stands up, walks away, comes back and sits down again {_seated(styles, crossed, rng)}"
+        out.append(text + ", then stands up and walks away")
+    return list(dict.fromkeys(out))
