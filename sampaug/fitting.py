@@ -7,7 +7,8 @@ grid search over (yaw, s, h, tx, tz) seeds Adam, batched over chairs and candida
 Signed distance under non-uniform scale uses a locally planar approximation: a model-space
 distance `d` with unit gradient `n` becomes `d / |S^-1 n|` in the world (exact for planes, which
 is what chairs are mostly made of), clamped to [min scale, max scale] times `d`, the bounds that
-hold for any shape. `sampaug.verify` checks accepted fits against the exact transformed mesh.
+hold for any shape; inside a part, where the gradient fades on the medial ridge, it blends
+towards the max scale so that penetration is not underestimated. `sampaug.verify` checks accepted fits against the exact transformed mesh.
 """
 
 from __future__ import annotations
@@ -179,12 +180,17 @@ def _world_sdf(batch: GridSDFBatch, params: torch.Tensor, points: torch.Tensor) 
     model = _to_model(params, points.expand(num_chairs, num_candidates, -1, -1))
     distance, gradient = batch.sample(model.reshape(num_chairs, -1, 3))
     distance = distance.reshape(num_chairs, num_candidates, -1)
-    normal = gradient.reshape(num_chairs, num_candidates, -1, 3)
-    normal = normal / _norm3(normal).clamp_min(1e-6)[..., None]
+    gradient = gradient.reshape(num_chairs, num_candidates, -1, 3)
+    gradient_norm = _norm3(gradient)
+    normal = gradient / gradient_norm.clamp_min(1e-6)[..., None]
     scale, height = params[..., SCALE, None], params[..., HEIGHT, None]
     inv_scale = torch.stack([1.0 / scale, 1.0 / (scale * height), 1.0 / scale], dim=-1)
     factor = 1.0 / _norm3(normal * inv_scale).clamp_min(1e-6)
     factor = torch.minimum(torch.maximum(factor, scale * height), scale)
+    # On the medial ridge inside a part the gradient's direction is meaningless (its norm drops
+    # well below 1): there use the largest scale, so penetration depth is not underestimated.
+    reliable = gradient_norm.clamp(0.0, 1.0) ** 2
+    factor = torch.where(distance < 0, reliable * factor + (1.0 - reliable) * scale, factor)
     return distance * factor, normal[..., 1]
 
 

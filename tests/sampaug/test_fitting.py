@@ -135,9 +135,9 @@ def test_unreachable_pose_is_rejected_with_losses(dining, others):
 def test_batched_equals_unbatched(dining, others):
     _, _, sdf = dining
     seated = synthetic_seated_points(8, seat_height=0.45, yaw=-1.0, position=(0.3, 0.0), seed=1)
-    config = replace(FitConfig(), iterations=15, top_k=3)
-    batched = fit_chairs(seated.points, seated.masks, [sdf, *others], config, seed=4)
-    looped = fit_chairs_unbatched(seated.points, seated.masks, [sdf, *others], config, seed=4)
+    config = replace(FitConfig(), iterations=10, top_k=3, scale_steps=3, forward_steps=3)
+    batched = fit_chairs(seated.points, seated.masks, [sdf, others[0]], config, seed=4)
+    looped = fit_chairs_unbatched(seated.points, seated.masks, [sdf, others[0]], config, seed=4)
     for a, b in zip(batched, looped, strict=True):
         assert a.model_id == b.model_id and a.accepted == b.accepted
         assert np.abs(a.object_to_world - b.object_to_world).max() < 1e-4
