@@ -8,7 +8,8 @@ Signed distance under non-uniform scale uses a locally planar approximation: a m
 distance `d` with unit gradient `n` becomes `d / |S^-1 n|` in the world (exact for planes, which
 is what chairs are mostly made of), clamped to [min scale, max scale] times `d`, the bounds that
 hold for any shape; inside a part, where the gradient fades on the medial ridge, it blends
-towards the max scale so that penetration is not underestimated. `sampaug.verify` checks accepted fits against the exact transformed mesh.
+towards the max scale so that penetration is not underestimated. `sampaug.verify` checks
+accepted fits against the exact transformed mesh.
 """
 
 from __future__ import annotations
@@ -143,10 +144,10 @@ def leaning_frames(points: np.ndarray, masks: dict[str, np.ndarray], config: Fit
 
 
 def contact_weights(
-    num_frames: int, masks: dict[str, np.ndarray], leaning: np.ndarray, config: FitConfig
+    num_points: int, masks: dict[str, np.ndarray], leaning: np.ndarray, config: FitConfig
 ) -> tuple[np.ndarray, np.ndarray]:
     """(F, P) float masks of seat contacts (buttocks, thighs) and back contacts (leaning frames)."""
-    num_points = len(next(iter(masks.values())))
+    num_frames = len(leaning)
     seat = np.zeros(num_points, dtype=bool)
     for region in (config.buttocks_region, config.thighs_region):
         seat |= masks.get(region, np.zeros(num_points, dtype=bool))
@@ -329,7 +330,7 @@ def _prepare(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], co
         if mask.shape != (points.shape[1],):
             raise ValueError(f"contact mask {name!r} has shape {mask.shape}, expected ({points.shape[1]},)")
     leaning = leaning_frames(points, masks, config) if leaning is None else np.asarray(leaning, dtype=bool)
-    seat, back = contact_weights(len(points), masks, leaning, config)
+    seat, back = contact_weights(points.shape[1], masks, leaning, config)
     if not seat.any():
         raise ValueError(f"no seat contact points: regions {config.buttocks_region!r} and "
                          f"{config.thighs_region!r} are empty or missing")
