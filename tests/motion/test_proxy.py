@@ -76,4 +76,6 @@ def test_points_stay_close_to_the_skeleton(seated_pose):
     hands = pts[proxy.region_mask("hands")]
     assert np.linalg.norm(hands - joints[[20, 21]][:, None], axis=-1).min(axis=0).max() < 0.2  # to the fingertips
     feet = pts[proxy.region_mask("feet")]
-    assert np.all(feet[:, 1] < 0.2)
+    to_feet = np.minimum(segment_distance(feet, joints[7], joints[10])[0],
+                         segment_distance(feet, joints[8], joints[11])[0])
+    assert to_feet.max() < 0.06
