@@ -78,4 +78,4 @@ def test_points_stay_close_to_the_skeleton(seated_pose):
     feet = pts[proxy.region_mask("feet")]
     to_feet = np.minimum(segment_distance(feet, joints[7], joints[10])[0],
                          segment_distance(feet, joints[8], joints[11])[0])
-    assert to_feet.max() < 0.06
+    assert to_feet.max() < 0.07  # heel and toe caps extend past the joints
