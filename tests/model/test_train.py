@@ -86,21 +86,27 @@ def _ddp_worker(rank: int, world: int, port: int, data, out, cfg_dict) -> None:
     torch.set_num_threads(1)
     trainer = Trainer(RunConfig.from_dict(cfg_dict), data, out)
     trainer.run()
-    torch.save(trainer.model.state_dict(), out.parent / f"rank{rank}.pt")
+    # Parameters only: batch-norm statistics are per rank (DDP re-broadcasts rank 0's each forward).
+    torch.save(dict(trainer.model.named_parameters()), out.parent / f"rank{rank}.pt")
     torch.distributed.destroy_process_group()
 
 
 def test_two_process_ddp_with_gloo(nav_data, tmp_path, make_config):
-    cfg = make_config("nav-base")
+    # The ControlNet stage: DDP must cope with the frozen base and the map encoder's batch norm.
+    base_cfg = make_config("nav-base")
+    base_cfg.train.steps = 1
+    train(base_cfg, nav_data, tmp_path / "nav-base")
+    cfg = make_config("nav-scene", "controlnet")
     cfg.train.steps = 2
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    mp.spawn(_ddp_worker, args=(2, port, nav_data, tmp_path / "ddp", cfg.to_dict()), nprocs=2)
-    assert [s for s, _ in _losses(tmp_path / "ddp")] == [1, 2]
+    mp.spawn(_ddp_worker, args=(2, port, nav_data, tmp_path / "nav-scene", cfg.to_dict()), nprocs=2)
+    assert [s for s, _ in _losses(tmp_path / "nav-scene")] == [1, 2]
     rank0, rank1 = torch.load(tmp_path / "rank0.pt"), torch.load(tmp_path / "rank1.pt")
     for name, value in rank0.items():
         assert torch.equal(value, rank1[name]), name
+    assert not torch.equal(rank0["zero_linears.0.weight"], torch.zeros_like(rank0["zero_linears.0.weight"]))
 
 
 def test_ema_warms_up_and_keeps_unchanged_weights_exact():
