@@ -34,6 +34,8 @@ class FitConfig:
     thighs_region: str = "thighs"
     back_region: str = "back"
     lean_angle_deg: float = 10.0  # torso tilted back by more than this: the back must touch
+    seat_band: float = 0.03  # seat contacts: buttocks/thigh points this close to the lowest
+    back_band: float = 0.03  # back contacts: back points this close to the rearmost
     yaw_span_deg: float = 40.0  # yaw grid around the body's facing direction
     yaw_steps: int = 5
     full_circle_yaw_steps: int = 12  # when the facing direction is unknown
@@ -127,34 +129,50 @@ def body_forward(points: np.ndarray, masks: dict[str, np.ndarray], config: FitCo
     return direction / norm
 
 
+def _spine(back_points: np.ndarray) -> np.ndarray:
+    """(F, 3) from the mean of the lower half of the back points to the mean of the upper half."""
+    heights = back_points[..., 1]
+    upper = heights >= np.median(heights, axis=1, keepdims=True)
+    mean_upper = (back_points * upper[..., None]).sum(1) / np.maximum(upper.sum(1), 1)[:, None]
+    mean_lower = (back_points * ~upper[..., None]).sum(1) / np.maximum((~upper).sum(1), 1)[:, None]
+    return mean_upper - mean_lower
+
+
 def leaning_frames(points: np.ndarray, masks: dict[str, np.ndarray], config: FitConfig) -> np.ndarray:
     """(F,) bool: frames whose back points tilt backwards more than `lean_angle_deg`."""
     back = masks.get(config.back_region)
     forward = body_forward(points, masks, config)
     if back is None or back.sum() < 2 or forward is None:
         return np.zeros(len(points), dtype=bool)
-    back_points = points[:, back]
-    heights = back_points[..., 1]
-    upper = heights >= np.median(heights, axis=1, keepdims=True)
-    mean_upper = (back_points * upper[..., None]).sum(1) / np.maximum(upper.sum(1), 1)[:, None]
-    mean_lower = (back_points * ~upper[..., None]).sum(1) / np.maximum((~upper).sum(1), 1)[:, None]
-    spine = mean_upper - mean_lower
+    spine = _spine(points[:, back])
     tilt = np.degrees(np.arctan2(-(spine * forward).sum(-1), spine[:, 1]))
     return tilt > config.lean_angle_deg
 
 
-def contact_weights(
-    num_points: int, masks: dict[str, np.ndarray], leaning: np.ndarray, config: FitConfig
-) -> tuple[np.ndarray, np.ndarray]:
-    """(F, P) float masks of seat contacts (buttocks, thighs) and back contacts (leaning frames)."""
-    num_frames = len(leaning)
-    seat = np.zeros(num_points, dtype=bool)
-    for region in (config.buttocks_region, config.thighs_region):
-        seat |= masks.get(region, np.zeros(num_points, dtype=bool))
-    back = masks.get(config.back_region, np.zeros(num_points, dtype=bool))
-    seat_w = np.broadcast_to(seat, (num_frames, num_points)).astype(np.float64)
-    back_w = (leaning[:, None] & back[None, :]).astype(np.float64)
-    return seat_w, back_w
+def contact_weights(points: np.ndarray, masks: dict[str, np.ndarray], leaning: np.ndarray,
+                    config: FitConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(F, P) float masks of the points that must touch the seat and the back.
+
+    Seat: the buttocks and thigh points within `seat_band` of the frame's lowest one (a body
+    region is a whole surface; only its underside faces the seat). Back, in leaning frames only:
+    the back points within `back_band` of the rearmost one along the back's normal.
+    """
+    num_frames, num_points = points.shape[:2]
+    none = np.zeros(num_points, dtype=bool)
+    seat_region = masks.get(config.buttocks_region, none) | masks.get(config.thighs_region, none)
+    heights = np.where(seat_region, points[..., 1], np.inf)
+    seat = seat_region & (heights <= heights.min(axis=1, keepdims=True) + config.seat_band)
+    back = np.zeros((num_frames, num_points), dtype=bool)
+    back_region = masks.get(config.back_region, none)
+    forward = body_forward(points, masks, config)
+    if leaning.any() and back_region.sum() >= 2 and forward is not None:
+        spine = _spine(points[:, back_region])
+        spine /= np.maximum(np.linalg.norm(spine, axis=1, keepdims=True), 1e-9)
+        normal = -forward - (-forward * spine).sum(1, keepdims=True) * spine
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9)
+        depth = np.where(back_region, np.einsum("fpd,fd->fp", points, normal), -np.inf)
+        back = leaning[:, None] & back_region & (depth >= depth.max(axis=1, keepdims=True) - config.back_band)
+    return seat.astype(np.float64), back.astype(np.float64)
 
 
 def _to_model(params: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
@@ -330,7 +348,7 @@ def _prepare(seated_points: np.ndarray, contact_masks: dict[str, np.ndarray], co
         if mask.shape != (points.shape[1],):
             raise ValueError(f"contact mask {name!r} has shape {mask.shape}, expected ({points.shape[1]},)")
     leaning = leaning_frames(points, masks, config) if leaning is None else np.asarray(leaning, dtype=bool)
-    seat, back = contact_weights(points.shape[1], masks, leaning, config)
+    seat, back = contact_weights(points, masks, leaning, config)
     if not seat.any():
         raise ValueError(f"no seat contact points: regions {config.buttocks_region!r} and "
                          f"{config.thighs_region!r} are empty or missing")

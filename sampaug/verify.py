@@ -72,7 +72,7 @@ def verify_fit(mesh: trimesh.Trimesh, object_to_world: np.ndarray, seated_points
     placed = mesh.copy().apply_transform(object_to_world)
     sdf = exact_signed_distance(placed, points)
     leaning = leaning_frames(points, masks, fit_config) if leaning is None else np.asarray(leaning, bool)
-    seat, back = contact_weights(points.shape[1], masks, leaning, fit_config)
+    seat, back = contact_weights(points, masks, leaning, fit_config)
     mean_contact = float(np.abs(sdf[(seat + back) > 0]).mean())
     depth = -sdf.min(axis=1)
     fraction = float((depth > config.penetration_depth).mean())

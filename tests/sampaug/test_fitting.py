@@ -173,3 +173,38 @@ def test_result_record_is_json(dining):
     record = json.loads(json.dumps(result_record(result)))
     assert record["model_id"] == "dining" and len(record["object_to_world"]) == 4
     assert record["losses"]["mean_contact_distance"] == pytest.approx(result.losses["mean_contact_distance"])
+
+
+def _seated_joints(frames, lean_deg):
+    """Target-skeleton joints sitting upright or reclined: thighs forward, shins down."""
+    from scipy.spatial.transform import Rotation
+
+    from motion.skeleton import JOINT_INDEX, NUM_JOINTS, forward_kinematics
+
+    def about_x(deg):
+        return Rotation.from_euler("x", deg, degrees=True).as_matrix()
+
+    local = np.tile(np.eye(3), (frames, NUM_JOINTS, 1, 1))
+    for hip, knee in (("left_hip", "left_knee"), ("right_hip", "right_knee")):
+        local[:, JOINT_INDEX[hip]] = about_x(-90)
+        local[:, JOINT_INDEX[knee]] = about_x(90)
+    local[:, JOINT_INDEX["spine1"]] = about_x(-lean_deg)
+    return forward_kinematics(local, np.zeros((frames, 3)))
+
+
+def test_fit_with_the_motion_body_proxy(dining):
+    from motion.proxy import BodyProxy
+
+    mesh, meta, sdf = dining
+    proxy = BodyProxy.default()
+    joints = _seated_joints(4, lean_deg=25.0)
+    points = proxy.pose(joints)
+    masks = {region: proxy.region_mask(region) for region in ("buttocks", "thighs", "back")}
+    shift = np.array([0.2, meta.seat_height - points[:, masks["buttocks"]][..., 1].min(), -0.3])
+    stool, _ = build_chair(sample_chair_spec(np.random.default_rng(0), KINDS["stool"]))
+    results = fit_chairs(points + shift, masks, [sdf, compute_chair_sdf(stool, "stool")], FitConfig(), seed=0)
+    assert results[0].accepted, results[0].reason
+    report = verify_fit(mesh, results[0].object_to_world, points + shift, masks, joints[:, 0] + shift)
+    assert report.ok, report
+    # Reclined 25 degrees the back must touch: a stool has none.
+    assert not results[1].accepted and "contact" in results[1].reason
