@@ -1,0 +1,5 @@
+"""`python -m motion ...`"""
+
+from motion.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,131 @@
+"""Write synthesized motions in the real formats: a HumanML3D folder (with mirrored `M` clips)
+and SAMP-style sitting takes (BVH + JSON sidecar), readable by the project's readers."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from motion.features import features_to_joints, joints_to_features
+from motion.formats.bvh import write_bvh
+from motion.formats.humanml3d import JOINTS_DIR, Caption, HumanML3DClip, write_humanml3d
+from motion.mirror import mirror_caption, mirror_joints, mirror_motion_id
+from motion.quality import foot_skating_ratio
+from motion.synth.locomotion import synthesize_locomotion
+from motion.synth.paths import FPS
+from motion.synth.sitting import synthesize_sitting_take
+
+HUMANML3D_DIR, SAMP_DIR = "HumanML3D", "SAMP"
+# Deterministic split by id hash: ~80% train, 5% val, 15% test (mirrors follow their original).
+SPLIT_BOUNDS = (("train", 0.80), ("val", 0.85), ("test", 1.0))
+
+
+@dataclass(frozen=True)
+class SynthConfig:
+    """`python -m motion synth` options."""
+
+    out: Path
+    clips: int = 100
+    takes: int = 4
+    seed: int = 0
+    workers: int = 1
+
+
+@dataclass(frozen=True)
+class SynthSummary:
+    """What a synth run wrote."""
+
+    clips: int
+    mirrored: int
+    takes: int
+    split_sizes: dict[str, int]
+    locomotion_frames: int
+    take_seconds: float
+    mean_foot_skating: float
+    max_foot_skating: float
+
+
+def clip_id(index: int) -> str:
+    """HumanML3D-style six-digit id."""
+    return f"{index:06d}"
+
+
+def take_id(index: int) -> str:
+    """Sitting take id."""
+    return f"sit{index:03d}"
+
+
+def split_of(motion_id: str) -> str:
+    """The split of an (unmirrored) id, from a stable hash."""
+    digest = hashlib.sha256(motion_id.encode("utf-8")).digest()
+    u = int.from_bytes(digest[:8], "little") / 2**64
+    return next(name for name, bound in SPLIT_BOUNDS if u < bound)
+
+
+def _humanml3d_clip(motion_id: str, joints: np.ndarray, captions: list[str]) -> HumanML3DClip:
+    """Features from joints, and the stored joints recovered from the features (as HumanML3D)."""
+    features = joints_to_features(joints)
+    return HumanML3DClip(
+        motion_id=motion_id, joints=features_to_joints(features), features=features,
+        captions=[Caption(text, []) for text in captions],
+        source=Path(HUMANML3D_DIR, JOINTS_DIR, f"{motion_id}.npy"),
+    )
+
+
+def locomotion_items(index: int, seed: int) -> tuple[HumanML3DClip, HumanML3DClip, float]:
+    """One clip, its mirror and its foot-skating ratio."""
+    cid = clip_id(index)
+    clip = synthesize_locomotion(cid, seed)
+    original = _humanml3d_clip(cid, clip.joints, clip.captions)
+    mirrored = _humanml3d_clip(mirror_motion_id(cid), mirror_joints(clip.joints),
+                               [mirror_caption(c) for c in clip.captions])
+    return original, mirrored, foot_skating_ratio(clip.joints)
+
+
+def write_take(index: int, seed: int, samp_dir: Path) -> float:
+    """Write one sitting take's BVH and sidecar; returns its duration in seconds."""
+    tid = take_id(index)
+    take = synthesize_sitting_take(tid, seed)
+    write_bvh(samp_dir / f"{tid}.bvh", take.local_rotations, take.root_positions, FPS)
+    (samp_dir / f"{tid}.json").write_text(json.dumps(take.sidecar, indent=1))
+    return len(take.joints) / FPS
+
+
+def write_synthetic_dataset(config: SynthConfig) -> SynthSummary:
+    """Synthesize `config.clips` locomotion clips and `config.takes` sitting takes into
+    `config.out/HumanML3D` and `config.out/SAMP`; results do not depend on `workers`."""
+    out = Path(config.out)
+    samp_dir = out / SAMP_DIR
+    samp_dir.mkdir(parents=True, exist_ok=True)
+    indices = range(config.clips)
+    seeds = [config.seed] * config.clips
+    take_indices = range(config.takes)
+    if config.workers > 1:
+        with ProcessPoolExecutor(config.workers) as pool:
+            items = list(pool.map(locomotion_items, indices, seeds, chunksize=16))
+            durations = list(pool.map(write_take, take_indices, [config.seed] * config.takes,
+                                      [samp_dir] * config.takes))
+    else:
+        items = [locomotion_items(i, config.seed) for i in indices]
+        durations = [write_take(i, config.seed, samp_dir) for i in take_indices]
+    clips = [c for original, mirrored, _ in items for c in (original, mirrored)]
+    splits: dict[str, list[str]] = {name: [] for name, _ in SPLIT_BOUNDS}
+    for original, mirrored, _ in items:
+        splits[split_of(original.motion_id)] += [original.motion_id, mirrored.motion_id]
+    splits["train_val"] = splits["train"] + splits["val"]
+    splits["all"] = [c.motion_id for c in clips]
+    write_humanml3d(out / HUMANML3D_DIR, clips, splits)
+    skating = np.array([s for _, _, s in items]) if items else np.zeros(1)
+    return SynthSummary(
+        clips=len(items), mirrored=len(items), takes=len(durations),
+        split_sizes={k: len(v) for k, v in splits.items()},
+        locomotion_frames=int(sum(len(o.joints) + 1 for o, _, _ in items)),
+        take_seconds=round(float(sum(durations)), 2),
+        mean_foot_skating=round(float(skating.mean()), 5),
+        max_foot_skating=round(float(skating.max()), 5),
+    )
