@@ -46,6 +46,7 @@ class ChairKind:
     base: str  # "legs", "pedestal" or "plinth"
 
 
+# Labels are real 3D-FUTURE (super-)categories; it has no bench, so benches are bed-end stools.
 KINDS: dict[str, ChairKind] = {
     k.name: k
     for k in (
@@ -61,7 +62,7 @@ KINDS: dict[str, ChairKind] = {
         ChairKind("barstool", "Chair", "Barstool", (0.62, 0.75), (0.34, 0.42), (0.34, 0.42),
                   (0.03, 0.06), 0.5, (0.20, 0.35), 0.0, "legs"),
         ChairKind("bench", "Pier/Stool", "Footstool / Sofastool / Bed End Stool / Stool",
-                  (0.40, 0.50), (1.00, 1.60), (0.35, 0.45), (0.04, 0.08), 0.3, (0.30, 0.45), 0.0,
+                  (0.40, 0.50), (1.00, 1.60), (0.35, 0.45), (0.04, 0.08), 0.0, (0.0, 0.0), 0.0,
                   "legs"),
         ChairKind("sofa", "Sofa", "Three-Seat / Multi-seat Sofa", (0.38, 0.46), (1.60, 2.10),
                   (0.50, 0.60), (0.12, 0.20), 1.0, (0.35, 0.50), 1.0, "plinth"),
