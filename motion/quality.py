@@ -24,14 +24,15 @@ def _group_limit(name: str) -> float:
 
     Trunk, head and shoulders: 30 (about 3 g, the body's vertical peak at foot strike in
     running). Ankles and toes: 150 (a running foot goes from standing to about twice the body
-    speed and back within a ~0.4 s swing, 10-15 g). Knees: 120 (they ride on the swinging
-    shank, the thigh turning at up to ~800 deg/s in running). Elbows: 60; wrists: 80 (the
+    speed and back within a ~0.4 s swing, 10-15 g). Knees: 130 (at the end of a 0.39 m thigh
+    turning at up to ~800 deg/s in running: ~75 m/s^2 centripetal plus the swing's angular
+    acceleration). Elbows: 60; wrists: 80 (the
     forearm in a running arm swing).
     """
     if name.endswith(("ankle", "foot")):
         return 150.0
     if name.endswith("knee"):
-        return 120.0
+        return 130.0
     if name.endswith("elbow"):
         return 60.0
     if name.endswith("wrist"):

@@ -8,12 +8,13 @@ vertically, so neither foot joint slides while it is near the floor.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from motion.synth.frames import (
-    UP, early_ease, ease_to_speed, heading, left_of, minimum_jerk, wrap_angle,
+    UP, early_ease, ease_to_speed, heading, left_of, minimum_jerk, rot_y, wrap_angle,
 )
 from motion.synth.gait import ANKLE_HEIGHT, TOE_HEIGHT, GaitStyle, Person, gait_params
 from motion.synth.paths import FPS, RootPath
@@ -32,6 +33,7 @@ MAX_SETDOWN_FRACTION = 0.2
 CLEAR_HEEL_STRIKE = np.radians(15.0)
 HEEL_STRIKE_SPEED = 0.6
 REFERENCE_STEP = 0.65
+MIN_FOOT_GAP = 0.16  # ankle to ankle: two shoes side by side
 
 
 def flat_pitch(side: int) -> float:
@@ -159,14 +161,52 @@ class FootTrack:
 SWING_PEAK = 0.3
 
 
+def separate_feet(feet: tuple[FootTrack, FootTrack], facing: np.ndarray,
+                  min_gap: float = MIN_FOOT_GAP) -> tuple[FootTrack, FootTrack]:
+    """Swing feet pass the other foot at least `min_gap` apart (ankle to ankle): where a swing
+    would come closer or cross over, it is pushed out to its own side of the body, smoothly
+    and never at lift-off or set-down."""
+    left = left_of(facing)
+    forward = heading(facing)
+    out = []
+    for k in (0, 1):
+        foot, other = feet[k], feet[1 - k]
+        delta = foot.ankle - other.ankle
+        along = np.sum(delta * forward, axis=-1)
+        beside = np.sum(delta * left, axis=-1) * SIDES[k]
+        needed = np.sqrt(np.maximum(min_gap**2 - along**2, 0.0))
+        push = np.maximum(needed - beside, 0.0) * np.sin(np.pi * foot.swing_progress) ** 2
+        push = gaussian_filter1d(push, 1.5) * foot.swinging
+        out.append(replace(foot, ankle=foot.ankle + (SIDES[k] * push)[:, None] * left))
+    return out[0], out[1]
+
+
 def _bump(u: np.ndarray) -> np.ndarray:
     """Swing-height profile: a quick rise to its peak early in the swing, then a slow descent."""
     return early_ease(u / SWING_PEAK) * (1.0 - minimum_jerk((u - SWING_PEAK) / (1 - SWING_PEAK)))
 
 
-def foot_track(steps: list[Step], first: Plant, side: int, num_frames: int) -> FootTrack:
-    """Ankle targets and foot orientation of one foot over all frames."""
-    t = np.arange(num_frames) / FPS
+def _swing_path(path: RootPath, step: Step, start: np.ndarray, t: np.ndarray,
+                travel: np.ndarray) -> np.ndarray:
+    """Horizontal swing positions (n, 3): a straight line in the world near lift-off and
+    set-down, carried round with the body in between, so that swings along curves and turns
+    follow the arc instead of cutting across the other foot."""
+    straight = start + (step.end.ankle - start) * travel[:, None]
+    lift_pos, lift_facing, _ = path.at(step.lift)
+    land_pos, land_facing, _ = path.at(step.land)
+    rel_start = rot_y(-lift_facing) @ (start - lift_pos)
+    rel_end = rot_y(-land_facing) @ (step.end.ankle - land_pos)
+    frames = np.round(t * FPS).astype(int)
+    rel = rel_start + (rel_end - rel_start) * travel[:, None]
+    carried = path.position[frames] + np.einsum("nij,nj->ni", rot_y(path.facing[frames]), rel)
+    blend = np.sin(np.pi * travel)[:, None] ** 2
+    return straight + blend * (carried - straight)
+
+
+def foot_track(steps: list[Step], first: Plant, side: int, path: RootPath) -> FootTrack:
+    """Ankle targets and foot orientation of one foot over all frames of `path`."""
+    num_frames = path.num_frames
+    t = path.times
     length = bone_length(TOE_JOINTS[side])
     ankle = np.tile(first.ankle, (num_frames, 1))
     pitch = np.zeros(num_frames)
@@ -189,7 +229,7 @@ def foot_track(steps: list[Step], first: Plant, side: int, num_frames: int) -> F
         u = (t[m] - step.lift) / (step.land - step.lift)
         setdown = MAX_SETDOWN_FRACTION * max(0.0, 1.0 - step.heel_strike_angle / CLEAR_HEEL_STRIKE)
         travel = ease_to_speed(u / (1.0 - setdown), HEEL_STRIKE_SPEED if setdown == 0 else 0.0)
-        ankle[m] = lift_ankle + (step.end.ankle - lift_ankle) * travel[:, None]
+        ankle[m] = _swing_path(path, step, lift_ankle, t[m], travel)
         ankle[m, 1] = (lift_ankle[1] + (step.end.ankle[1] - lift_ankle[1]) * minimum_jerk(u)
                        + step.swing_height * _bump(u))
         # The foot unrolls early so the toe clears the floor at once.

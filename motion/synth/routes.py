@@ -11,6 +11,7 @@ from motion.synth.gait import GaitStyle
 from motion.synth.paths import FPS, RootPath, integrate_path
 
 MIN_FRAMES, MAX_FRAMES = 40, 196
+MAX_CIRCLE_RATE = 1.0  # rad/s
 # Simulated before and after the clip and cut, so clips may start and end mid-stride.
 PRE_ROLL_FRAMES = 40
 POST_ROLL_FRAMES = 20
@@ -75,8 +76,10 @@ def sample_spec(rng: np.random.Generator) -> LocomotionSpec:
     elif kind == "zigzag":
         spec["turn_deg"] = round(float(rng.uniform(50, 90)), 1)
     elif kind == "circle":
+        # About one lap, turning at most ~1 rad/s as people do on tight circles (>= 286 deg
+        # in the shortest, 5 s, circle clips).
         laps = rng.uniform(0.8, 1.2)
-        radius = np.clip(speed * duration / (2 * np.pi * laps), 0.8, 3.5)
+        radius = np.clip(speed * duration / (2 * np.pi * laps), max(0.8, speed / MAX_CIRCLE_RATE), 3.5)
         spec["radius_m"] = round(float(radius), 2)
     elif kind == "stop_and_go":
         spec["pause_s"] = round(float(rng.uniform(0.6, min(2.0, duration - 3.5))), 2)

@@ -7,7 +7,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 from motion.synth.body import ArmPlan, BodyPlan, knee_fronts
-from motion.synth.footsteps import foot_track, initial_plants, plan_steps
+from motion.synth.footsteps import foot_track, initial_plants, plan_steps, separate_feet
 from motion.synth.frames import heading, left_of, wrap_angle
 from motion.synth.gait import ANKLE_HEIGHT, GaitStyle, Person, gait_params
 from motion.synth.ik import max_reach
@@ -51,7 +51,8 @@ def plan_walking(path: RootPath, style: GaitStyle, person: Person,
     g = gait_params(style, speed, person)
     steps = plan_steps(path, style, person)
     first = initial_plants(path, style, person)
-    feet = (foot_track(steps, first[0], 0, n), foot_track(steps, first[1], 1, n))
+    tracks = (foot_track(steps, first[0], 0, path), foot_track(steps, first[1], 1, path))
+    feet = separate_feet(tracks, path.facing)
     forward, left = heading(path.facing), left_of(path.facing)
 
     activity = np.clip(speed / 0.6, 0.0, 1.0)

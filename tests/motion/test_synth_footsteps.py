@@ -31,7 +31,7 @@ def test_planted_feet_do_not_move():
     steps = plan_steps(path, "walk", person)
     first = initial_plants(path, "walk", person)
     for side in (0, 1):
-        track = foot_track(steps, first[side], side, path.num_frames)
+        track = foot_track(steps, first[side], side, path)
         flat = ~track.swinging & (track.heel_rise == 0)
         moves = np.linalg.norm(np.diff(track.ankle, axis=0), axis=1)
         assert np.all(moves[flat[1:] & flat[:-1]] < 1e-6)
