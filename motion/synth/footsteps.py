@@ -34,6 +34,7 @@ CLEAR_HEEL_STRIKE = np.radians(15.0)
 HEEL_STRIKE_SPEED = 0.6
 REFERENCE_STEP = 0.65
 MIN_FOOT_GAP = 0.16  # ankle to ankle: two shoes side by side
+LOOK_AHEAD_S = np.array([0.0, 0.25, 0.5])  # a step is sized for the speed over its duration
 
 
 def flat_pitch(side: int) -> float:
@@ -103,8 +104,7 @@ def plan_steps(path: RootPath, style: GaitStyle, person: Person) -> list[Step]:
     steps: list[Step] = []
     t, next_side = 0.0, None
     while t < end_time:
-        # The step is sized for the speed the body will have while it is taken.
-        speed = np.mean([path.at(t + dt)[2] for dt in (0.0, 0.25, 0.5)])
+        speed = float(np.mean(np.interp(t + LOOK_AHEAD_S, path.times, path.speed)))
         g = gait_params(style, np.array(speed), person)
         step_time = 1.0 / float(g.cadence)
         swing = 2.0 * step_time * (1.0 - float(g.duty))
@@ -203,6 +203,13 @@ def _swing_path(path: RootPath, step: Step, start: np.ndarray, t: np.ndarray,
     return straight + blend * (carried - straight)
 
 
+def _frames(start: float, end: float, num_frames: int) -> slice:
+    """Frames whose times lie in [start, end) seconds."""
+    first = min(max(int(np.ceil(start * FPS - 1e-9)), 0), num_frames)
+    last = num_frames if end == np.inf else min(max(int(np.ceil(end * FPS - 1e-9)), 0), num_frames)
+    return slice(first, max(first, last))
+
+
 def foot_track(steps: list[Step], first: Plant, side: int, path: RootPath) -> FootTrack:
     """Ankle targets and foot orientation of one foot over all frames of `path`."""
     num_frames = path.num_frames
@@ -218,14 +225,14 @@ def foot_track(steps: list[Step], first: Plant, side: int, path: RootPath) -> Fo
         yaw_change = wrap_angle(step.end.yaw - step.start.yaw)
         toe = step.start.ankle + length * foot_axes(0.0, step.start.yaw, side)[0]
         # Heel-off: rotate about the planted toe.
-        m = (t >= step.lift - step.heel_off) & (t < step.lift)
+        m = _frames(step.lift - step.heel_off, step.lift, num_frames)
         heel_rise[m] = (t[m] - step.lift + step.heel_off) / max(step.heel_off, 1e-6)
         pitch[m] = -step.toe_off_angle * minimum_jerk(heel_rise[m])
         yaw[m] = step.start.yaw
         ankle[m] = toe - length * foot_axes(pitch[m], yaw[m], side)[0]
         lift_ankle = toe - length * foot_axes(-step.toe_off_angle, step.start.yaw, side)[0]
         # Swing.
-        m = (t >= step.lift) & (t < step.land)
+        m = _frames(step.lift, step.land, num_frames)
         u = (t[m] - step.lift) / (step.land - step.lift)
         setdown = MAX_SETDOWN_FRACTION * max(0.0, 1.0 - step.heel_strike_angle / CLEAR_HEEL_STRIKE)
         travel = ease_to_speed(u / (1.0 - setdown), HEEL_STRIKE_SPEED if setdown == 0 else 0.0)
@@ -239,7 +246,7 @@ def foot_track(steps: list[Step], first: Plant, side: int, path: RootPath) -> Fo
         swinging[m] = True
         progress[m] = u
         # Loading response and the planted foot: the ankle stays put.
-        m = t >= step.land
+        m = _frames(step.land, np.inf, num_frames)
         ankle[m] = step.end.ankle
         yaw[m] = step.end.yaw
         pitch[m] = step.heel_strike_angle * (1 - minimum_jerk((t[m] - step.land) / step.loading))

@@ -21,6 +21,8 @@ def rot_x(angle: np.ndarray) -> np.ndarray:
 def rot_y(angle: np.ndarray) -> np.ndarray:
     """Rotation about +y (yaw); shape (..., 3, 3)."""
     c, s = np.cos(angle), np.sin(angle)
+    if np.ndim(angle) == 0:
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
     o, z = np.ones_like(c), np.zeros_like(c)
     return np.stack([c, z, s, z, o, z, -s, z, c], axis=-1).reshape(*np.shape(c), 3, 3)
 
@@ -42,6 +44,8 @@ def body_rotation(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.nd
 
 def heading(yaw: np.ndarray) -> np.ndarray:
     """Horizontal unit vector of a yaw angle, shape (..., 3)."""
+    if np.ndim(yaw) == 0:  # the footstep planner's hot path
+        return np.array([np.sin(yaw), 0.0, np.cos(yaw)])
     yaw = np.asarray(yaw, dtype=np.float64)
     return np.stack([np.sin(yaw), np.zeros_like(yaw), np.cos(yaw)], axis=-1)
 
@@ -57,11 +61,18 @@ def normalize(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(norm, 1e-12)
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product on the last axis (cheaper than np.cross on many small vectors)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def orthonormal_frame(direction: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Columns: the unit direction, the reference made orthogonal to it, and their cross."""
     e1 = normalize(direction)
     e2 = normalize(reference - np.sum(reference * e1, axis=-1, keepdims=True) * e1)
-    return np.stack([e1, e2, np.cross(e1, e2)], axis=-1)
+    return np.stack([e1, e2, cross(e1, e2)], axis=-1)
 
 
 def aim(
@@ -69,8 +80,7 @@ def aim(
     reference: np.ndarray,
 ) -> np.ndarray:
     """Rotation taking `rest_direction` to `direction` and `rest_reference` towards `reference`."""
-    rest = orthonormal_frame(np.broadcast_to(rest_direction, np.shape(direction)),
-                             np.broadcast_to(rest_reference, np.shape(direction)))
+    rest = orthonormal_frame(np.asarray(rest_direction, float), np.asarray(rest_reference, float))
     return orthonormal_frame(direction, reference) @ np.swapaxes(rest, -1, -2)
 
 
