@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from motion.seeding import item_rng
 from motion.synth.body import solve_body
 from motion.synth.captions import locomotion_captions

@@ -50,10 +50,6 @@ class RootPath:
         facing = (1 - w) * self.facing[i] + w * self.facing[i + 1]
         return pos, float(facing), float((1 - w) * self.speed[i] + w * self.speed[i + 1])
 
-    def crop(self, start: int) -> "RootPath":
-        """The path from frame `start` on."""
-        return RootPath(self.position[start:], self.facing[start:])
-
     def canonical(self, frame: int) -> "RootPath":
         """The path moved so frame `frame` is at the origin facing +Z."""
         turn = rot_y(-self.facing[frame])
