@@ -190,8 +190,16 @@ def _far_point(seat: Seat, rng: np.random.Generator) -> np.ndarray:
 
 
 def schedule_take(seat: Seat, stand_xz: np.ndarray, rng: np.random.Generator) -> TakeSchedule:
-    """Walks, turns, sits and stands filling 20-60 s."""
-    target = rng.uniform(MIN_TAKE_S, MAX_TAKE_S)
+    """Walks, turns, sits and stands filling 20-60 s (re-drawn, deterministically, until the
+    walks' random lengths land the total inside that range)."""
+    while True:
+        schedule = _draw_schedule(seat, stand_xz, rng)
+        if MIN_TAKE_S * FPS <= schedule.phases[-1][2] <= MAX_TAKE_S * FPS:
+            return schedule
+
+
+def _draw_schedule(seat: Seat, stand_xz: np.ndarray, rng: np.random.Generator) -> TakeSchedule:
+    target = rng.uniform(MIN_TAKE_S + 2.0, MAX_TAKE_S - 4.0)
     cycles_wanted = int(np.clip(round(target / 17), 1, 3))
     parts, phases, cycles = [], [], []
     frame = 0
