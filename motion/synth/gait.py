@@ -115,7 +115,7 @@ def gait_params(style: GaitStyle, speed: np.ndarray, person: Person = Person()) 
         # Side steps stay short so the trailing foot closes in without crossing the lead foot.
         cadence = np.clip(v / SIDESTEP_LENGTH, 1.4, 2.6) * person.cadence_scale
     return GaitParams(
-        cadence=cadence, duty=np.clip(0.58 - 0.03 * walk_v - 0.06 * fast, 0.5, 0.58),
+        cadence=cadence, duty=np.clip(0.58 - 0.03 * walk_v - 0.06 * fast, 0.53, 0.58),
         half_width=_stance_half_width(v, width), swing_height=(0.05 + lift + 0.03 * walk_v) * ones,
         heel_strike=heel * ones, toe_off=toe * ones, pelvis_drop=0.005 + 0.006 * walk_v,
         bob=(0.006 + 0.011 * walk_v) * person.bob_scale, bob_phase=np.zeros_like(v),

@@ -140,3 +140,11 @@ def test_circle_captions_name_the_rotation_sense():
     assert any(f" {sense}" in c for c in clip.captions)
     total = abs(facing_yaw(clip.joints)[-1])
     assert total > np.radians(180)
+
+
+def test_walks_always_touch_the_floor_and_runs_fly():
+    def airborne(clip):
+        return np.mean(clip.joints[:, [7, 8, 10, 11], 1].min(axis=1) > 0.05)
+
+    assert airborne(clip_of_kind("straight")) == 0.0 and airborne(clip_of_kind("stop_and_go")) == 0.0
+    assert all(airborne(clip_of_kind("run", nth)) > 0.1 for nth in range(2))
