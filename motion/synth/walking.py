@@ -19,6 +19,7 @@ SWAY_GAIN = 0.35  # pelvis shifts this share of the way towards the supporting f
 OBLIQUITY_GAIN = 0.25  # rad of pelvic drop per metre of swing-foot lift
 REFERENCE_STRIDE = 0.7  # foot separation (m) at which the arms reach their swing amplitude
 LOOK_AHEAD_S = 0.4
+ARM_LAG_S = 0.06
 
 
 def standing_pelvis_height() -> float:
@@ -90,7 +91,9 @@ def plan_walking(path: RootPath, style: GaitStyle, person: Person,
         -0.6 * (pelvis_angles[:, 1] + spine_angles[:, 1]) + np.radians(6),
     ], axis=-1)
 
-    swing = np.clip(separation / REFERENCE_STRIDE, -1.6, 1.6)
+    # The arms follow the legs' rhythm a little late, as measured arm swing does.
+    lagged = np.interp(times - ARM_LAG_S, times, separation)
+    swing = np.clip(lagged / REFERENCE_STRIDE, -1.6, 1.6)
     flexion = np.stack([-swing, swing], axis=-1) * g.arm_swing[:, None] + np.radians(4)
     flexion = gaussian_filter1d(np.clip(flexion, -0.9, 0.9), 1.0, axis=0)
     abduction = np.full((n, 2), np.radians(9 if style != "run" else 13))
