@@ -1,9 +1,11 @@
 """Footstep planning and planted-foot trajectories.
 
-Each step lands where the body will be at the foot's mid-stance, so the root advances over a
-planted foot. A planted foot does not move: its toe pivots in place at heel-off and its ankle
-stays put while the foot rolls flat after heel strike; the swing lifts first and lands
-vertically, so neither foot joint slides while it is near the floor.
+Each step lands where the body will be early in the foot's stance, so the root advances over
+a planted foot. A planted foot does not move: its toe pivots in place at heel-off and its
+ankle stays put while the foot rolls flat after heel strike. Swings start from rest, unroll
+the foot at once so the toe clears the floor, and land either heel first with the toe still
+high (walking, running) or with a vertical set-down (backward and side steps), so no foot
+joint slides while it is within 5 cm of the floor.
 """
 
 from __future__ import annotations
