@@ -7,6 +7,8 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
+
 from loco3dfront.floormap import FloorMapConfig, rasterize_rooms
 from loco3dfront.front import iter_rooms
 from loco3dfront.procedural import ProceduralConfig, generate_dataset
@@ -38,4 +40,82 @@ def bench_rooms(houses: int = 8, seed: int = 0, data_dir: Path | None = None, co
         "rooms_per_s": rooms / seconds if seconds > 0 else float("inf"),
         "seconds_per_room": seconds / rooms if rooms else float("nan"),
         "skipped": float(sum(scan.skips.values()) + sum(failures.values())),
+    }
+
+
+def _walkable_polygon(room, margin: float):
+    """Floor minus blocking furniture shadows, shrunk by the margin (the first thing one writes)."""
+    import shapely  # noqa: PLC0415
+
+    from loco3dfront.render import shadow_outlines  # noqa: PLC0415
+
+    blocked = [shapely.Polygon(ring) for item in room.furniture if item.blocks_walking
+               for ring in shadow_outlines(item.mesh())]
+    return room.floor.difference(shapely.union_all(blocked)).buffer(-margin)
+
+
+def _loop_foot_check(polygon, foot_xz: np.ndarray, yaw: float, tx: float, tz: float) -> bool:
+    """Every foot point of every frame inside the polygon, one shapely call at a time."""
+    from shapely.geometry import Point  # noqa: PLC0415
+
+    c, s = np.cos(yaw), np.sin(yaw)
+    for x, z in foot_xz:
+        if not polygon.contains(Point(c * x + s * z + tx, -s * x + c * z + tz)):
+            return False
+    return True
+
+
+def bench_placement(houses: int = 6, clips: int = 6, seed: int = 0, loop_candidates: int = 300) -> dict[str, float]:
+    """Vectorised placement of 196-frame clips vs a shapely point-in-polygon loop on the same rooms.
+
+    Returns candidates evaluated/s and accepted placements/s of `place_in_room`, the loop's
+    candidates/s on random (yaw, translation) candidates, and the speedup in candidates/s.
+    """
+    from loco3dfront.placement import PlacementConfig, Placement, place_in_room  # noqa: PLC0415
+    from motion.features import features_to_joints, joints_to_features  # noqa: PLC0415
+    from motion.skeleton import FOOT_JOINTS  # noqa: PLC0415
+    from motion.synth.locomotion import synthesize_locomotion  # noqa: PLC0415
+
+    # The longest of a pool of synthesized clips (the synthesizer's maximum is 196 frames).
+    pool = sorted((synthesize_locomotion(f"bench{k:04d}", seed).joints for k in range(10 * clips)),
+                  key=len, reverse=True)
+    motions = [features_to_joints(joints_to_features(j)) for j in pool[:clips]]
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        generate_dataset(root, houses, seed, ProceduralConfig())
+        rooms = list(rasterize_rooms(iter_rooms(root / FRONT_DIR, root / FUTURE_DIR, room_types=None),
+                                     FloorMapConfig(), Counter()))
+        config = PlacementConfig()
+        start = time.perf_counter()
+        evaluated = accepted = attempts = 0
+        for i, joints in enumerate(motions):
+            for j, (_, floor_map) in enumerate(rooms):
+                result = place_in_room(joints, floor_map, np.random.default_rng([seed, i, j]), config)
+                evaluated += result.candidates_evaluated
+                accepted += isinstance(result, Placement)
+                attempts += 1
+        fast_seconds = time.perf_counter() - start
+        rng = np.random.default_rng(seed)
+        polygons = [_walkable_polygon(room, config.foot_margin) for room, _ in rooms]
+        start = time.perf_counter()
+        loop_valid = 0
+        for n in range(loop_candidates):
+            room_index = n % len(rooms)
+            (x0, z0, x1, z1) = rooms[room_index][0].floor.bounds
+            foot = motions[n % len(motions)][:, FOOT_JOINTS][..., [0, 2]].reshape(-1, 2)
+            loop_valid += _loop_foot_check(polygons[room_index], foot, rng.uniform(0, 2 * np.pi),
+                                           rng.uniform(x0, x1), rng.uniform(z0, z1))
+        loop_seconds = time.perf_counter() - start
+    fast_rate = evaluated / fast_seconds
+    loop_rate = loop_candidates / loop_seconds
+    return {
+        "clips": float(clips), "frames_per_clip": float(np.mean([len(m) for m in motions])),
+        "rooms": float(len(rooms)),
+        "attempts": float(attempts), "accepted": float(accepted), "seconds": fast_seconds,
+        "seconds_per_attempt": fast_seconds / attempts,
+        "candidates_evaluated_per_s": fast_rate,
+        "accepted_placements_per_s": accepted / fast_seconds,
+        "loop_candidates": float(loop_candidates), "loop_seconds": loop_seconds,
+        "loop_candidates_per_s": loop_rate, "loop_valid": float(loop_valid),
+        "speedup_candidates_per_s": fast_rate / loop_rate,
     }
