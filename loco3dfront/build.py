@@ -121,12 +121,15 @@ ROOM_REJECTS_DOCS = {
 
 
 def house_items(config: BuildConfig) -> dict[str, list[str]]:
-    """House JSON stems by split."""
+    """House JSON stems by split: ranked by a seeded draw, so that with a few houses every split
+    that should have rooms gets at least one (a clip only goes into rooms of its split)."""
     stems = sorted(p.stem for p in Path(config.front).glob("*.json"))
-    items: dict[str, list[str]] = {s: [] for s in SPLITS}
-    for stem in stems:
-        items[assign_split(config.seed, f"house:{stem}", config.splits)].append(stem)
-    return items
+    draws = sorted(stems, key=lambda stem: item_rng(config.seed, f"split:house:{stem}").random())
+    counts = {name: (max(1, round(len(stems) * fraction)) if fraction > 0 and len(stems) >= 3 else 0)
+              for name, fraction in (("test", config.splits.test), ("val", config.splits.val))}
+    items = {"test": draws[: counts["test"]], "val": draws[counts["test"] : counts["test"] + counts["val"]],
+             "train": draws[counts["test"] + counts["val"] :]}
+    return {name: sorted(items[name]) for name in SPLITS}
 
 
 @lru_cache(maxsize=4)

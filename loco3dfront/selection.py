@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 
 DEFAULT_INCLUDE: tuple[str, ...] = (
     "walk", "run", "ran", "jog", "stroll", "stride", "strode", "pace", "march", "wander",
-    "sprint", "trot", "hike", "saunter", "amble", "tiptoe", "sidestep", "side-step",
+    "sprint", "trot", "hike", "saunter", "amble", "tiptoe", "sidestep", "side-step", "step",
+    "shuffle",
 )
 DEFAULT_EXCLUDE: tuple[str, ...] = (
     "sit", "sat", "seat", "lie", "lay", "lying", "jump", "hop", "crawl", "climb", "kneel",
