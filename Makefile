@@ -1,4 +1,4 @@
-# One command each: `make test`, `make datasets`, `make train`, `make bench`.
+# One command each: `make test`, `make datasets`, `make bench`.
 # Every target sets itself up: it creates .venv and installs the project on first use.
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -6,11 +6,12 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 DATA   ?= data
-RUNS   ?= runs
 SCALE  ?= default
 WORKERS ?= 2
+# One BLAS/OpenMP thread per process: builds and benches run their own processes on 2 cores.
+export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup test datasets train bench clean-data
+.PHONY: setup test datasets bench clean-data
 
 setup: $(STAMP)
 
@@ -28,9 +29,6 @@ test: $(STAMP)
 
 datasets: $(STAMP)
 	$(PY) -m pipelines datasets --data $(DATA) --scale $(SCALE) --workers $(WORKERS)
-
-train: $(STAMP)
-	$(PY) -m pipelines train --data $(DATA) --runs $(RUNS)
 
 bench: $(STAMP)
 	$(PY) -m pipelines bench --out bench
