@@ -114,7 +114,9 @@ ROOMS_DOCS = {
     "height_min": "H x W float32 m above floor, lowest occupied obstacle height (+inf: none)",
     "height_max": "H x W float32 m above floor, highest occupied obstacle height (-inf: none)",
 }
-ROOM_REJECTS_SCHEMA = pa.schema([("item", pa.string()), ("reason", pa.string()), ("details", pa.string())])
+# Both stages' rejects tables share one layout.
+REJECTS_SCHEMA = pa.schema([("item", pa.string()), ("reason", pa.string()), ("details", pa.string())])
+ROOM_REJECTS_SCHEMA = REJECTS_SCHEMA
 ROOM_REJECTS_DOCS = {
     "item": "house JSON name (or room id)", "reason": "why it was dropped", "details": "message"
 }
@@ -233,7 +235,6 @@ PAIRS_DOCS = {
     "start_pose": "5 float32, root[0]",
     "goal_pose": "5 float32, root[N-1]",
 }
-REJECTS_SCHEMA = pa.schema([("item", pa.string()), ("reason", pa.string()), ("details", pa.string())])
 REJECTS_DOCS = {"item": "motion or clip id", "reason": "why it has no pairs", "details": "message"}
 
 
