@@ -12,7 +12,6 @@ Skipped entries are counted by reason (see `SKIP_REASONS`), never dropped silent
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -23,6 +22,7 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
+from loco3dfront.jsonio import read_json
 from loco3dfront.meshes import MeshLibrary
 from loco3dfront.model_info import ModelInfo
 from loco3dfront.room_types import DEFAULT_ROOM_GROUPS, check_groups, room_groups
@@ -65,10 +65,7 @@ class ReadConfig:
 
 
 def _load_json(path: Path) -> dict[str, Any]:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise HouseFormatError(f"{path}: cannot read house JSON: {error}") from error
+    data = read_json(path, HouseFormatError, "house JSON")
     if not isinstance(data, dict):
         raise HouseFormatError(f"{path}: top level is {type(data).__name__}, expected an object")
     for key in ("furniture", "mesh"):

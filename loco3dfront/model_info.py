@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
+
+from loco3dfront.jsonio import read_json
 
 
 class ModelInfoError(ValueError):
@@ -34,10 +35,7 @@ class ModelInfo:
     def load(cls, path: Path) -> ModelInfo:
         """Read `model_info.json` (a list of {model_id, super-category, category, ...})."""
         path = Path(path)
-        try:
-            raw = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-            raise ModelInfoError(f"{path}: cannot read model info: {error}") from error
+        raw = read_json(path, ModelInfoError, "model info")
         if not isinstance(raw, list):
             raise ModelInfoError(f"{path}: expected a JSON list of models, got {type(raw).__name__}")
         entries: dict[str, ModelEntry] = {}
