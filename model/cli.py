@@ -24,6 +24,8 @@ def _train_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--log-every", type=int)
     p.add_argument("--save-every", type=int)
     p.add_argument("--known-weight", type=float, help="loss weight of the imposed start/goal values")
+    p.add_argument("--known-relative", action=argparse.BooleanOptionalAction,
+                   help="frames encoded relative to the start and goal (default: the preset's)")
     p.add_argument("--resume", action="store_true", help="continue from RUN/last.pt")
     p.add_argument("--base", type=Path, help="nav-base checkpoint (default RUN/../nav-base/last.pt)")
     p.add_argument("--scene-branch", choices=["none", "controlnet", "single"], default="controlnet")
@@ -67,6 +69,8 @@ def run_config_from_args(args: argparse.Namespace) -> RunConfig:
     cfg.scene.one_stage = args.one_stage
     if args.text_encoder:
         cfg.text_encoder = args.text_encoder
+    if args.known_relative is not None:
+        cfg.denoiser.known_relative = args.known_relative
     for name in ("batch_size", "lr", "seed", "num_workers", "log_every", "save_every", "known_weight"):
         value = getattr(args, name)
         if value is not None:

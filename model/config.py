@@ -22,6 +22,11 @@ class DenoiserConfig:
         text_dim: text embedding size given by the text encoder.
         max_frames: longest sequence (positional encoding length).
         text_drop_prob: probability a sample's text is replaced by the null embedding in training.
+        known_relative: frames encoded relative to the known (imposed) frames: the interpolation
+            of the known values and the gaps to the previous and next known frame are inputs,
+            the positional encoding is that of the gaps, and the head predicts the offset from
+            the interpolation (see `model.denoiser.MotionEmbedding`). False is MDM's absolute
+            frame index and x0 head.
     """
 
     feature_dim: int = 5
@@ -33,6 +38,7 @@ class DenoiserConfig:
     text_dim: int = 384
     max_frames: int = 196
     text_drop_prob: float = 0.1
+    known_relative: bool = False
 
 
 @dataclass
@@ -186,11 +192,13 @@ def preset(name: str) -> RunConfig:
         return RunConfig()
     if name == "small":
         return RunConfig(
-            denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0),
+            denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
+                                    known_relative=True),
             floor_map=FloorMapConfig(size=128, resolution=0.1),
             scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
             diffusion=DiffusionConfig(sample_steps=50),
             train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
-                              ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16),
+                              ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
+                              known_weight=20.0),
         )
     raise ValueError(f"unknown config preset {name!r} (expected 'small' or 'paper')")

@@ -32,8 +32,44 @@ def impose(xt: torch.Tensor, cond: dict) -> torch.Tensor:
     return mask * cond["known"] + (1 - mask) * xt
 
 
+def known_anchor(cond: dict) -> tuple[torch.Tensor, torch.Tensor]:
+    """Where each frame stands between the known values of `cond`.
+
+    Returns the (B, N, D) piecewise-linear interpolation of each feature between its known
+    frames (held constant before the first and after the last; zero where a feature has none)
+    and the (B, N, 2) gaps in frames to the previous and to the next frame with any known value
+    (N where there is none).
+    """
+    known, mask = cond["known"], cond["known_mask"] > 0
+    num_frames = known.shape[1]
+    frames = torch.arange(num_frames, device=known.device).view(1, -1, 1)
+
+    def neighbours(mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        index = frames.expand_as(mask)
+        prev = torch.where(mask, index, -1).cummax(dim=1).values
+        nxt = torch.where(mask, index, num_frames).flip(1).cummin(dim=1).values.flip(1)
+        return prev, nxt
+
+    prev, nxt = neighbours(mask)
+    has_prev, has_next = prev >= 0, nxt < num_frames
+    lo_index = torch.where(has_prev, prev, nxt).clamp(0, num_frames - 1)
+    hi_index = torch.where(has_next, nxt, lo_index).clamp(0, num_frames - 1)
+    lo, hi = known.gather(1, lo_index), known.gather(1, hi_index)
+    weight = (frames - lo_index).to(known.dtype) / (hi_index - lo_index).clamp(min=1).to(known.dtype)
+    anchor = torch.where(has_prev | has_next, lo + weight * (hi - lo), torch.zeros_like(known))
+    prev, nxt = neighbours(mask.any(dim=-1, keepdim=True))
+    gaps = torch.cat([torch.where(prev >= 0, frames - prev, num_frames),
+                      torch.where(nxt < num_frames, nxt - frames, num_frames)], dim=-1)
+    return anchor, gaps.to(known.dtype)
+
+
 class MotionEmbedding(nn.Module):
     """Tokens `[timestep, text, frames...]` with positional encoding, and the padding mask.
+
+    With `cfg.known_relative`, each frame's input also carries the interpolation of the known
+    values at that frame and its frame gaps to the previous and next known frames, and its
+    positional encoding is that of those two gaps (half the channels each) instead of its index:
+    a frame then sees directly how far it is from the start and the goal it must meet.
 
     Args:
         cfg: sizes.
@@ -43,7 +79,9 @@ class MotionEmbedding(nn.Module):
     def __init__(self, cfg: DenoiserConfig, extra_frame_dim: int = 0) -> None:
         super().__init__()
         d = cfg.latent_dim
-        self.frame_in = nn.Linear(2 * cfg.feature_dim + extra_frame_dim, d)
+        self.cfg = cfg
+        relative_dim = cfg.feature_dim + 2 if cfg.known_relative else 0
+        self.frame_in = nn.Linear(2 * cfg.feature_dim + relative_dim + extra_frame_dim, d)
         self.time_mlp = nn.Sequential(nn.Linear(d, d), nn.SiLU(), nn.Linear(d, d))
         self.text_in = nn.Linear(cfg.text_dim, d)
         self.null_text = nn.Parameter(torch.zeros(cfg.text_dim))
@@ -51,9 +89,22 @@ class MotionEmbedding(nn.Module):
                              persistent=False)
         self.dropout = nn.Dropout(cfg.dropout)
 
-    def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict,
-                extra: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        frames = [impose(xt, cond), cond["known_mask"]] + ([extra] if extra is not None else [])
+    def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict, extra: torch.Tensor | None = None
+                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        """Tokens (B, 2 + N, d), padding mask (B, 2 + N) and the known-value anchor (B, N, D),
+        None unless `cfg.known_relative`."""
+        frames = [impose(xt, cond), cond["known_mask"]]
+        batch, num_frames = xt.shape[:2]
+        positions = self.positions[: PREFIX_TOKENS + num_frames].expand(batch, -1, -1)
+        anchor = None
+        if self.cfg.known_relative:
+            anchor, gaps = known_anchor(cond)
+            frames += [anchor, gaps / self.cfg.max_frames]
+            half = positions.shape[-1] // 2
+            positions = torch.cat([positions[:, :PREFIX_TOKENS], torch.cat(
+                [sinusoidal_encoding(gaps[..., 0], half), sinusoidal_encoding(gaps[..., 1], half)], dim=-1)], dim=1)
+        if extra is not None:
+            frames.append(extra)
         text = cond["text"]
         dropped = cond.get(TEXT_DROPPED)
         if dropped is not None:
@@ -63,10 +114,10 @@ class MotionEmbedding(nn.Module):
             self.text_in(text)[:, None],
             self.frame_in(torch.cat(frames, dim=-1)),
         ], dim=1)
-        tokens = self.dropout(tokens + self.positions[: tokens.shape[1]])
-        prefix_valid = torch.ones(xt.shape[0], PREFIX_TOKENS, dtype=torch.bool, device=xt.device)
+        tokens = self.dropout(tokens + positions)
+        prefix_valid = torch.ones(batch, PREFIX_TOKENS, dtype=torch.bool, device=xt.device)
         padding = ~torch.cat([prefix_valid, cond["valid"]], dim=1)
-        return tokens, padding
+        return tokens, padding, anchor
 
 
 def encoder_layers(cfg: DenoiserConfig) -> nn.ModuleList:
@@ -80,7 +131,8 @@ def encoder_layers(cfg: DenoiserConfig) -> nn.ModuleList:
 
 class MotionDenoiser(nn.Module):
     """Predicts x0 (B, N, D) from x_t; optional per-layer residuals (ControlNet) and per-frame
-    extra features (TRACE-style single network)."""
+    extra features (TRACE-style single network). With `cfg.known_relative` the head predicts the
+    offset of x0 from the interpolation of the known values (see `MotionEmbedding`)."""
 
     def __init__(self, cfg: DenoiserConfig, extra_frame_dim: int = 0) -> None:
         super().__init__()
@@ -91,12 +143,13 @@ class MotionDenoiser(nn.Module):
 
     def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict, extra: torch.Tensor | None = None,
                 residuals: list[torch.Tensor] | None = None) -> torch.Tensor:
-        h, padding = self.embedding(xt, t, cond, extra)
+        h, padding, anchor = self.embedding(xt, t, cond, extra)
         for i, layer in enumerate(self.layers):
             h = layer(h, src_key_padding_mask=padding)
             if residuals is not None:
                 h = h + residuals[i]
-        return self.head(h[:, PREFIX_TOKENS:])
+        out = self.head(h[:, PREFIX_TOKENS:])
+        return out if anchor is None else anchor + out
 
     def prepare(self, cond: dict) -> dict:
         """Per-sequence work done once before sampling (nothing for the base)."""

@@ -6,9 +6,13 @@ frames whose pelvis, mapped into the room by the pair's `canonical_to_world`, fa
 the room's `walkable` grid that is not walkable (nearest cell; outside the grid counts as off).
 Mirrored pairs use the mirrored room row, as `model.data` does.
 
-Generated samples are scored as the paper intends: goal errors on the model's own final x0
-(`root_predicted`, before the sampler imposes the goal), collisions on the trajectory the user
-gets (`root`).
+Generated samples get two sets of goal errors. The paper's: the last frame of the model's own
+final x0 (`root_predicted`, before the sampler imposes the goal). And the arrival errors: the goal
+frame extrapolated at constant velocity (position, height, heading) from the two frames before it
+in the returned trajectory (`root`), which nothing imposes. A model that leaves its trajectory
+short and lets the imposition (or a network that copies its imposed input) pull the last frame
+onto the goal passes the first and fails the second; ground truth arrives within millimetres.
+Collisions are scored on `root`.
 """
 
 from __future__ import annotations
@@ -23,19 +27,44 @@ from model.data import ROOT_DIM, NavPairDataset, load_room_maps
 from model.floormap import RoomMap
 from motion.root import root_to_heading
 
-PER_PAIR_COLUMNS = ["sample_id", "num_frames", "position_error", "orientation_error", "height_error",
-                    "off_floor_frames", "collision_ratio"]
+GOAL_ERRORS = ("position_error", "orientation_error", "height_error")
+ARRIVAL_ERRORS = tuple(f"arrival_{name}" for name in GOAL_ERRORS)
+PER_PAIR_COLUMNS = ["sample_id", "num_frames", *GOAL_ERRORS, *ARRIVAL_ERRORS, "off_floor_frames", "collision_ratio"]
+
+
+def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
+    """Angles wrapped to (-π, π]."""
+    return np.arctan2(np.sin(angle), np.cos(angle))
+
+
+def pose_errors(pose: np.ndarray, goal: np.ndarray) -> tuple[float, float, float]:
+    """(position xz m, orientation rad, height m) errors of a root pose (5,) against `goal` (5,)."""
+    pose, goal = np.asarray(pose, dtype=np.float64), np.asarray(goal, dtype=np.float64)
+    position = float(np.hypot(pose[0] - goal[0], pose[2] - goal[2]))
+    orientation = float(np.abs(wrap_angle(root_to_heading(pose) - root_to_heading(goal))))
+    return position, orientation, float(abs(pose[1] - goal[1]))
 
 
 def goal_errors(root: np.ndarray, goal: np.ndarray) -> tuple[float, float, float]:
-    """(position xz m, orientation rad, height m) errors of `root`'s last frame (N, 5) against
-    `goal` (5,)."""
-    last = np.asarray(root, dtype=np.float64)[-1]
-    goal = np.asarray(goal, dtype=np.float64)
-    position = float(np.hypot(last[0] - goal[0], last[2] - goal[2]))
-    turn = root_to_heading(last) - root_to_heading(goal)
-    orientation = float(np.abs(np.arctan2(np.sin(turn), np.cos(turn))))
-    return position, orientation, float(abs(last[1] - goal[1]))
+    """`pose_errors` of `root`'s last frame (N, 5)."""
+    return pose_errors(np.asarray(root)[-1], goal)
+
+
+def arrival_pose(root: np.ndarray) -> np.ndarray:
+    """(5,) the last frame of `root` (N >= 3, 5) extrapolated at constant velocity from frames
+    N-3 and N-2: position and height linearly, heading by its wrapped turn."""
+    root = np.asarray(root, dtype=np.float64)
+    if len(root) < 3:
+        raise ValueError(f"arrival needs at least 3 frames, got {len(root)}")
+    before, last = root[-3], root[-2]
+    heading = root_to_heading(last) + wrap_angle(root_to_heading(last) - root_to_heading(before))
+    position = 2 * last[:3] - before[:3]
+    return np.array([*position, np.cos(heading), np.sin(heading)])
+
+
+def arrival_errors(root: np.ndarray, goal: np.ndarray) -> tuple[float, float, float]:
+    """`pose_errors` of where `root` arrives (`arrival_pose`)."""
+    return pose_errors(arrival_pose(root), goal)
 
 
 def world_pelvis_xz(root: np.ndarray, canonical_to_world: np.ndarray) -> np.ndarray:
@@ -83,16 +112,16 @@ class SplitEvaluator:
         return {sid: p.roots[p.offsets[i]: p.offsets[i + 1]] for sid, i in self.index.items()}
 
     def score(self, roots: dict[str, np.ndarray], predicted: dict[str, np.ndarray] | None = None) -> pd.DataFrame:
-        """Per-pair metrics (`PER_PAIR_COLUMNS`): collisions of `roots`, goal errors of `predicted`
-        (default: `roots` themselves)."""
+        """Per-pair metrics (`PER_PAIR_COLUMNS`): goal errors of `predicted` (default: `roots`
+        themselves), arrival errors and collisions of `roots`."""
         p = self.dataset.pairs
         predicted = roots if predicted is None else predicted
         rows = []
         for sid, root in roots.items():
             i = self.index[sid]
-            position, orientation, height = goal_errors(predicted[sid], p.goal[i])
             off = off_floor(world_pelvis_xz(root, p.canonical_to_world[i]), self.rooms[p.room_keys[i]])
-            rows.append([sid, len(root), position, orientation, height, int(off.sum()), float(off.mean())])
+            rows.append([sid, len(root), *goal_errors(predicted[sid], p.goal[i]), *arrival_errors(root, p.goal[i]),
+                         int(off.sum()), float(off.mean())])
         return pd.DataFrame(rows, columns=PER_PAIR_COLUMNS)
 
     def read_samples(self, path: Path) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -120,12 +149,10 @@ class SplitEvaluator:
 
 
 def summarise(per_pair: pd.DataFrame) -> dict:
-    """Means of the goal errors over pairs; collision ratio pooled over all frames."""
-    return {
-        "pairs": int(len(per_pair)),
-        "frames": int(per_pair["num_frames"].sum()),
-        "position_error_m": float(per_pair["position_error"].mean()),
-        "orientation_error_rad": float(per_pair["orientation_error"].mean()),
-        "height_error_m": float(per_pair["height_error"].mean()),
-        "collision_ratio": float(per_pair["off_floor_frames"].sum() / per_pair["num_frames"].sum()),
-    }
+    """Means of the goal and arrival errors over pairs; collision ratio pooled over all frames."""
+    units = {"position_error": "m", "orientation_error": "rad", "height_error": "m"}
+    summary: dict = {"pairs": int(len(per_pair)), "frames": int(per_pair["num_frames"].sum())}
+    for prefix in ("", "arrival_"):
+        summary.update({f"{prefix}{name}_{unit}": float(per_pair[prefix + name].mean()) for name, unit in units.items()})
+    summary["collision_ratio"] = float(per_pair["off_floor_frames"].sum() / per_pair["num_frames"].sum())
+    return summary

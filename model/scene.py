@@ -96,7 +96,7 @@ class ControlNetDenoiser(SceneModule):
             nn.init.zeros_(linear.bias)
 
     def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict) -> torch.Tensor:
-        h, padding = self.branch_embedding(xt, t, cond)
+        h, padding, _ = self.branch_embedding(xt, t, cond)
         scene = self.map_in(self.pelvis_features(xt, cond))
         h = torch.cat([h[:, :PREFIX_TOKENS], h[:, PREFIX_TOKENS:] + scene], dim=1)
         residuals = []

@@ -1,7 +1,8 @@
+import pytest
 import torch
 
 from model.config import DenoiserConfig
-from model.denoiser import MotionDenoiser, impose
+from model.denoiser import MotionDenoiser, impose, known_anchor
 from model.diffusion import TEXT_DROPPED
 
 
@@ -13,13 +14,15 @@ def _cond(batch: int, frames: int, lengths: list[int], dim: int = 5) -> dict:
     return {"text": torch.randn(batch, 16), "known": known, "known_mask": mask, "valid": valid}
 
 
-def _net() -> MotionDenoiser:
+def _net(known_relative: bool = False) -> MotionDenoiser:
     torch.manual_seed(0)
-    return MotionDenoiser(DenoiserConfig(latent_dim=32, num_layers=2, num_heads=4, ff_dim=64, text_dim=16)).eval()
+    return MotionDenoiser(DenoiserConfig(latent_dim=32, num_layers=2, num_heads=4, ff_dim=64, text_dim=16,
+                                         known_relative=known_relative)).eval()
 
 
-def test_output_shape_and_padding_does_not_leak():
-    net = _net()
+@pytest.mark.parametrize("known_relative", [False, True])
+def test_output_shape_and_padding_does_not_leak(known_relative):
+    net = _net(known_relative)
     cond = _cond(2, 10, [6, 10])
     xt = torch.randn(2, 10, 5)
     t = torch.tensor([3, 700])
@@ -30,12 +33,13 @@ def test_output_shape_and_padding_does_not_leak():
     torch.testing.assert_close(net(xt_changed, t, cond)[0, :6], out[0, :6], atol=1e-5, rtol=0)
 
 
-def test_known_frames_replace_the_noisy_input():
+@pytest.mark.parametrize("known_relative", [False, True])
+def test_known_frames_replace_the_noisy_input(known_relative):
     cond = _cond(1, 4, [4])
     xt = torch.randn(1, 4, 5)
     x = impose(xt, cond)
     assert torch.equal(x[:, 0], cond["known"][:, 0]) and torch.equal(x[:, 1:], xt[:, 1:])
-    net = _net()
+    net = _net(known_relative)
     other = xt.clone()
     other[:, 0] += 10.0  # the known frame's noisy value is overwritten, so it cannot matter
     t = torch.tensor([5])
@@ -50,3 +54,30 @@ def test_dropped_text_uses_the_null_embedding():
     other_text = {**dropped, "text": torch.randn(2, 16)}
     torch.testing.assert_close(net(xt, t, dropped), net(xt, t, other_text))
     assert not torch.allclose(net(xt, t, cond), net(xt, t, dropped))
+
+
+def test_known_anchor_interpolates_between_known_frames_and_counts_gaps():
+    known, mask = torch.zeros(2, 6, 2), torch.zeros(2, 6, 2)
+    known[0, 0], known[0, 4] = torch.tensor([1.0, -1.0]), torch.tensor([5.0, 3.0])
+    mask[0, 0], mask[0, 4] = 1, 1
+    known[1, 2, 0], mask[1, 2, 0] = 3.0, 1  # one feature known at one frame, the other never
+    anchor, gaps = known_anchor({"known": known, "known_mask": mask})
+    torch.testing.assert_close(anchor[0, :, 0], torch.tensor([1.0, 2.0, 3.0, 4.0, 5.0, 5.0]))
+    torch.testing.assert_close(anchor[0, :, 1], torch.tensor([-1.0, 0.0, 1.0, 2.0, 3.0, 3.0]))
+    torch.testing.assert_close(anchor[1], torch.tensor([[3.0, 0.0]] * 6))
+    torch.testing.assert_close(gaps[0], torch.tensor([[0, 0], [1, 3], [2, 2], [3, 1], [0, 0], [1, 6]]).float())
+    torch.testing.assert_close(gaps[1], torch.tensor([[6, 2], [6, 1], [0, 0], [1, 6], [2, 6], [3, 6]]).float())
+
+
+def test_known_relative_head_predicts_the_offset_from_the_start_goal_interpolation():
+    net = _net(known_relative=True)
+    torch.nn.init.zeros_(net.head.weight)
+    torch.nn.init.zeros_(net.head.bias)
+    cond = _cond(2, 7, [7, 5])
+    lengths = torch.tensor([7, 5])
+    cond["known_mask"][torch.arange(2), lengths - 1] = 1
+    out = net(torch.randn(2, 7, 5), torch.tensor([10, 900]), cond)
+    for i, length in enumerate(lengths.tolist()):
+        start, goal = cond["known"][i, 0], cond["known"][i, length - 1]
+        line = start + (goal - start) * (torch.arange(length)[:, None] / (length - 1))
+        torch.testing.assert_close(out[i, :length], line)

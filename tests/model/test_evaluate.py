@@ -11,7 +11,7 @@ import torch
 from loco3dfront.build import BuildConfig
 from loco3dfront.pairs import PairConfig
 from model.cli import main
-from model.evaluate import SplitEvaluator, goal_errors, off_floor, summarise, world_pelvis_xz
+from model.evaluate import SplitEvaluator, arrival_errors, goal_errors, off_floor, summarise, world_pelvis_xz
 from model.floormap import RoomMap
 from model.sample import SAMPLES_SCHEMA
 from pipelines.executor import ExecutorConfig
@@ -43,6 +43,22 @@ def test_goal_errors_position_wrapped_heading_and_height():
     assert position == pytest.approx(0.5, abs=1e-6)
     assert orientation == pytest.approx(2 * np.pi - 6.2, abs=1e-5)
     assert height == pytest.approx(0.05, abs=1e-6)
+
+
+def test_arrival_extrapolates_the_last_free_frames_so_a_final_jump_is_not_credited():
+    goal = _root([(2.0, 4.0, 0.5, 0.9)])[0]
+    steady = _root([(2.0 - 0.1 * k, 4.0 - 0.2 * k, 0.5 - 0.05 * k, 0.9) for k in range(5, -1, -1)])
+    assert arrival_errors(steady, goal) == pytest.approx((0.0, 0.0, 0.0), abs=1e-5)
+    short = steady.copy()
+    short[:-1, [0, 2]] -= [0.3, 0.4]  # stops 0.5 m short; the imposed last frame still sits on the goal
+    assert goal_errors(short, goal) == pytest.approx((0.0, 0.0, 0.0), abs=1e-6)
+    assert arrival_errors(short, goal)[0] == pytest.approx(0.5, abs=1e-5)
+    turning = _root([(0.0, 0.0, 3.0, 0.9), (0.0, 0.0, -3.1, 0.9), (0.0, 0.0, 0.0, 0.9)])
+    target = _root([(0.0, 0.0, -2.9, 0.9)])[0]
+    # 3.0 -> -3.1 is a turn of 2π - 6.1 rad across the ±π seam, continued once more.
+    assert arrival_errors(turning, target)[1] == pytest.approx(abs(-3.1 + (2 * np.pi - 6.1) + 2.9), abs=1e-5)
+    with pytest.raises(ValueError, match="3 frames"):
+        arrival_errors(steady[:2], goal)
 
 
 def test_off_floor_uses_the_nearest_cell_and_counts_outside_the_grid():
