@@ -60,7 +60,7 @@ class TrainPipelineConfig:
 
     preset: str = "small"
     nav_base: StageSettings = field(default_factory=lambda: StageSettings(2000, batch_size=32))
-    nav_scene: StageSettings = field(default_factory=lambda: StageSettings(600, batch_size=32))
+    nav_scene: StageSettings = field(default_factory=lambda: StageSettings(1500, batch_size=32))
     split: str = "test"
     sample_steps: int | None = None
     guidance_scale: float | None = None
