@@ -45,11 +45,17 @@ def test_training_loss_ignores_padding():
     assert d.training_loss(model, x0, {}, torch.ones(2, 4, dtype=torch.bool)) > 1000
 
 
-def test_sample_imposes_known_values_exactly_and_is_seeded():
-    d = GaussianDiffusion.cosine(100).respaced(10)
-    known = torch.randn(3, 6, 5)
+def _start_goal_known(batch: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Random known values (batch, 6, 5) and a mask on the first and last frames."""
+    known = torch.randn(batch, 6, 5)
     mask = torch.zeros_like(known)
     mask[:, 0], mask[:, -1] = 1, 1
+    return known, mask
+
+
+def test_sample_imposes_known_values_exactly_and_is_seeded():
+    d = GaussianDiffusion.cosine(100).respaced(10)
+    known, mask = _start_goal_known(3)
 
     def model(xt, t, cond):
         return 0.5 * xt
@@ -67,9 +73,7 @@ def test_sample_imposes_known_values_exactly_and_is_seeded():
 
 def test_prediction_is_the_models_final_x0_before_imposition():
     d = GaussianDiffusion.cosine(100).respaced(5)
-    known = torch.randn(2, 6, 5)
-    mask = torch.zeros_like(known)
-    mask[:, 0], mask[:, -1] = 1, 1
+    known, mask = _start_goal_known(2)
 
     def model(xt, t, cond):
         return torch.full_like(xt, 7.0)
