@@ -120,6 +120,10 @@ class TrainConfig:
             frames (the paper pre-trains "emphasizing goal-reaching constraints").
         bucket_batches: sort each window of this many batches by clip length so batches pad
             less (0 = plain shuffling).
+        collision_weight: weight of the paper's collision objective J_c (mean distance, m, of
+            the predicted pelvis off the walkable floor; `model.scene.floor_penetration`) added
+            to the loss of stages that read floor maps (the paper applies J_c only as test-time
+            guidance; 0 trains on the MSE alone). Ignored by nav-base.
     """
 
     steps: int = 420_000
@@ -136,6 +140,7 @@ class TrainConfig:
     num_workers: int = 0
     bucket_batches: int = 0
     known_weight: float = 1.0
+    collision_weight: float = 0.0
 
 
 @dataclass

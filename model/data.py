@@ -18,7 +18,7 @@ import torch
 from torch.utils.data import Dataset, Sampler
 
 from model.config import FloorMapConfig
-from model.floormap import RoomMap, crop_floor_map
+from model.floormap import RoomMap, crop_floor_map, outside_distance
 from model.shards import Manifest, ShardError, iter_record_batches, read_manifest
 from motion.seeding import item_rng
 
@@ -136,11 +136,16 @@ class NavPairDataset(Dataset):
         max_frames: longer clips are skipped and counted in `skipped`.
         seed: global seed for the per-epoch caption choice.
         root_stats: (mean, std) to normalise with instead of the manifest's (a checkpoint's).
+        floor_distance: items also carry `floor_distance`, the crop's `outside_distance` map
+            (needs `floor_map`).
     """
 
     def __init__(self, root: Path, split: str, floor_map: FloorMapConfig | None = None,
                  max_frames: int = 196, seed: int = 0,
-                 root_stats: tuple[torch.Tensor, torch.Tensor] | None = None) -> None:
+                 root_stats: tuple[torch.Tensor, torch.Tensor] | None = None,
+                 floor_distance: bool = False) -> None:
+        if floor_distance and floor_map is None:
+            raise ValueError("floor_distance needs a floor_map crop config")
         self.manifest = read_manifest(root)
         paths = self.manifest.shard_paths("pairs", split)
         if not paths:
@@ -156,7 +161,9 @@ class NavPairDataset(Dataset):
         self.floor_map = floor_map
         self.seed = seed
         self.rooms = load_room_maps(self.manifest, set(self.pairs.room_keys)) if floor_map else {}
+        self.floor_distance = floor_distance
         self._crops: dict[int, torch.Tensor] = {}
+        self._distances: dict[int, torch.Tensor] = {}
 
     def __len__(self) -> int:
         return len(self.pairs.sample_ids)
@@ -173,6 +180,16 @@ class NavPairDataset(Dataset):
             self._crops[index] = crop.to(torch.uint8) if self.floor_map.interpolation == "nearest" else crop.half()
         return self._crops[index].float()
 
+    def distance(self, index: int) -> torch.Tensor:
+        """The pair's (size, size) `outside_distance` map of its crop, in metres (cached)."""
+        if index not in self._distances:
+            try:
+                distance = outside_distance(self.crop(index), self.floor_map.resolution)
+            except ValueError as error:
+                raise ShardError(f"{self.manifest.root}: pair {self.pairs.sample_ids[index]!r}: {error}") from None
+            self._distances[index] = distance.half()
+        return self._distances[index].float()
+
     def __getitem__(self, key: int | tuple[int, int | None]) -> dict:
         index, epoch = key if isinstance(key, tuple) else (key, None)
         p = self.pairs
@@ -188,13 +205,15 @@ class NavPairDataset(Dataset):
         }
         if self.floor_map is not None:
             item["floor_map"] = self.crop(index)
+        if self.floor_distance:
+            item["floor_distance"] = self.distance(index)
         return item
 
 
 def collate(items: list[dict], pad_to: int | None = None) -> dict:
     """Pad to the longest item (or `pad_to` frames): `root` (B, N, 5), `valid` (B, N) bool,
-    `length` (B,), `start`, `goal` (B, 5), `texts`, `sample_ids`, and `floor_map` (B, 1, S, S)
-    when present."""
+    `length` (B,), `start`, `goal` (B, 5), `texts`, `sample_ids`, and `floor_map` and
+    `floor_distance` (B, 1, S, S) when present."""
     lengths = torch.tensor([it["root"].shape[0] for it in items])
     root = torch.nn.utils.rnn.pad_sequence([it["root"] for it in items], batch_first=True)
     if pad_to is not None and pad_to > root.shape[1]:
@@ -208,8 +227,9 @@ def collate(items: list[dict], pad_to: int | None = None) -> dict:
         "texts": [it["text"] for it in items],
         "sample_ids": [it["sample_id"] for it in items],
     }
-    if "floor_map" in items[0]:
-        batch["floor_map"] = torch.stack([it["floor_map"] for it in items])[:, None]
+    for name in ("floor_map", "floor_distance"):
+        if name in items[0]:
+            batch[name] = torch.stack([it[name] for it in items])[:, None]
     return batch
 
 

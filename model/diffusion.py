@@ -103,13 +103,16 @@ class GaussianDiffusion:
         return torch.as_tensor(self.timestep_map, device=t.device)[t]
 
     def training_loss(self, model: Denoiser, x0: torch.Tensor, cond: dict, valid: torch.Tensor,
-                      generator: torch.Generator | None = None, known_weight: float = 1.0) -> torch.Tensor:
+                      generator: torch.Generator | None = None, known_weight: float = 1.0,
+                      x0_penalty: Callable[[torch.Tensor], torch.Tensor] | None = None) -> torch.Tensor:
         """Masked MSE between x0 and the denoiser's prediction at a uniform random step.
 
         Args:
             x0: (B, N, D) clean motions; valid: (B, N) bool, False on padding.
             known_weight: weight of the values given in `cond["known_mask"]` (e.g. start and goal)
                 relative to the others: above 1 the model learns to reach its constraints.
+            x0_penalty: a scalar objective of the predicted x0 (e.g. scene collisions) added to
+                the MSE.
         """
         t = torch.randint(0, self.num_steps, (x0.shape[0],), generator=generator, device=x0.device)
         noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
@@ -118,7 +121,8 @@ class GaussianDiffusion:
         if known_weight != 1.0 and "known_mask" in cond:
             weight = weight * (1.0 + (known_weight - 1.0) * cond["known_mask"].to(x0.dtype))
         weight = weight.expand_as(x0)
-        return ((x0_hat - x0) ** 2 * weight).sum() / weight.sum().clamp(min=1.0)
+        loss = ((x0_hat - x0) ** 2 * weight).sum() / weight.sum().clamp(min=1.0)
+        return loss if x0_penalty is None else loss + x0_penalty(x0_hat)
 
     def predict_x0(self, model: Denoiser, xt: torch.Tensor, t: torch.Tensor, cond: dict,
                    x0_guidance: X0Guidance | None = None) -> torch.Tensor:

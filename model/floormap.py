@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from scipy import ndimage
 import torch.nn.functional as F
 
 from model.config import FloorMapConfig
@@ -68,3 +69,23 @@ def crop_floor_map(room: RoomMap, canonical_to_world: np.ndarray, cfg: FloorMapC
         align_corners=False,
     )
     return crop[0, 0]
+
+
+def outside_distance(walkable: torch.Tensor, resolution: float) -> torch.Tensor:
+    """(size, size) float32 metres from each pixel of a walkable crop (values in [0, 1], walkable
+    where >= 0.5) to the walkable region's edge: 0 on walkable pixels, positive off them (the
+    paper's 2D distance map of the floor). Raises if nothing in the crop is walkable."""
+    blocked = walkable.detach().cpu().numpy() < 0.5
+    if blocked.all():
+        raise ValueError("floor-map crop has no walkable pixel")
+    # A blocked pixel centre lies half a pixel beyond the edge it shares with its nearest walkable pixel.
+    distance = np.where(blocked, (ndimage.distance_transform_edt(blocked) - 0.5) * resolution, 0.0)
+    return torch.from_numpy(distance.astype(np.float32))
+
+
+def sample_grid(grid: torch.Tensor, xz: torch.Tensor, cfg: FloorMapConfig) -> torch.Tensor:
+    """Bilinear values (B, N, C) of a crop-aligned grid (B, C, h, w) at canonical xz (B, N, 2)
+    metres; points beyond the crop take the border's value."""
+    sampled = F.grid_sample(grid, canonical_to_grid(xz, cfg)[:, None], mode="bilinear",
+                            padding_mode="border", align_corners=False)
+    return sampled[:, :, 0].transpose(1, 2)

@@ -15,7 +15,7 @@ from torch import nn
 
 from model.config import FloorMapConfig, SceneConfig
 from model.denoiser import PREFIX_TOKENS, MotionDenoiser, impose
-from model.floormap import canonical_to_grid
+from model.floormap import sample_grid
 from model.resnet import ResNet18
 
 _STAGE_STRIDES = (4, 8, 16, 32)
@@ -44,11 +44,14 @@ class FloorMapEncoder(nn.Module):
         return self.out(x)
 
 
-def query_features(grid: torch.Tensor, xz: torch.Tensor, floor_map: FloorMapConfig) -> torch.Tensor:
-    """Bilinear features (B, N, C) of `grid` (B, C, h, w) at canonical xz (B, N, 2) metres."""
-    sampled = F.grid_sample(grid, canonical_to_grid(xz, floor_map)[:, None], mode="bilinear",
-                            padding_mode="border", align_corners=False)
-    return sampled[:, :, 0].transpose(1, 2)
+def floor_penetration(distance: torch.Tensor, root: torch.Tensor, valid: torch.Tensor,
+                      floor_map: FloorMapConfig) -> torch.Tensor:
+    """Mean over valid frames of how far (m) each pelvis of `root` (B, N, 5, canonical metres)
+    lies off the walkable floor, read bilinearly from the crops' `outside_distance` maps
+    (B, 1, S, S): the paper's collision objective J_c, differentiable in the pelvis xz."""
+    depth = sample_grid(distance, root[..., [0, 2]], floor_map)[..., 0]
+    weight = valid.to(depth.dtype)
+    return (depth * weight).sum() / weight.sum().clamp(min=1.0)
 
 
 class SceneModule(nn.Module):
@@ -74,7 +77,7 @@ class SceneModule(nn.Module):
         """Map features (B, N, C) at each frame's imposed noisy pelvis (x, z)."""
         grid = cond["map_features"] if "map_features" in cond else self.map_encoder(cond["floor_map"])
         xz = impose(xt, cond)[..., [0, 2]] * self.root_std[[0, 2]] + self.root_mean[[0, 2]]
-        return query_features(grid, xz, self.floor_map_cfg)
+        return sample_grid(grid, xz, self.floor_map_cfg)
 
 
 class ControlNetDenoiser(SceneModule):

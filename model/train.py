@@ -13,6 +13,7 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import torch
@@ -27,6 +28,7 @@ from model.config import RunConfig, TrainConfig
 from model.data import NavPairDataset, StepBatchSampler, collate
 from model.diffusion import TEXT_DROPPED, GaussianDiffusion
 from model.nav import build_nav_model, nav_condition, needs_base_checkpoint, uses_floor_map
+from model.scene import floor_penetration
 from model.text import CachedTextEncoder, TextEncoder, build_text_encoder
 
 LOSS_COLUMNS = ["step", "loss", "samples_per_s"]
@@ -155,8 +157,10 @@ class Trainer:
                              f"{cfg.denoiser.text_dim} ({cfg.text_encoder})")
         self.cfg = cfg
         tc = cfg.train
-        self.dataset = NavPairDataset(data, "train", cfg.floor_map if uses_floor_map(cfg) else None,
-                                      cfg.denoiser.max_frames, tc.seed)
+        scene = uses_floor_map(cfg)
+        self.collision_weight = tc.collision_weight if scene else 0.0
+        self.dataset = NavPairDataset(data, "train", cfg.floor_map if scene else None, cfg.denoiser.max_frames,
+                                      tc.seed, floor_distance=self.collision_weight > 0)
         torch.manual_seed(tc.seed)
         model = build_nav_model(cfg, self.dataset.mean, self.dataset.std, base_state).to(self.dist.device)
         self.ema = AveragedModel(model, avg_fn=ema_update(tc.ema_decay), use_buffers=True)
@@ -195,7 +199,19 @@ class Trainer:
         drop = torch.rand(len(batch["texts"]), generator=generator, device=device)
         cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
         return self.diffusion.training_loss(self.wrapped, batch["root"], cond, batch["valid"], generator,
-                                            self.cfg.train.known_weight)
+                                            self.cfg.train.known_weight, self._collision_penalty(batch))
+
+    def _collision_penalty(self, batch: dict) -> Callable[[torch.Tensor], torch.Tensor] | None:
+        """`collision_weight` x `floor_penetration` of a predicted x0 (normalised) of `batch`."""
+        if self.collision_weight == 0:
+            return None
+        mean, std = self.dataset.mean.to(self.dist.device), self.dataset.std.to(self.dist.device)
+
+        def penalty(x0: torch.Tensor) -> torch.Tensor:
+            return self.collision_weight * floor_penetration(batch["floor_distance"], x0 * std + mean,
+                                                             batch["valid"], self.cfg.floor_map)
+
+        return penalty
 
     def _mean_over_ranks(self, value: float) -> float:
         if self.dist.world == 1:

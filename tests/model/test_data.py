@@ -6,6 +6,7 @@ import torch
 
 from model.config import FloorMapConfig
 from model.data import NavPairDataset, StepBatchSampler, caption_index, collate
+from model.floormap import outside_distance
 from model.shards import ShardError, read_manifest
 from model.synthetic import SyntheticConfig, write_synthetic_dataset
 
@@ -122,3 +123,16 @@ def test_crop_and_trajectory_share_coordinates(nav_data):
         agree.append(np.mean(crop[r, c] == in_room))
     # Cell boundaries may round differently after rotation; everything else must agree.
     assert np.mean(agree) > 0.97 and min(agree) > 0.8
+
+
+def test_floor_distance_items_are_the_crops_outside_distance(nav_data):
+    cfg = FloorMapConfig(size=32, resolution=0.25)
+    dataset = NavPairDataset(nav_data, "train", cfg, floor_distance=True)
+    batch = collate([dataset[i] for i in range(3)])
+    assert batch["floor_distance"].shape == (3, 1, 32, 32)
+    for i in range(3):
+        expected = outside_distance(dataset.crop(i), cfg.resolution)
+        torch.testing.assert_close(batch["floor_distance"][i, 0], expected, atol=2e-3, rtol=1e-3)
+    assert "floor_distance" not in NavPairDataset(nav_data, "train", cfg)[0]
+    with pytest.raises(ValueError, match="floor_map"):
+        NavPairDataset(nav_data, "train", floor_distance=True)

@@ -135,3 +135,20 @@ def test_known_weight_scales_the_loss_of_imposed_values():
     weighted = diffusion.training_loss(zeros, x0, cond, valid, known_weight=10.0)
     assert float(plain) == pytest.approx(4.0 * 2 / 8)
     assert float(weighted) == pytest.approx(10 * 4.0 * 2 / (6 + 10 * 2))
+
+
+def test_x0_penalty_is_added_on_the_models_prediction():
+    diffusion = GaussianDiffusion.cosine(10)
+    x0 = torch.zeros(2, 4, 3)
+    valid = torch.ones(2, 4, dtype=torch.bool)
+    prediction = torch.full((2, 4, 3), 0.5)
+    seen = []
+
+    def penalty(x0_hat):
+        seen.append(x0_hat)
+        return 7.0 * x0_hat.mean()
+
+    plain = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid)
+    penalised = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, x0_penalty=penalty)
+    assert torch.equal(seen[0], prediction)
+    assert float(penalised) == pytest.approx(float(plain) + 3.5)

@@ -1,8 +1,10 @@
 import numpy as np
+import pytest
 import torch
 
 from model.config import FloorMapConfig
-from model.floormap import RoomMap, canonical_to_grid, crop_floor_map, crop_pixel_centres
+from model.floormap import (RoomMap, canonical_to_grid, crop_floor_map, crop_pixel_centres, outside_distance,
+                            sample_grid)
 
 
 def _room(walkable: np.ndarray, resolution: float = 0.1) -> RoomMap:
@@ -48,3 +50,31 @@ def test_crop_follows_trajectory_through_canonical_to_world():
     grid = canonical_to_grid(torch.tensor([[0.0, 0.5], [0.0, 1.5]]), cfg)
     sampled = torch.nn.functional.grid_sample(crop[None, None], grid[None, None], mode="nearest", align_corners=False)
     assert sampled.flatten().tolist() == [1.0, 0.0]
+
+
+def test_sample_grid_reads_the_cell_under_each_point():
+    cfg = FloorMapConfig(size=8, resolution=0.5)  # spans [-2, 2] m in x and z
+    xs = (torch.arange(8) + 0.5) * 0.5 - 2.0
+    grid = torch.stack([xs[None].expand(8, 8), xs[:, None].expand(8, 8)])[None]  # channel 0 = x, 1 = z
+    xz = torch.tensor([[[0.25, -1.75], [1.25, 0.75], [-0.3, 0.1]]])
+    torch.testing.assert_close(sample_grid(grid, xz, cfg)[0], xz[0])
+
+
+
+def test_outside_distance_is_zero_on_the_floor_and_grows_off_it():
+    walkable = torch.zeros(6, 6)
+    walkable[:, :2] = 1.0  # two walkable columns on the left
+    distance = outside_distance(walkable, 0.1)
+    assert distance.dtype == torch.float32 and distance.shape == (6, 6)
+    assert torch.all(distance[:, :2] == 0)
+    torch.testing.assert_close(distance[3, 2:], torch.tensor([0.05, 0.15, 0.25, 0.35]))
+
+
+def test_outside_distance_thresholds_bilinear_crops():
+    walkable = torch.tensor([[0.6, 0.4, 0.0]]).expand(3, 3)
+    torch.testing.assert_close(outside_distance(walkable, 1.0)[1], torch.tensor([0.0, 0.5, 1.5]))
+
+
+def test_outside_distance_refuses_a_crop_without_floor():
+    with pytest.raises(ValueError, match="no walkable"):
+        outside_distance(torch.zeros(4, 4), 0.1)

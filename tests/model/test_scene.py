@@ -1,8 +1,10 @@
+import pytest
 import torch
 
 from model.config import FloorMapConfig
 from model.denoiser import MotionDenoiser
-from model.scene import ControlNetDenoiser, FloorMapEncoder, query_features
+from model.floormap import outside_distance
+from model.scene import ControlNetDenoiser, FloorMapEncoder, floor_penetration
 
 
 def _cond(batch: int, frames: int, size: int) -> dict:
@@ -37,9 +39,19 @@ def test_feature_grid_resolution(make_config):
     assert grid.shape == (2, cfg.scene.map_channels, 16, 16)
 
 
-def test_query_reads_the_cell_under_each_pelvis():
-    cfg = FloorMapConfig(size=8, resolution=0.5)  # spans [-2, 2] m in x and z
-    xs = (torch.arange(8) + 0.5) * 0.5 - 2.0
-    grid = torch.stack([xs[None].expand(8, 8), xs[:, None].expand(8, 8)])[None]  # channel 0 = x, 1 = z
-    xz = torch.tensor([[[0.25, -1.75], [1.25, 0.75], [-0.3, 0.1]]])
-    torch.testing.assert_close(query_features(grid, xz, cfg)[0], xz[0])
+def test_floor_penetration_measures_and_pushes_pelvis_back_to_the_floor():
+    cfg = FloorMapConfig(size=20, resolution=0.1)  # [-1, 1] m; walkable where x < 0
+    walkable = torch.zeros(20, 20)
+    walkable[:, :10] = 1.0
+    distance = outside_distance(walkable, cfg.resolution)[None, None]
+    root = torch.zeros(1, 3, 5, requires_grad=True)
+    with torch.no_grad():
+        root[0, :, 0] = torch.tensor([-0.5, 0.55, 0.75])  # on the floor, 0.55 m and 0.75 m off it
+        root[0, :, 2] = 0.3
+    valid = torch.tensor([[True, True, False]])  # the last frame is padding
+    loss = floor_penetration(distance, root, valid, cfg)
+    assert float(loss.detach()) == pytest.approx(0.55 / 2, abs=1e-5)
+    loss.backward()
+    grad = root.grad[0]
+    assert grad[0].abs().sum() == 0 and grad[2].abs().sum() == 0
+    assert grad[1, 0] > 0 and grad[1, 1:].abs().sum() == 0  # descent moves x back towards the floor

@@ -66,6 +66,22 @@ def test_nav_scene_keeps_base_bit_identical_and_trains_branch(nav_data, tmp_path
     assert saved["model"]["zero_linears.0.weight"].abs().sum() > 0
 
 
+def test_collision_weight_adds_the_floor_term_to_scene_stages_only(nav_data, tmp_path, make_config):
+    base = make_config("nav-base")
+    base.train.collision_weight = 5.0  # nav-base reads no floor map: ignored
+    assert not Trainer(base, nav_data, tmp_path / "base").dataset.floor_distance
+    losses = {}
+    for weight in (0.0, 1000.0):
+        cfg = make_config("nav-scene", "single")
+        cfg.train.steps, cfg.train.collision_weight = 1, weight
+        trainer = Trainer(cfg, nav_data, tmp_path / f"scene-{weight}")
+        assert trainer.dataset.floor_distance == (weight > 0)
+        trainer.run()
+        losses[weight] = float(_losses(tmp_path / f"scene-{weight}")[0][1])
+    # An untrained network's pelvis strays off the floor, and the same step otherwise gives the same MSE.
+    assert losses[1000.0] > losses[0.0] + 1e-3
+
+
 def test_nav_scene_without_base_names_the_missing_file(nav_data, tmp_path, make_config):
     with pytest.raises(FileNotFoundError, match="nav-base"):
         Trainer(make_config("nav-scene", "controlnet"), nav_data, tmp_path / "nav-scene")
