@@ -204,6 +204,6 @@ def preset(name: str) -> RunConfig:
             diffusion=DiffusionConfig(sample_steps=50),
             train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
                               ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
-                              known_weight=20.0),
+                              known_weight=20.0, collision_weight=20.0),
         )
     raise ValueError(f"unknown config preset {name!r} (expected 'small' or 'paper')")

@@ -27,7 +27,8 @@ from model.data import ROOT_DIM, NavPairDataset, load_room_maps
 from model.floormap import RoomMap
 from motion.root import root_to_heading
 
-GOAL_ERRORS = ("position_error", "orientation_error", "height_error")
+GOAL_ERROR_UNITS = {"position_error": "m", "orientation_error": "rad", "height_error": "m"}
+GOAL_ERRORS = tuple(GOAL_ERROR_UNITS)
 ARRIVAL_ERRORS = tuple(f"arrival_{name}" for name in GOAL_ERRORS)
 PER_PAIR_COLUMNS = ["sample_id", "num_frames", *GOAL_ERRORS, *ARRIVAL_ERRORS, "off_floor_frames", "collision_ratio"]
 
@@ -150,9 +151,9 @@ class SplitEvaluator:
 
 def summarise(per_pair: pd.DataFrame) -> dict:
     """Means of the goal and arrival errors over pairs; collision ratio pooled over all frames."""
-    units = {"position_error": "m", "orientation_error": "rad", "height_error": "m"}
     summary: dict = {"pairs": int(len(per_pair)), "frames": int(per_pair["num_frames"].sum())}
     for prefix in ("", "arrival_"):
-        summary.update({f"{prefix}{name}_{unit}": float(per_pair[prefix + name].mean()) for name, unit in units.items()})
+        summary.update({f"{prefix}{name}_{unit}": float(per_pair[prefix + name].mean())
+                        for name, unit in GOAL_ERROR_UNITS.items()})
     summary["collision_ratio"] = float(per_pair["off_floor_frames"].sum() / per_pair["num_frames"].sum())
     return summary
