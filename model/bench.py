@@ -20,12 +20,18 @@ from model.train import Trainer
 
 
 def loader_throughput(data: Path, cfg: RunConfig, batches: int = 20) -> dict:
-    """Floor-map crops resampled per second (cache empty), and training-loader samples/s with
-    crops (cached after their first use, as in training)."""
-    dataset = NavPairDataset(data, "train", cfg.floor_map, cfg.denoiser.max_frames, cfg.train.seed)
+    """Floor-map crops resampled per second (cache empty; with their distance maps when the
+    preset trains with the collision term), and the nav-scene training loader's samples/s (crops
+    cached after their first use, as in training)."""
+    distances = cfg.train.collision_weight > 0
+    dataset = NavPairDataset(data, "train", cfg.floor_map, cfg.denoiser.max_frames, cfg.train.seed,
+                             floor_distance=distances)
     start = time.perf_counter()
     for index in range(len(dataset)):
-        dataset.crop(index)
+        if distances:
+            dataset.distance(index)  # resamples the crop first
+        else:
+            dataset.crop(index)
     crops_per_s = len(dataset) / (time.perf_counter() - start)
     sampler = StepBatchSampler(len(dataset), cfg.train.batch_size, cfg.train.seed)
     loader = iter(DataLoader(dataset, batch_sampler=sampler, collate_fn=collate))

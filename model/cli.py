@@ -24,6 +24,7 @@ def _train_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--log-every", type=int)
     p.add_argument("--save-every", type=int)
     p.add_argument("--known-weight", type=float, help="loss weight of the imposed start/goal values")
+    p.add_argument("--velocity-weight", type=float, help="weight of the velocity loss (default: the preset's)")
     p.add_argument("--collision-weight", type=float,
                    help="weight of the floor-map collision term in scene stages (default: the preset's)")
     p.add_argument("--known-relative", action=argparse.BooleanOptionalAction,
@@ -74,7 +75,7 @@ def run_config_from_args(args: argparse.Namespace) -> RunConfig:
     if args.known_relative is not None:
         cfg.denoiser.known_relative = args.known_relative
     for name in ("batch_size", "lr", "seed", "num_workers", "log_every", "save_every", "known_weight",
-                 "collision_weight"):
+                 "velocity_weight", "collision_weight"):
         value = getattr(args, name)
         if value is not None:
             setattr(cfg.train, name, value)

@@ -120,6 +120,8 @@ class TrainConfig:
             frames (the paper pre-trains "emphasizing goal-reaching constraints").
         bucket_batches: sort each window of this many batches by clip length so batches pad
             less (0 = plain shuffling).
+        velocity_weight: weight of MDM's velocity loss (MSE of the predicted frame-to-frame
+            differences, normalised units) added to the x0 MSE.
         collision_weight: weight of the paper's collision objective J_c (mean distance, m, of
             the predicted pelvis off the walkable floor; `model.scene.floor_penetration`) added
             to the loss of stages that read floor maps (the paper applies J_c only as test-time
@@ -140,6 +142,7 @@ class TrainConfig:
     num_workers: int = 0
     bucket_batches: int = 0
     known_weight: float = 1.0
+    velocity_weight: float = 0.0
     collision_weight: float = 0.0
 
 

@@ -104,7 +104,8 @@ class GaussianDiffusion:
 
     def training_loss(self, model: Denoiser, x0: torch.Tensor, cond: dict, valid: torch.Tensor,
                       generator: torch.Generator | None = None, known_weight: float = 1.0,
-                      x0_penalty: Callable[[torch.Tensor], torch.Tensor] | None = None) -> torch.Tensor:
+                      x0_penalty: Callable[[torch.Tensor], torch.Tensor] | None = None,
+                      velocity_weight: float = 0.0) -> torch.Tensor:
         """Masked MSE between x0 and the denoiser's prediction at a uniform random step.
 
         Args:
@@ -113,6 +114,8 @@ class GaussianDiffusion:
                 relative to the others: above 1 the model learns to reach its constraints.
             x0_penalty: a scalar objective of the predicted x0 (e.g. scene collisions) added to
                 the MSE.
+            velocity_weight: weight of MDM's velocity loss, the MSE of the frame-to-frame
+                differences between consecutive valid frames.
         """
         t = torch.randint(0, self.num_steps, (x0.shape[0],), generator=generator, device=x0.device)
         noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
@@ -122,6 +125,10 @@ class GaussianDiffusion:
             weight = weight * (1.0 + (known_weight - 1.0) * cond["known_mask"].to(x0.dtype))
         weight = weight.expand_as(x0)
         loss = ((x0_hat - x0) ** 2 * weight).sum() / weight.sum().clamp(min=1.0)
+        if velocity_weight:
+            pairs = (valid[:, 1:] & valid[:, :-1]).to(x0.dtype)[..., None].expand_as(x0[:, 1:])
+            error = (x0_hat.diff(dim=1) - x0.diff(dim=1)) ** 2
+            loss = loss + velocity_weight * (error * pairs).sum() / pairs.sum().clamp(min=1.0)
         return loss if x0_penalty is None else loss + x0_penalty(x0_hat)
 
     def predict_x0(self, model: Denoiser, xt: torch.Tensor, t: torch.Tensor, cond: dict,

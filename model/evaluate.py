@@ -12,7 +12,7 @@ frame extrapolated at constant velocity (position, height, heading) from the two
 in the returned trajectory (`root`), which nothing imposes. A model that leaves its trajectory
 short and lets the imposition (or a network that copies its imposed input) pull the last frame
 onto the goal passes the first and fails the second; ground truth arrives within millimetres.
-Collisions are scored on `root`.
+Collisions and the pelvis acceleration (jitter) are scored on `root`.
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ from motion.root import root_to_heading
 GOAL_ERROR_UNITS = {"position_error": "m", "orientation_error": "rad", "height_error": "m"}
 GOAL_ERRORS = tuple(GOAL_ERROR_UNITS)
 ARRIVAL_ERRORS = tuple(f"arrival_{name}" for name in GOAL_ERRORS)
-PER_PAIR_COLUMNS = ["sample_id", "num_frames", *GOAL_ERRORS, *ARRIVAL_ERRORS, "off_floor_frames", "collision_ratio"]
+PER_PAIR_COLUMNS = ["sample_id", "num_frames", *GOAL_ERRORS, *ARRIVAL_ERRORS, "off_floor_frames", "collision_ratio",
+                    "pelvis_acceleration"]
 
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
@@ -66,6 +67,15 @@ def arrival_pose(root: np.ndarray) -> np.ndarray:
 def arrival_errors(root: np.ndarray, goal: np.ndarray) -> tuple[float, float, float]:
     """`pose_errors` of where `root` arrives (`arrival_pose`)."""
     return pose_errors(arrival_pose(root), goal)
+
+
+def pelvis_acceleration(root: np.ndarray) -> float:
+    """Mean norm (m per frame²) of the second frame difference of the pelvis xz of `root`
+    (N, 5): how much a trajectory jitters (0 for N < 3)."""
+    xz = np.asarray(root, dtype=np.float64)[:, [0, 2]]
+    if len(xz) < 3:
+        return 0.0
+    return float(np.linalg.norm(np.diff(xz, 2, axis=0), axis=1).mean())
 
 
 def world_pelvis_xz(root: np.ndarray, canonical_to_world: np.ndarray) -> np.ndarray:
@@ -122,7 +132,7 @@ class SplitEvaluator:
             i = self.index[sid]
             off = off_floor(world_pelvis_xz(root, p.canonical_to_world[i]), self.rooms[p.room_keys[i]])
             rows.append([sid, len(root), *goal_errors(predicted[sid], p.goal[i]), *arrival_errors(root, p.goal[i]),
-                         int(off.sum()), float(off.mean())])
+                         int(off.sum()), float(off.mean()), pelvis_acceleration(root)])
         return pd.DataFrame(rows, columns=PER_PAIR_COLUMNS)
 
     def read_samples(self, path: Path) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -150,10 +160,15 @@ class SplitEvaluator:
 
 
 def summarise(per_pair: pd.DataFrame) -> dict:
-    """Means of the goal and arrival errors over pairs; collision ratio pooled over all frames."""
+    """Means of the goal and arrival errors over pairs; collision ratio and pelvis acceleration
+    pooled over all frames."""
     summary: dict = {"pairs": int(len(per_pair)), "frames": int(per_pair["num_frames"].sum())}
     for prefix in ("", "arrival_"):
         summary.update({f"{prefix}{name}_{unit}": float(per_pair[prefix + name].mean())
                         for name, unit in GOAL_ERROR_UNITS.items()})
-    summary["collision_ratio"] = float(per_pair["off_floor_frames"].sum() / per_pair["num_frames"].sum())
+    frames = per_pair["num_frames"]
+    summary["collision_ratio"] = float(per_pair["off_floor_frames"].sum() / frames.sum())
+    accelerated = (frames - 2).clip(lower=0)
+    summary["pelvis_acceleration_m_per_frame2"] = float(
+        (per_pair["pelvis_acceleration"] * accelerated).sum() / max(int(accelerated.sum()), 1))
     return summary

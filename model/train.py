@@ -199,7 +199,8 @@ class Trainer:
         drop = torch.rand(len(batch["texts"]), generator=generator, device=device)
         cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
         return self.diffusion.training_loss(self.wrapped, batch["root"], cond, batch["valid"], generator,
-                                            self.cfg.train.known_weight, self._collision_penalty(batch))
+                                            self.cfg.train.known_weight, self._collision_penalty(batch),
+                                            self.cfg.train.velocity_weight)
 
     def _collision_penalty(self, batch: dict) -> Callable[[torch.Tensor], torch.Tensor] | None:
         """`collision_weight` x `floor_penetration` of a predicted x0 (normalised) of `batch`."""

@@ -152,3 +152,14 @@ def test_x0_penalty_is_added_on_the_models_prediction():
     penalised = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, x0_penalty=penalty)
     assert torch.equal(seen[0], prediction)
     assert float(penalised) == pytest.approx(float(plain) + 3.5)
+
+
+def test_velocity_loss_compares_frame_differences_of_valid_frames():
+    diffusion = GaussianDiffusion.cosine(10)
+    x0 = torch.zeros(1, 4, 1)
+    valid = torch.tensor([[True, True, True, False]])
+    prediction = torch.tensor([[[0.0], [1.0], [0.0], [50.0]]])  # jitters on valid frames, wild on padding
+    plain = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid)
+    with_velocity = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, velocity_weight=3.0)
+    assert float(plain) == pytest.approx(1 / 3)
+    assert float(with_velocity) == pytest.approx(1 / 3 + 3.0 * (1 + 1) / 2)

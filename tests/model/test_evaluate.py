@@ -11,7 +11,8 @@ import torch
 from loco3dfront.build import BuildConfig
 from loco3dfront.pairs import PairConfig
 from model.cli import main
-from model.evaluate import SplitEvaluator, arrival_errors, goal_errors, off_floor, summarise, world_pelvis_xz
+from model.evaluate import (SplitEvaluator, arrival_errors, goal_errors, off_floor, pelvis_acceleration, summarise,
+                            world_pelvis_xz)
 from model.floormap import RoomMap
 from model.sample import SAMPLES_SCHEMA
 from pipelines.executor import ExecutorConfig
@@ -61,6 +62,23 @@ def test_arrival_extrapolates_the_last_free_frames_so_a_final_jump_is_not_credit
         arrival_errors(steady[:2], goal)
 
 
+def test_pelvis_acceleration_is_zero_at_constant_velocity_and_measures_jitter():
+    steady = _root([(0.1 * i, 0.05 * i, 0.0, 0.9) for i in range(6)])
+    assert pelvis_acceleration(steady) == pytest.approx(0.0, abs=1e-7)
+    zigzag = steady.copy()
+    zigzag[1::2, 0] += 0.02  # every other frame 2 cm aside: second differences of 4 cm
+    assert pelvis_acceleration(zigzag) == pytest.approx(0.04, abs=1e-6)
+    assert pelvis_acceleration(steady[:2]) == 0.0
+
+
+def test_summary_pools_the_acceleration_over_frames():
+    per_pair = pd.DataFrame({"num_frames": [12, 3], "off_floor_frames": [0, 0], "pelvis_acceleration": [0.01, 0.1],
+                             **{name: [0.0, 0.0] for name in ("position_error", "orientation_error", "height_error")},
+                             **{f"arrival_{name}": [0.0, 0.0] for name in ("position_error", "orientation_error",
+                                                                          "height_error")}})
+    assert summarise(per_pair)["pelvis_acceleration_m_per_frame2"] == pytest.approx((10 * 0.01 + 0.1) / 11)
+
+
 def test_off_floor_uses_the_nearest_cell_and_counts_outside_the_grid():
     walkable = torch.ones(4, 6, dtype=torch.uint8)
     walkable[1, 2] = 0  # the cell x in [-0.5, 0), z in [0, 0.5)
@@ -84,6 +102,7 @@ def test_ground_truth_is_on_the_floor_mirrored_pairs_included(built):
     assert mirrored and len(mirrored) < len(evaluator.dataset)
     summary = summarise(evaluator.score(evaluator.ground_truth()))
     assert summary["collision_ratio"] == 0.0 and summary["position_error_m"] == 0.0
+    assert 0.0 < summary["pelvis_acceleration_m_per_frame2"] < 0.01  # captured walking is smooth
     # The check can fail: mirrored pairs scored in their unmirrored rooms leave the floor.
     evaluator.rooms = {key: evaluator.rooms[(key[0], False)] for key in evaluator.rooms}
     assert summarise(evaluator.score(evaluator.ground_truth()))["collision_ratio"] > 0.05
