@@ -35,7 +35,6 @@ DATASET = "loco3dfront"
 SCHEMA_VERSION = "1.0"
 
 
-
 @dataclass(frozen=True)
 class BuildConfig:
     """Everything that determines a Loco-3D-FRONT build's bytes.

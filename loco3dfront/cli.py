@@ -14,6 +14,7 @@ from loco3dfront.front import HouseFormatError, read_house
 from loco3dfront.meshes import MeshLoadError
 from loco3dfront.procedural import ProceduralConfig, generate_dataset
 from loco3dfront.procedural.dataset import FUTURE_DIR
+from pipelines.executor import ExecutorConfig
 
 Command = Callable[[argparse.Namespace], int]
 
@@ -80,15 +81,7 @@ def add_build_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rooms-per-clip", type=int, default=10)
     parser.add_argument("--max-motions", type=int, default=None, help="first N motion files only")
     parser.add_argument("--motions-per-shard", type=int, default=24)
-    add_executor_arguments(parser)
-
-
-def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
-    """How a build runs (`pipelines.executor.ExecutorConfig.from_args` reads them)."""
-    parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--backend", choices=("local", "ray"), default="local")
-    parser.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
-    parser.add_argument("--overwrite", action="store_true", help="discard a build of another plan in --out")
+    ExecutorConfig.add_arguments(parser)
 
 
 def build_parser() -> argparse.ArgumentParser:

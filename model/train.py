@@ -163,6 +163,7 @@ class Trainer:
                                       tc.seed, floor_distance=self.collision_weight > 0)
         torch.manual_seed(tc.seed)
         model = build_nav_model(cfg, self.dataset.mean, self.dataset.std, base_state).to(self.dist.device)
+        self._root_stats = (self.dataset.mean.to(self.dist.device), self.dataset.std.to(self.dist.device))
         self.ema = AveragedModel(model, avg_fn=ema_update(tc.ema_decay), use_buffers=True)
         self.trainable = [p for p in model.parameters() if p.requires_grad]
         self.optimizer = torch.optim.AdamW(self.trainable, lr=tc.lr, weight_decay=tc.weight_decay)
@@ -206,7 +207,7 @@ class Trainer:
         """`collision_weight` x `floor_penetration` of a predicted x0 (normalised) of `batch`."""
         if self.collision_weight == 0:
             return None
-        mean, std = self.dataset.mean.to(self.dist.device), self.dataset.std.to(self.dist.device)
+        mean, std = self._root_stats
 
         def penalty(x0: torch.Tensor) -> torch.Tensor:
             return self.collision_weight * floor_penetration(batch["floor_distance"], x0 * std + mean,

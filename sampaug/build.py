@@ -46,7 +46,6 @@ SCHEMA_VERSION = "1.0"
 CONTACT_REGIONS = ("buttocks", "thighs", "back")
 
 
-
 @dataclass(frozen=True)
 class BuildConfig:
     """Everything that determines a SAMP augmentation build's bytes.

@@ -8,8 +8,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from loco3dfront.cli import add_executor_arguments
 from loco3dfront.meshes import MeshLoadError
+from pipelines.executor import ExecutorConfig
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -42,7 +42,7 @@ def add_build_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-takes", type=int, default=None, help="first N takes only")
     parser.add_argument("--chairs-per-group", type=int, default=8, help="chairs fitted per batch")
-    add_executor_arguments(parser)
+    ExecutorConfig.add_arguments(parser)
 
 
 def build_parser() -> argparse.ArgumentParser:
