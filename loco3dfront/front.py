@@ -27,7 +27,8 @@ from loco3dfront.meshes import MeshLibrary
 from loco3dfront.model_info import ModelInfo
 from loco3dfront.room_types import DEFAULT_ROOM_GROUPS, check_groups, room_groups
 from loco3dfront.scene import FurnitureInstance, House, Room, SceneMesh
-from loco3dfront.transforms import to_world_matrix, transform_points
+from loco3dfront.transforms import to_world_matrix
+from motion.geometry import transform_points
 
 __all__ = [
     "FurnitureInstance", "House", "HouseFormatError", "ReadConfig", "Room", "RoomScan",

@@ -7,21 +7,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from loco3dfront.placement import (
-    Placement,
-    PlacementConfig,
-    apply_transform,
-    feet_stay_on_floor,
-    place_in_room,
-)
+from loco3dfront.placement import Placement, PlacementConfig, feet_stay_on_floor, place_in_room
 from motion.features import features_to_joints
+from motion.geometry import mirror_transform, transform_points
 from motion.mirror import mirror_caption, mirror_features, mirror_motion_id
 from motion.root import features_to_root
 from motion.seeding import item_rng
-
-# Mirroring the room frame: x negated (DESIGN.md).
-MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
-
 
 @dataclass(frozen=True)
 class PairConfig:
@@ -49,11 +40,6 @@ def sample_id(motion_id: str, room_id: str, mirrored: bool) -> str:
     return f"{motion_id}@{room_id}{'#M' if mirrored else ''}"
 
 
-def mirror_transform(canonical_to_world: np.ndarray) -> np.ndarray:
-    """The placement of the mirrored motion in the mirrored room: F @ C2W @ F."""
-    return MIRROR_X @ canonical_to_world @ MIRROR_X
-
-
 def pair_row(
     motion_id: str, room_id: str, mirrored: bool, texts: list[str], features: np.ndarray,
     canonical_to_world: np.ndarray, fps: float,
@@ -61,7 +47,7 @@ def pair_row(
     """A `pairs` row; joints and root are derived from the stored features."""
     joints = features_to_joints(features)
     root = features_to_root(features)
-    world = apply_transform(canonical_to_world, joints)
+    world = transform_points(canonical_to_world, joints)
     return {
         "sample_id": sample_id(motion_id, room_id, mirrored),
         "motion_id": motion_id,

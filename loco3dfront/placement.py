@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import fft as sp_fft
 
+from motion.geometry import rigid_transform, rotate_about_y
 from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
 
 _BODY_JOINTS = np.array([j for j in range(NUM_JOINTS) if j not in FOOT_JOINTS])
@@ -56,25 +57,6 @@ class PlacementFailure:
     body_checks: int
 
 
-def yaw_rotation(yaw: float) -> np.ndarray:
-    """3x3 rotation about +y by `yaw` radians (right-handed)."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def canonical_to_world_matrix(yaw: float, tx: float, tz: float) -> np.ndarray:
-    """Row-major 4x4 float64: rotation about +y by `yaw`, then translation (tx, 0, tz)."""
-    m = np.eye(4)
-    m[:3, :3] = yaw_rotation(yaw)
-    m[0, 3], m[2, 3] = tx, tz
-    return m
-
-
-def apply_transform(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Apply a 4x4 row-major transform to points (..., 3)."""
-    return points @ matrix[:3, :3].T + matrix[:3, 3]
-
-
 def feet_stay_on_floor(joints: np.ndarray, config: PlacementConfig) -> str | None:
     """None when the clip's feet stay on the floor (y = 0), else the reason."""
     foot_height = joints[:, FOOT_JOINTS, 1]
@@ -90,13 +72,11 @@ def feet_stay_on_floor(joints: np.ndarray, config: PlacementConfig) -> str | Non
     return None
 
 
-def _foot_offsets(foot_xz: np.ndarray, yaw: float, resolution: float) -> np.ndarray:
-    """Unique integer (row, col) offsets of the rotated foot points from the origin cell."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    x = c * foot_xz[:, 0] + s * foot_xz[:, 1]
-    z = -s * foot_xz[:, 0] + c * foot_xz[:, 1]
+def _foot_offsets(feet: np.ndarray, yaw: float, resolution: float) -> np.ndarray:
+    """Unique integer (row, col) offsets of the rotated foot points (M, 3) from the origin cell."""
+    rotated = rotate_about_y(feet, yaw)
     # A point at offset q from a cell centre lies in the cell floor(q / res + 0.5) away.
-    offsets = np.floor(np.stack([z, x], axis=1) / resolution + 0.5).astype(np.int64)
+    offsets = np.floor(rotated[:, [2, 0]] / resolution + 0.5).astype(np.int64)
     return np.unique(offsets, axis=0)
 
 
@@ -185,7 +165,7 @@ def place_in_room(
     unsafe = (floor_map.signed_distance < threshold).astype(np.float32)
     inside_room = floor_map.floor
     height, width = unsafe.shape
-    foot_xz = joints[:, FOOT_JOINTS][..., [0, 2]].reshape(-1, 2)
+    feet = joints[:, FOOT_JOINTS].reshape(-1, 3)
     step = 2 * np.pi / config.num_yaws
     yaws = rng.uniform(0.0, step) + np.arange(config.num_yaws) * step
     # Batches of neighbouring yaws share a tight kernel box; batches are visited in random order.
@@ -194,7 +174,7 @@ def place_in_room(
     any_foot = False
     for b in rng.permutation(len(batches)):
         batch_yaws = batches[b]
-        valid = foot_valid_translations(unsafe, [_foot_offsets(foot_xz, y, res) for y in batch_yaws])
+        valid = foot_valid_translations(unsafe, [_foot_offsets(feet, y, res) for y in batch_yaws])
         evaluated += int(valid.size)
         candidates = np.argwhere(valid)
         any_foot |= len(candidates) > 0
@@ -203,7 +183,7 @@ def place_in_room(
         checked += placement[1]
         if placement[0] is not None:
             yaw, tx, tz = placement[0]
-            matrix = canonical_to_world_matrix(yaw, tx, tz)
+            matrix = rigid_transform(yaw, (tx, 0.0, tz))
             return Placement(yaw, (tx, tz), matrix, evaluated, checked)
     reason = "body_collision" if any_foot else "no_foot_placement"
     return PlacementFailure(reason, evaluated, checked)
@@ -223,13 +203,8 @@ def _first_body_free(
         yaw = yaws[batch[:, 0]]
         tx = floor_map.origin[0] + (batch[:, 2] + 0.5) * res
         tz = floor_map.origin[1] + (batch[:, 1] + 0.5) * res
-        c, s = np.cos(yaw)[:, None, None], np.sin(yaw)[:, None, None]
-        x, y, z = joints[None, ..., 0], joints[None, ..., 1], joints[None, ..., 2]
-        world = np.stack(
-            [c * x + s * z + tx[:, None, None], np.broadcast_to(y, (len(batch),) + y.shape[1:]),
-             -s * x + c * z + tz[:, None, None]],
-            axis=-1,
-        )
+        translation = np.stack([tx, np.zeros_like(tx), tz], axis=-1)[:, None, None]
+        world = rotate_about_y(joints[None], yaw[:, None, None]) + translation
         collides = _body_collides(world, floor_map, inside_room, config.body_clearance)
         checked += len(batch)
         free = np.flatnonzero(~collides)

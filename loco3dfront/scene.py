@@ -17,7 +17,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from loco3dfront.categories import blocks_walking, is_floor_covering
 from loco3dfront.meshes import MeshLibrary
 from loco3dfront.room_types import room_groups
-from loco3dfront.transforms import MIRROR_X, transform_points
+from motion.geometry import MIRROR_X, transform_points
 
 
 def transformed_mesh(vertices: np.ndarray, faces: np.ndarray, matrix: np.ndarray) -> trimesh.Trimesh:

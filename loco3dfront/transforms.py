@@ -7,10 +7,6 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-# Reflection x -> -x: the mirrored room (HumanML3D mirroring negates x).
-MIRROR_X: np.ndarray = np.diag([-1.0, 1.0, 1.0, 1.0])
-
-
 def to_world_matrix(
     pos: Sequence[float], rot_xyzw: Sequence[float], scale: Sequence[float]
 ) -> np.ndarray:
@@ -33,8 +29,3 @@ def to_world_matrix(
 def yaw_quaternion(angle: float) -> list[float]:
     """The [x, y, z, w] quaternion of a rotation by `angle` radians about +y."""
     return [0.0, float(np.sin(angle / 2.0)), 0.0, float(np.cos(angle / 2.0))]
-
-
-def transform_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Apply a (4, 4) affine matrix to (N, 3) points."""
-    return points @ matrix[:3, :3].T + matrix[:3, 3]

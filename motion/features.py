@@ -33,6 +33,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from motion.geometry import rotate_about_y
 from motion.rotations import (
     IDENTITY_QUATERNION,
     qbetween,
@@ -40,7 +41,6 @@ from motion.rotations import (
     qmul,
     qrot,
     quaternion_to_cont6d,
-    rotate_about_y,
 )
 from motion.skeleton import (
     FEET_LEFT,

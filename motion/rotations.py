@@ -91,14 +91,3 @@ def quaternion_to_cont6d(q: np.ndarray) -> np.ndarray:
     """HumanML3D's continuous 6-D rotation: the first two matrix columns, concatenated."""
     m = quaternion_to_matrix(q)
     return np.concatenate([m[..., :, 0], m[..., :, 1]], axis=-1)
-
-
-def rotate_about_y(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotate vectors v (..., 3) by `angle` (radians, broadcast to v[..., 0]) about +y.
-
-    A positive angle turns +z towards +x: `rotate_about_y([0, 0, 1], a) = [sin a, 0, cos a]`.
-    """
-    v = np.asarray(v, dtype=np.float64)
-    c, s = np.cos(angle), np.sin(angle)
-    x, y, z, c, s = np.broadcast_arrays(v[..., 0], v[..., 1], v[..., 2], c, s)
-    return np.stack([c * x + s * z, y, c * z - s * x], axis=-1)

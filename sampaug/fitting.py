@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import torch
 
+from motion.geometry import rigid_transform
 from motion.seeding import item_rng
 from sampaug.sdf import ChairSDF, GridSDFBatch
 
@@ -82,11 +83,8 @@ class FitParams:
 
     def object_to_world(self) -> np.ndarray:
         """(4, 4) float64 matrix taking raw_model.obj vertices (column vectors) to the world."""
-        c, s = np.cos(self.yaw), np.sin(self.yaw)
-        rotation = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-        matrix = np.eye(4)
-        matrix[:3, :3] = rotation * np.array([self.scale, self.scale * self.height_scale, self.scale])
-        matrix[:3, 3] = (self.tx, 0.0, self.tz)
+        matrix = rigid_transform(self.yaw, (self.tx, 0.0, self.tz))
+        matrix[:3, :3] *= (self.scale, self.scale * self.height_scale, self.scale)
         return matrix
 
 

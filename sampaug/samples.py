@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from loco3dfront.pairs import MIRROR_X, mirror_transform
-from loco3dfront.placement import apply_transform
 from motion.features import features_to_joints, joints_to_features
+from motion.geometry import MIRROR_X, mirror_transform, transform_points, yaw_translation_fit
 from motion.mirror import mirror_features, mirror_joints
 from motion.root import features_to_root, interaction_vector
 from sampaug.bps import bps_distances, object_center
@@ -55,23 +54,6 @@ class SampleFrames:
         )
 
 
-def yaw_translation_fit(source: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """The (4, 4) rotation about +y plus translation that best maps `source` points onto `target`
-    (least squares over all points, shapes (..., 3))."""
-    a = np.asarray(source, dtype=np.float64).reshape(-1, 3)
-    b = np.asarray(target, dtype=np.float64).reshape(-1, 3)
-    a_xz, b_xz = a[:, [0, 2]] - a[:, [0, 2]].mean(0), b[:, [0, 2]] - b[:, [0, 2]].mean(0)
-    # Rotation by angle t about +y maps (x, z) to (x cos t + z sin t, -x sin t + z cos t).
-    cos_part = float((a_xz * b_xz).sum())
-    sin_part = float((a_xz[:, 1] * b_xz[:, 0] - a_xz[:, 0] * b_xz[:, 1]).sum())
-    angle = np.arctan2(sin_part, cos_part)
-    c, s = np.cos(angle), np.sin(angle)
-    matrix = np.eye(4)
-    matrix[:3, :3] = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
-    matrix[:3, 3] = b.mean(0) - a.mean(0) @ matrix[:3, :3].T
-    return matrix
-
-
 def sample_frames(take_joints: np.ndarray, start: int, end: int, anchor: np.ndarray | None = None) -> SampleFrames:
     """Frames [start, end) of a retargeted take -> N = end - start - 1 stored frames.
 
@@ -85,7 +67,7 @@ def sample_frames(take_joints: np.ndarray, start: int, end: int, anchor: np.ndar
     target = window[: len(canonical)]
     anchor = np.arange(len(canonical)) if anchor is None or len(anchor) == 0 else np.asarray(anchor)
     to_world = yaw_translation_fit(canonical[anchor], target[anchor])
-    world = apply_transform(to_world, canonical)
+    world = transform_points(to_world, canonical)
     residual = float(np.linalg.norm(world[anchor] - target[anchor], axis=-1).max())
     return SampleFrames(features, canonical.astype(np.float32), to_world, world.astype(np.float32), residual)
 

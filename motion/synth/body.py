@@ -8,8 +8,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.ndimage import gaussian_filter1d, maximum_filter1d
 
+from motion.geometry import yaw_matrix
 from motion.synth.footsteps import FootTrack
-from motion.synth.frames import body_rotation, heading, normalize, rot_x, rot_y, wrap_angle
+from motion.synth.frames import body_rotation, heading, normalize, rot_x, wrap_angle
 from motion.synth.ik import max_reach, solve_two_bone
 from motion.synth.posing import (
     LEFT_ARM, LEFT_LEG, RIGHT_ARM, RIGHT_LEG, LimbPose, Trunk, assemble, bone_length, pose_trunk,
@@ -59,7 +60,7 @@ class BodyPlan:
 def _trunk(plan: BodyPlan, pelvis: np.ndarray) -> Trunk:
     yaw, pitch, roll = plan.pelvis_angles.T
     spine = tuple(body_rotation(*(share * plan.spine_angles.T)) for share in SPINE_SHARES)
-    neck = rot_y(plan.head_angles[:, 0]) @ rot_x(NECK_REST_PITCH + plan.head_angles[:, 1])
+    neck = yaw_matrix(plan.head_angles[:, 0]) @ rot_x(NECK_REST_PITCH + plan.head_angles[:, 1])
     return pose_trunk(pelvis, body_rotation(yaw, pitch, roll), (*spine, neck))
 
 

@@ -15,8 +15,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from motion.geometry import yaw_matrix
 from motion.synth.frames import (
-    UP, early_ease, ease_to_speed, heading, left_of, minimum_jerk, rot_y, wrap_angle,
+    UP, early_ease, ease_to_speed, heading, left_of, minimum_jerk, wrap_angle,
 )
 from motion.synth.gait import ANKLE_HEIGHT, TOE_HEIGHT, GaitStyle, Person, gait_params
 from motion.synth.paths import FPS, RootPath
@@ -196,11 +197,11 @@ def _swing_path(path: RootPath, step: Step, start: np.ndarray, t: np.ndarray,
     straight = start + (step.end.ankle - start) * travel[:, None]
     lift_pos, lift_facing, _ = path.at(step.lift)
     land_pos, land_facing, _ = path.at(step.land)
-    rel_start = rot_y(-lift_facing) @ (start - lift_pos)
-    rel_end = rot_y(-land_facing) @ (step.end.ankle - land_pos)
+    rel_start = yaw_matrix(-lift_facing) @ (start - lift_pos)
+    rel_end = yaw_matrix(-land_facing) @ (step.end.ankle - land_pos)
     frames = np.round(t * FPS).astype(int)
     rel = rel_start + (rel_end - rel_start) * travel[:, None]
-    carried = path.position[frames] + np.einsum("nij,nj->ni", rot_y(path.facing[frames]), rel)
+    carried = path.position[frames] + np.einsum("nij,nj->ni", yaw_matrix(path.facing[frames]), rel)
     blend = np.sin(np.pi * travel)[:, None] ** 2
     return straight + blend * (carried - straight)
 

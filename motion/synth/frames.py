@@ -1,4 +1,5 @@
-"""Batched rotation matrices and orthonormal frames for the synthesizer.
+"""Batched rotation matrices (about x and z; yaw is `motion.geometry.yaw_matrix`) and
+orthonormal frames for the synthesizer.
 
 Conventions: y up; yaw is a rotation about +y with positive yaw turning +Z towards +X, i.e. a
 left turn (counterclockwise seen from above). All functions broadcast over leading axes.
@@ -8,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from motion.geometry import yaw_matrix
+
 UP = np.array([0.0, 1.0, 0.0])
 
 
@@ -16,15 +19,6 @@ def rot_x(angle: np.ndarray) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     o, z = np.ones_like(c), np.zeros_like(c)
     return np.stack([o, z, z, z, c, -s, z, s, c], axis=-1).reshape(*np.shape(c), 3, 3)
-
-
-def rot_y(angle: np.ndarray) -> np.ndarray:
-    """Rotation about +y (yaw); shape (..., 3, 3)."""
-    c, s = np.cos(angle), np.sin(angle)
-    if np.ndim(angle) == 0:
-        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-    o, z = np.ones_like(c), np.zeros_like(c)
-    return np.stack([c, z, s, z, o, z, -s, z, c], axis=-1).reshape(*np.shape(c), 3, 3)
 
 
 def rot_z(angle: np.ndarray) -> np.ndarray:
@@ -39,7 +33,7 @@ def body_rotation(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.nd
 
     Positive pitch leans forward (+z), positive roll raises the left (+x) side.
     """
-    return rot_y(yaw) @ rot_z(roll) @ rot_x(pitch)
+    return yaw_matrix(yaw) @ rot_z(roll) @ rot_x(pitch)
 
 
 def heading(yaw: np.ndarray) -> np.ndarray:

@@ -8,7 +8,8 @@ from functools import cached_property
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from motion.synth.frames import heading, rot_y
+from motion.geometry import yaw_matrix
+from motion.synth.frames import heading
 
 FPS = 20
 
@@ -52,7 +53,7 @@ class RootPath:
 
     def canonical(self, frame: int) -> "RootPath":
         """The path moved so frame `frame` is at the origin facing +Z."""
-        turn = rot_y(-self.facing[frame])
+        turn = yaw_matrix(-self.facing[frame])
         position = (self.position - self.position[frame]) @ turn.T
         return RootPath(position, self.facing - self.facing[frame])
 

@@ -16,8 +16,8 @@ from loco3dfront.build import BuildConfig
 from loco3dfront.categories import blocks_walking
 from loco3dfront.front import read_house
 from loco3dfront.pairs import PairConfig
-from loco3dfront.placement import apply_transform
 from motion.features import features_to_joints
+from motion.geometry import transform_points
 from motion.mirror import mirror_caption, mirror_joints
 from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
 from pipelines.executor import ExecutorConfig
@@ -85,7 +85,7 @@ def test_every_pair_is_collision_free_against_the_source_geometry(built, src):
         # Stored joints are the stored features recovered and placed.
         c2w = np.asarray(row["canonical_to_world"]).reshape(4, 4)
         recovered = features_to_joints(np.asarray(row["features"]).reshape(n, 263))
-        np.testing.assert_allclose(joints, apply_transform(c2w, recovered), atol=1e-4)
+        np.testing.assert_allclose(joints, transform_points(c2w, recovered), atol=1e-4)
         feet = MultiPoint(joints[:, FOOT_JOINTS][..., [0, 2]].reshape(-1, 2))
         assert room.floor.contains(feet)
         assert room.floor.boundary.distance(feet) >= FOOT_MARGIN - 1e-6

@@ -9,11 +9,11 @@ from loco3dfront.placement import (
     Placement,
     PlacementConfig,
     PlacementFailure,
-    apply_transform,
     feet_stay_on_floor,
     foot_valid_translations,
     place_in_room,
 )
+from motion.geometry import transform_points, yaw_matrix
 from motion.skeleton import FOOT_JOINTS, target_skeleton_positions
 
 
@@ -61,8 +61,7 @@ def straight_walk(length_m: float, frames: int = 80) -> np.ndarray:
     across = rest[2] - rest[1] + rest[17] - rest[16]
     forward = np.cross([0.0, 1.0, 0.0], across)
     heading = np.arctan2(forward[0], forward[2])
-    c, s = np.cos(-heading), np.sin(-heading)
-    rest = rest @ np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+    rest = rest @ yaw_matrix(-heading).T
     rest[:, 1] -= rest[:, 1].min()
     path = np.linspace(0.0, length_m, frames)
     joints = np.repeat(rest[None], frames, axis=0)
@@ -99,7 +98,7 @@ def test_placement_is_collision_free_by_geometry():
     joints = straight_walk(1.5)
     result = place_in_room(joints, room, np.random.default_rng(3))
     assert isinstance(result, Placement)
-    world = apply_transform(result.canonical_to_world, joints)
+    world = transform_points(result.canonical_to_world, joints)
     free = box(0, 0, 4, 4).difference(box(*table[:4]))
     for p in world[:, FOOT_JOINTS].reshape(-1, 3):
         assert free.contains(Point(p[0], p[2]))

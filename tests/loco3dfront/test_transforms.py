@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from loco3dfront.transforms import MIRROR_X, to_world_matrix, transform_points, yaw_quaternion
+from loco3dfront.transforms import to_world_matrix, yaw_quaternion
+from motion.geometry import rigid_transform, transform_points
 
 
 def test_world_matrix_is_translate_rotate_scale():
@@ -22,8 +23,9 @@ def test_yaw_turns_front_towards_sin_cos():
     np.testing.assert_allclose(front[0], [np.sin(angle), 0, np.cos(angle)], atol=1e-12)
 
 
-def test_mirror_negates_x():
-    np.testing.assert_allclose(transform_points(MIRROR_X, np.array([[1.0, 2, 3]])), [[-1.0, 2, 3]])
+def test_yaw_quaternion_agrees_with_the_yaw_matrix():
+    np.testing.assert_allclose(to_world_matrix([1, 2, 3], yaw_quaternion(0.8), [1, 1, 1]),
+                               rigid_transform(0.8, (1, 2, 3)), atol=1e-12)
 
 
 @pytest.mark.parametrize("pos,rot,scale", [([0, 0], [0, 0, 0, 1], [1, 1, 1]), ([0, 0, 0], [0, 0, 0, 0], [1, 1, 1]), ([0, np.nan, 0], [0, 0, 0, 1], [1, 1, 1])])

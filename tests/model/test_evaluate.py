@@ -15,6 +15,7 @@ from model.evaluate import (SplitEvaluator, arrival_errors, goal_errors, off_flo
                             world_pelvis_xz)
 from model.floormap import RoomMap
 from model.sample import SAMPLES_SCHEMA
+from motion.geometry import rigid_transform
 from pipelines.executor import ExecutorConfig
 from pipelines.loco3dfront_build import build_loco3dfront
 from tests.helpers import sources
@@ -88,10 +89,7 @@ def test_off_floor_uses_the_nearest_cell_and_counts_outside_the_grid():
 
 
 def test_world_pelvis_follows_the_rigid_placement():
-    yaw = np.pi / 2
-    matrix = np.eye(4)
-    matrix[[0, 0, 2, 2], [0, 2, 0, 2]] = [np.cos(yaw), np.sin(yaw), -np.sin(yaw), np.cos(yaw)]
-    matrix[:3, 3] = [2.0, 0.0, -1.0]
+    matrix = rigid_transform(np.pi / 2, (2.0, 0.0, -1.0))
     root = _root([(0.0, 1.0, 0.0, 0.9)])
     np.testing.assert_allclose(world_pelvis_xz(root, matrix), [[3.0, -1.0]], atol=1e-6)
 

@@ -5,6 +5,7 @@ import torch
 from model.config import FloorMapConfig
 from model.floormap import (RoomMap, canonical_to_grid, crop_floor_map, crop_pixel_centres, outside_distance,
                             sample_grid)
+from motion.geometry import rigid_transform
 
 
 def _room(walkable: np.ndarray, resolution: float = 0.1) -> RoomMap:
@@ -13,8 +14,7 @@ def _room(walkable: np.ndarray, resolution: float = 0.1) -> RoomMap:
 
 
 def _yaw(angle: float, tx: float = 0.0, tz: float = 0.0) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, 0, s, tx], [0, 1, 0, 0], [-s, 0, c, tz], [0, 0, 0, 1]])
+    return rigid_transform(angle, (tx, 0.0, tz))
 
 
 def test_identity_crop_reproduces_room_cells():

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from motion.geometry import yaw_matrix
 from motion.proxy import REGIONS, BodyProxy
 from motion.skeleton import PARENTS
 from motion.synth.sitting import synthesize_sitting_take
@@ -39,8 +40,7 @@ def test_pose_shapes_and_rigid_motion(seated_pose):
     assert single.shape == (proxy.num_points, 3)
     batch = proxy.pose(np.stack([joints, joints]))
     assert batch.shape == (2, proxy.num_points, 3)
-    c, s = np.cos(0.7), np.sin(0.7)
-    rot = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    rot = yaw_matrix(0.7)
     moved = proxy.pose(joints @ rot.T + [1.0, 0.0, -2.0])
     np.testing.assert_allclose(moved, single @ rot.T + [1.0, 0.0, -2.0], atol=1e-9)
     with pytest.raises(ValueError, match="shape"):

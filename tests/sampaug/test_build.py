@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from loco3dfront.placement import apply_transform
 from motion.features import features_to_joints
+from motion.geometry import transform_points
 from motion.mirror import mirror_caption, mirror_joints
 from motion.proxy import BodyProxy
 from motion.root import interaction_vector
@@ -74,7 +74,7 @@ def test_rows_have_the_contract_columns_and_consistent_frames(built):
         features = np.asarray(row["features"]).reshape(n, 263)
         joints = np.asarray(row["joints_world"]).reshape(n, 22, 3)
         to_world = np.asarray(row["canonical_to_world"]).reshape(4, 4)
-        assert np.abs(apply_transform(to_world, features_to_joints(features)) - joints).max() < 1e-4
+        assert np.abs(transform_points(to_world, features_to_joints(features)) - joints).max() < 1e-4
         assert np.allclose(np.asarray(row["interaction"]).reshape(n, 268), interaction_vector(features), atol=1e-5)
         assert np.allclose(row["start_pose"], np.asarray(row["interaction"])[:268])
         assert np.allclose(row["goal_pelvis"], np.asarray(row["interaction"]).reshape(n, 268)[-1, :5])

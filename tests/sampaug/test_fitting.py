@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 
-from sampaug.bench_fit import synthetic_seated_points
+from pipelines.bench.fitting import synthetic_seated_points
 from sampaug.chairs import KINDS, ChairSpec, build_chair, sample_chair_spec
 from sampaug.fitting import (FitConfig, FitParams, _world_sdf, contact_weights, fit_chairs, fit_chairs_unbatched,
                              leaning_frames, result_record)

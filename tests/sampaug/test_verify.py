@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sampaug.bench_fit import synthetic_seated_points
+from pipelines.bench.fitting import synthetic_seated_points
 from sampaug.chairs import ChairSpec, build_chair
 from sampaug.fitting import FitParams
 from sampaug.verify import seat_gaps, verify_fit

@@ -3,7 +3,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sampaug.bench_fit import bench_fitting, synthetic_seated_points
+from pipelines.bench.fitting import bench_fitting, synthetic_seated_points
 from sampaug.fitting import FitConfig
 
 

@@ -1,5 +1,6 @@
-import model.bench as bench
-from model.bench import loader_throughput, sampling_time, train_throughput
+import pipelines.bench.model as bench
+from pipelines.bench.model import loader_throughput, sampling_time, train_throughput
+from pipelines.bench.targets import BenchTargets
 
 
 def test_bench_functions_report_positive_rates(nav_data, tmp_path, make_config):
@@ -21,3 +22,6 @@ def test_run_all_compares_the_loader_with_the_faster_stage(monkeypatch):
     monkeypatch.setattr(bench, "sampling_time", lambda checkpoint, data: {})
     result = bench.run_all(text_encoder="hash")
     assert result["loader_over_training"] == 4.0 and result["loader_at_least_5x_training"] is False
+    assert result["loader_over_training_target"] == 5.0
+    lenient = bench.run_all(text_encoder="hash", targets=BenchTargets(loader_over_training=3.0))
+    assert lenient["loader_at_least_5x_training"] is True and lenient["loader_over_training_target"] == 3.0

@@ -1,4 +1,7 @@
-"""CPU throughput: loader, training per stage, sampling time per trajectory. Each returns a dict."""
+"""Benchmark of the model on CPU: loader, training per stage, sampling time per trajectory.
+
+Each function returns a dict.
+"""
 
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ from model.nav import nav_condition, uses_floor_map
 from model.synthetic import SyntheticConfig, write_synthetic_dataset
 from model.text import build_text_encoder
 from model.train import Trainer
+from pipelines.bench.targets import BenchTargets
 
 
 def loader_throughput(data: Path, cfg: RunConfig, batches: int = 20) -> dict:
@@ -79,9 +83,10 @@ def sampling_time(checkpoint: Path, data: Path, step_counts: tuple[int, ...] = (
 
 
 def run_all(data: Path | None = None, config: str = "small", text_encoder: str = "minilm",
-            train_steps: int = 5) -> dict:
+            train_steps: int = 5, targets: BenchTargets = BenchTargets()) -> dict:
     """All numbers for one preset; `data` None writes a synthetic dataset to a temporary folder.
-    `loader_over_training` compares the loader with the faster training stage (target >= 5)."""
+    `loader_over_training` compares the loader with the faster training stage (target:
+    `targets.loader_over_training`, recorded as `loader_over_training_target`)."""
     cfg = preset(config)
     cfg.text_encoder = text_encoder
     with tempfile.TemporaryDirectory() as tmp:
@@ -95,5 +100,6 @@ def run_all(data: Path | None = None, config: str = "small", text_encoder: str =
         result.update(sampling_time(run / "nav-scene" / "last.pt", data))
     fastest = max(result[f"train_samples_per_s_{stage}"] for stage in ("nav-base", "nav-scene"))
     result["loader_over_training"] = result["loader_samples_per_s"] / fastest
-    result["loader_at_least_5x_training"] = result["loader_over_training"] >= 5.0
+    result["loader_over_training_target"] = targets.loader_over_training
+    result["loader_at_least_5x_training"] = result["loader_over_training"] >= targets.loader_over_training
     return result

@@ -1,4 +1,5 @@
-"""Benchmark: rooms per second for reading + rasterising procedural houses."""
+"""Benchmarks of Loco-3D-FRONT rooms: reading + rasterising procedural houses, and placing clips
+(vectorised placement against a shapely point-in-polygon loop)."""
 
 from __future__ import annotations
 
@@ -8,11 +9,19 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+import shapely
+from shapely.geometry import Point
 
 from loco3dfront.floormap import FloorMapConfig, rasterize_rooms
 from loco3dfront.front import iter_rooms
+from loco3dfront.placement import Placement, PlacementConfig, place_in_room
 from loco3dfront.procedural import ProceduralConfig, generate_dataset
 from loco3dfront.procedural.dataset import FRONT_DIR, FUTURE_DIR
+from loco3dfront.render import shadow_outlines
+from motion.features import features_to_joints, joints_to_features
+from motion.geometry import rigid_transform, transform_points
+from motion.skeleton import FOOT_JOINTS
+from motion.synth.locomotion import synthesize_locomotion
 
 
 def bench_rooms(houses: int = 8, seed: int = 0, data_dir: Path | None = None, config: FloorMapConfig = FloorMapConfig()) -> dict[str, float]:
@@ -45,22 +54,15 @@ def bench_rooms(houses: int = 8, seed: int = 0, data_dir: Path | None = None, co
 
 def _walkable_polygon(room, margin: float):
     """Floor minus blocking furniture shadows, shrunk by the margin (the first thing one writes)."""
-    import shapely  # noqa: PLC0415
-
-    from loco3dfront.render import shadow_outlines  # noqa: PLC0415
-
     blocked = [shapely.Polygon(ring) for item in room.furniture if item.blocks_walking
                for ring in shadow_outlines(item.mesh())]
     return room.floor.difference(shapely.union_all(blocked)).buffer(-margin)
 
 
-def _loop_foot_check(polygon, foot_xz: np.ndarray, yaw: float, tx: float, tz: float) -> bool:
-    """Every foot point of every frame inside the polygon, one shapely call at a time."""
-    from shapely.geometry import Point  # noqa: PLC0415
-
-    c, s = np.cos(yaw), np.sin(yaw)
-    for x, z in foot_xz:
-        if not polygon.contains(Point(c * x + s * z + tx, -s * x + c * z + tz)):
+def _loop_foot_check(polygon, feet: np.ndarray, yaw: float, tx: float, tz: float) -> bool:
+    """Every foot point (M, 3) of every frame, placed, inside the polygon, one shapely call at a time."""
+    for x, _, z in transform_points(rigid_transform(yaw, (tx, 0.0, tz)), feet):
+        if not polygon.contains(Point(x, z)):
             return False
     return True
 
@@ -71,11 +73,6 @@ def bench_placement(houses: int = 6, clips: int = 6, seed: int = 0, loop_candida
     Returns candidates evaluated/s and accepted placements/s of `place_in_room`, the loop's
     candidates/s on random (yaw, translation) candidates, and the speedup in candidates/s.
     """
-    from loco3dfront.placement import PlacementConfig, Placement, place_in_room  # noqa: PLC0415
-    from motion.features import features_to_joints, joints_to_features  # noqa: PLC0415
-    from motion.skeleton import FOOT_JOINTS  # noqa: PLC0415
-    from motion.synth.locomotion import synthesize_locomotion  # noqa: PLC0415
-
     # The longest of a pool of synthesized clips (the synthesizer's maximum is 196 frames).
     pool = sorted((synthesize_locomotion(f"bench{k:04d}", seed).joints for k in range(10 * clips)),
                   key=len, reverse=True)
@@ -102,7 +99,7 @@ def bench_placement(houses: int = 6, clips: int = 6, seed: int = 0, loop_candida
         for n in range(loop_candidates):
             room_index = n % len(rooms)
             (x0, z0, x1, z1) = rooms[room_index][0].floor.bounds
-            foot = motions[n % len(motions)][:, FOOT_JOINTS][..., [0, 2]].reshape(-1, 2)
+            foot = motions[n % len(motions)][:, FOOT_JOINTS].reshape(-1, 3)
             loop_valid += _loop_foot_check(polygons[room_index], foot, rng.uniform(0, 2 * np.pi),
                                            rng.uniform(x0, x1), rng.uniform(z0, z1))
         loop_seconds = time.perf_counter() - start

@@ -1,21 +1,30 @@
 """Benchmark of chair fitting: batched over chairs and candidates vs one candidate at a time.
 
 Also provides `synthetic_seated_points`, a simple seated body-proxy point cloud (buttocks patch,
-thigh lines, lower legs, back columns) used by this benchmark and by the tests.
+thigh lines, lower legs, back columns) used by this benchmark and by the tests, and
+`take_seated_points`, the body proxy of a synthesized take as the build fits it.
 """
 
 from __future__ import annotations
 
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
+from functools import partial
+from multiprocessing import get_context
 
 import numpy as np
 import torch
 
+from motion.features import retarget_to_target_skeleton
+from motion.geometry import yaw_matrix
+from motion.proxy import BodyProxy
 from motion.seeding import item_rng
+from motion.synth import synthesize_sitting_take
 from sampaug.chairs import KINDS, build_chair, sample_chair_spec
 from sampaug.fitting import FitConfig, fit_chairs, fit_chairs_unbatched
 from sampaug.sdf import ChairSDF, compute_chair_sdf
+from sampaug.segment import detect_phases, seated_events
 
 
 @dataclass(frozen=True)
@@ -65,8 +74,7 @@ def synthetic_seated_points(num_frames: int, seat_height: float, yaw: float = 0.
     pelvis = np.array([0.0, seat_height + 0.1, -0.04])
     rng = item_rng(seed, f"seated-points-{num_frames}-{seat_height}-{lean_deg}")
     frames = points[None] + rng.normal(0.0, jitter, size=(num_frames, *points.shape))
-    c, s = np.cos(yaw), np.sin(yaw)
-    rotation = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    rotation = yaw_matrix(yaw)
     offset = np.array([position[0], 0.0, position[1]])
     return SeatedPoints(frames @ rotation.T + offset, masks, np.tile(rotation @ pelvis + offset, (num_frames, 1)))
 
@@ -74,11 +82,6 @@ def synthetic_seated_points(num_frames: int, seat_height: float, yaw: float = 0.
 def take_seated_points(take_id: str = "sit000", seed: int = 0) -> SeatedPoints:
     """The body proxy at the first seated event of a synthesized take, as the build fits it
     (retargeted joints, detected phases, contact regions)."""
-    from motion.features import retarget_to_target_skeleton  # noqa: PLC0415
-    from motion.proxy import BodyProxy  # noqa: PLC0415
-    from motion.synth import synthesize_sitting_take  # noqa: PLC0415
-    from sampaug.segment import detect_phases, seated_events  # noqa: PLC0415
-
     joints = retarget_to_target_skeleton(synthesize_sitting_take(take_id, seed).joints)
     event = seated_events(detect_phases(joints))[0]
     proxy = BodyProxy.default()
@@ -146,3 +149,25 @@ def bench_fitting(num_chairs: int = 4, num_frames: int = 12, seed: int = 0,
         "accepted_batched": sum(r.accepted for r in results["batched"]),
         "accepted_unbatched": sum(r.accepted for r in results["unbatched"]),
     }
+
+
+def _batched_fit_seconds(seed: int, num_chairs: int) -> float:
+    """Seconds of one batched fit of `num_chairs` procedural chairs to a take's seated frames, one thread."""
+    torch.set_num_threads(1)
+    chairs, seated = bench_chairs(num_chairs, seed), take_seated_points()
+    start = time.perf_counter()
+    fit_chairs(seated.points, seated.masks, chairs, BENCH_CONFIG, seed)
+    return time.perf_counter() - start
+
+
+def bench_take_fitting(num_chairs: int = 8) -> dict:
+    """Chair fits/s on the seated frames of a synthesized take (the build's inputs): batched over
+    chairs and candidates against the one-candidate loop (one thread each), and the batched fit
+    in two single-threaded processes at once, as a 2-worker build runs it."""
+    result = bench_fitting(num_chairs=num_chairs, seated=take_seated_points(), threads=1)
+    fit_seconds = partial(_batched_fit_seconds, num_chairs=num_chairs)
+    with ProcessPoolExecutor(2, mp_context=get_context("spawn")) as pool:
+        list(pool.map(fit_seconds, [0, 1]))  # start-up, imports, warm-up
+        seconds = list(pool.map(fit_seconds, [0, 1]))
+    # Both run at once: 2 x num_chairs fits in the time of the slower one.
+    return {**result, "fits_per_s_batched_2_processes": 2 * num_chairs / max(seconds)}
