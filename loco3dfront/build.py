@@ -14,10 +14,10 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
-from loco3dfront.floormap import FloorMap, FloorMapConfig, rasterize_room
+from contract.dataset import open_dataset
+from contract.tables import LOCO3DFRONT
+from loco3dfront.floormap import FloorMap, RoomRasterConfig, rasterize_room
 from loco3dfront.front import HouseFormatError, ReadConfig, read_house, room_filter_reason
 from loco3dfront.grid import Grid
 from loco3dfront.meshes import MeshLibrary, MeshLoadError
@@ -31,12 +31,8 @@ from motion.formats.humanml3d import SkipLog, iter_humanml3d
 from motion.mirror import MIRROR_PREFIX
 from motion.seeding import SPLITS, SplitConfig, item_rng, ranked_split
 
-DATASET = "loco3dfront"
-SCHEMA_VERSION = "1.0"
-
-
 @dataclass(frozen=True)
-class BuildConfig:
+class LocoBuildConfig:
     """Everything that determines a Loco-3D-FRONT build's bytes.
 
     Args:
@@ -62,7 +58,7 @@ class BuildConfig:
     splits: SplitConfig = SplitConfig()
     selection: SelectionConfig = SelectionConfig()
     pairs: PairConfig = PairConfig()
-    floormap: FloorMapConfig = FloorMapConfig()
+    raster: RoomRasterConfig = RoomRasterConfig()
     reader: ReadConfig = ReadConfig()
 
 
@@ -74,46 +70,7 @@ def assign_split(seed: int, key: str, splits: SplitConfig) -> str:
 
 # --- stage 1: rooms ---------------------------------------------------------------------------
 
-ROOMS_SCHEMA = pa.schema([
-    ("room_id", pa.string()), ("mirrored", pa.bool_()), ("split", pa.string()),
-    ("room_type", pa.string()), ("house_path", pa.string()), ("instance_id", pa.string()),
-    ("floor_height", pa.float64()), ("area_m2", pa.float64()), ("num_furniture", pa.int32()),
-    ("resolution", pa.float64()), ("origin_x", pa.float64()), ("origin_z", pa.float64()),
-    ("center_x", pa.float64()), ("center_z", pa.float64()),
-    ("height", pa.int32()), ("width", pa.int32()),
-    ("floor", pa.list_(pa.uint8())), ("walkable", pa.list_(pa.uint8())),
-    ("signed_distance", pa.list_(pa.float32())),
-    ("height_min", pa.list_(pa.float32())), ("height_max", pa.list_(pa.float32())),
-])
-ROOMS_DOCS = {
-    "room_id": "<house JSON stem>_<room instanceid> (ATISS)",
-    "mirrored": "true for the room with x negated (the frame of mirrored pairs)",
-    "split": "train/val/test, by house",
-    "room_type": "3D-FRONT room type",
-    "house_path": "source house JSON, relative to the manifest's config.rooms.front",
-    "instance_id": "the room's instanceid in that JSON",
-    "floor_height": "world y of the floor (m); pairs' canonical_to_world lifts motions onto it",
-    "area_m2": "floor polygon area",
-    "num_furniture": "valid furniture instances read",
-    "resolution": "cell size (m)",
-    "origin_x": "world x of cell (0,0)'s outer corner", "origin_z": "world z of cell (0,0)'s outer corner",
-    "center_x": "world x of the grid centre", "center_z": "world z of the grid centre",
-    "height": "rows H (along +z)", "width": "columns W (along +x)",
-    "floor": "H x W uint8, 1 where the cell centre is inside the floor polygon",
-    "walkable": "H x W uint8, floor minus footprints of furniture a standing person cannot pass",
-    "signed_distance": "H x W float32 m, + in walkable cells (distance to non-walkable), - outside",
-    "height_min": "H x W float32 m above floor, lowest occupied obstacle height (+inf: none)",
-    "height_max": "H x W float32 m above floor, highest occupied obstacle height (-inf: none)",
-}
-# Both stages' rejects tables share one layout.
-REJECTS_SCHEMA = pa.schema([("item", pa.string()), ("reason", pa.string()), ("details", pa.string())])
-ROOM_REJECTS_SCHEMA = REJECTS_SCHEMA
-ROOM_REJECTS_DOCS = {
-    "item": "house JSON name (or room id)", "reason": "why it was dropped", "details": "message"
-}
-
-
-def house_items(config: BuildConfig) -> dict[str, list[str]]:
+def house_items(config: LocoBuildConfig) -> dict[str, list[str]]:
     """House JSON stems by split: ranked by a seeded draw, so that with a few houses every split
     that should have rooms gets at least one (a clip only goes into rooms of its split)."""
     stems = sorted(p.stem for p in Path(config.front).glob("*.json"))
@@ -143,7 +100,7 @@ def _room_row(room, floor_map: FloorMap, split: str, front: Path) -> dict:
 
 def build_rooms_shard(task) -> dict:
     """Read and rasterise the houses of one shard: room rows (and mirrored), skips as rejects."""
-    config: BuildConfig = task.config
+    config: LocoBuildConfig = task.config
     front = Path(config.front)
     rows, rejects = [], []
     counts: Counter[str] = Counter()
@@ -166,7 +123,7 @@ def build_rooms_shard(task) -> dict:
                 counts[f"filtered:{reason}"] += 1
                 continue
             try:
-                floor_map = rasterize_room(room, config.floormap)
+                floor_map = rasterize_room(room, config.raster)
             except MeshLoadError as error:
                 rejects.append({"item": room.room_id, "reason": "bad_model_mesh", "details": str(error)})
                 continue
@@ -191,36 +148,7 @@ def floor_map_from_row(row: dict) -> FloorMap:
 
 # --- stage 2: pairs ---------------------------------------------------------------------------
 
-PAIRS_SCHEMA = pa.schema([
-    ("sample_id", pa.string()), ("motion_id", pa.string()), ("source_motion_id", pa.string()),
-    ("room_id", pa.string()), ("mirrored", pa.bool_()), ("split", pa.string()),
-    ("texts", pa.list_(pa.string())), ("fps", pa.float32()), ("num_frames", pa.int32()),
-    ("joints_world", pa.list_(pa.float32())), ("root", pa.list_(pa.float32())),
-    ("features", pa.list_(pa.float32())), ("canonical_to_world", pa.list_(pa.float64())),
-    ("start_pose", pa.list_(pa.float32())), ("goal_pose", pa.list_(pa.float32())),
-])
-PAIRS_DOCS = {
-    "sample_id": "<motion_id>@<room_id>, '#M' appended for the mirrored room",
-    "motion_id": "clip id (HumanML3D id, _<first>_<end> for caption sub-clips, M prefix mirrored)",
-    "source_motion_id": "the HumanML3D motion file the clip comes from",
-    "room_id": "rooms.room_id; with `mirrored` it names the rooms row (the mirrored room frame)",
-    "mirrored": "left-right mirrored motion, captions and room (x negated)",
-    "split": "train/val/test: disjoint by motion and by room",
-    "texts": "captions (mirrored for mirrored rows)",
-    "fps": "frames per second (20)",
-    "num_frames": "N: frames of joints_world, root and features (HumanML3D new_joints length)",
-    "joints_world": "N x 22 x 3 float32, room frame (mirrored room frame for mirrored rows), "
-                    "recovered from `features` and mapped by canonical_to_world",
-    "root": "N x 5 float32 [x, y, z, cos(theta), sin(theta)] of the pelvis, canonical frame",
-    "features": "N x 263 float32 HumanML3D features",
-    "canonical_to_world": "4 x 4 float64 row-major: canonical motion frame -> room frame",
-    "start_pose": "5 float32, root[0]",
-    "goal_pose": "5 float32, root[N-1]",
-}
-REJECTS_DOCS = {"item": "motion or clip id", "reason": "why it has no pairs", "details": "message"}
-
-
-def motion_items(config: BuildConfig) -> tuple[dict[str, list[str]], int]:
+def motion_items(config: LocoBuildConfig) -> tuple[dict[str, list[str]], int]:
     """Motion file ids by split, and how many mirrored copies were left out (we mirror)."""
     ids = sorted(p.stem for p in (Path(config.humanml3d) / "new_joints").glob("*.npy"))
     present = set(ids)
@@ -239,11 +167,10 @@ def _split_rooms(out: str, split: str) -> tuple[tuple[str, ...], dict[str, Floor
     """The split's non-mirrored floor maps, read back from the rooms stage's shards."""
     maps: dict[str, FloorMap] = {}
     heights: dict[str, float] = {}
-    for path in sorted((Path(out) / "rooms").glob(f"{split}-*-of-*.parquet")):
-        table = pq.read_table(path, filters=[("mirrored", "=", False)])
-        for row in table.to_pylist():
-            maps[row["room_id"]] = floor_map_from_row(row)
-            heights[row["room_id"]] = float(row["floor_height"])
+    rooms = open_dataset(Path(out), LOCO3DFRONT, stage="rooms")
+    for row in rooms.table("rooms", split, filters=[("mirrored", "=", False)]).to_pylist():
+        maps[row["room_id"]] = floor_map_from_row(row)
+        heights[row["room_id"]] = float(row["floor_height"])
     return tuple(sorted(maps)), maps, heights
 
 
@@ -255,7 +182,7 @@ def _clip_features(clip) -> np.ndarray:
 
 def build_pairs_shard(task) -> dict:
     """Read, select, place and mirror the clips of one shard's motion files."""
-    config: BuildConfig = task.config
+    config: LocoBuildConfig = task.config
     room_ids, maps, heights = _split_rooms(config.out, task.split)
     rows, rejects = [], []
     counts: Counter[str] = Counter()

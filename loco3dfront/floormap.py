@@ -35,7 +35,7 @@ from loco3dfront.scene import Room
 
 
 @dataclass(frozen=True)
-class FloorMapConfig:
+class RoomRasterConfig:
     """Floor-map rasterisation settings.
 
     Args:
@@ -56,7 +56,7 @@ class FloorMapConfig:
 
     def __post_init__(self) -> None:
         if self.resolution <= 0 or self.margin < 0 or self.edge_spacing_cells <= 0:
-            raise ValueError(f"bad FloorMapConfig {self}")
+            raise ValueError(f"bad RoomRasterConfig {self}")
         if self.block_min_height >= self.block_max_height:
             raise ValueError("block_min_height must be below block_max_height")
 
@@ -141,7 +141,7 @@ def _floor_mask(room: Room, grid: Grid) -> np.ndarray:
     return shapely.contains_xy(room.floor, xs, zs)
 
 
-def rasterize_room(room: Room, config: FloorMapConfig = FloorMapConfig()) -> FloorMap:
+def rasterize_room(room: Room, config: RoomRasterConfig = RoomRasterConfig()) -> FloorMap:
     """Rasterise a room's floor, blocking footprints and obstacle heights. Raises MeshLoadError."""
     grid = Grid.covering(room.floor.bounds, config.resolution, config.margin)
     cells = grid.shape[0] * grid.shape[1]
@@ -192,7 +192,7 @@ def rasterize_room(room: Room, config: FloorMapConfig = FloorMapConfig()) -> Flo
 
 
 def rasterize_rooms(
-    rooms: Iterable[Room], config: FloorMapConfig, skips: Counter[str], details: list[tuple[str, str]] | None = None
+    rooms: Iterable[Room], config: RoomRasterConfig, skips: Counter[str], details: list[tuple[str, str]] | None = None
 ) -> Iterator[tuple[Room, FloorMap]]:
     """Rasterise rooms, counting (not raising) rooms whose model meshes fail to load as `bad_model_mesh`."""
     for room in rooms:

@@ -60,8 +60,8 @@ def pair_row(
         "root": root.astype(np.float32).ravel(),
         "features": features.astype(np.float32).ravel(),
         "canonical_to_world": np.asarray(canonical_to_world, dtype=np.float64).ravel(),
-        "start_pose": root[0].astype(np.float32),
-        "goal_pose": root[-1].astype(np.float32),
+        "start_root": root[0].astype(np.float32),
+        "goal_root": root[-1].astype(np.float32),
     }
 
 

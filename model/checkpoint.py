@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -9,6 +10,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from contract.atomic import atomic_write
 from model.config import RunConfig
 from model.nav import build_nav_model
 
@@ -17,10 +19,7 @@ FORMAT_VERSION = 1
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
     """Write atomically (temporary name, then rename)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save({"format_version": FORMAT_VERSION, **payload}, tmp)
-    tmp.replace(path)
+    atomic_write(Path(path), lambda handle: torch.save({"format_version": FORMAT_VERSION, **payload}, handle))
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:
@@ -28,10 +27,22 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: checkpoint not found")
-    data = torch.load(path, map_location="cpu", weights_only=False)
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=False)
+    except (OSError, RuntimeError, EOFError, ValueError, pickle.UnpicklingError) as error:
+        raise ValueError(f"{path}: not a model checkpoint ({type(error).__name__}: {error})") from None
     if not isinstance(data, dict) or data.get("format_version") != FORMAT_VERSION:
         raise ValueError(f"{path}: not a model checkpoint of format {FORMAT_VERSION}")
     return data
+
+
+def checkpoint_config(path: Path, stages: tuple[str, ...] | None = None) -> RunConfig:
+    """The config a checkpoint was trained with; ValueError naming the file when it is no
+    checkpoint or (with `stages`) one of another stage."""
+    cfg = RunConfig.from_dict(load_checkpoint(path)["config"])
+    if stages is not None and cfg.stage not in stages:
+        raise ValueError(f"{path}: a {cfg.stage} checkpoint, expected {' or '.join(stages)}")
+    return cfg
 
 
 @dataclass

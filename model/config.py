@@ -6,7 +6,11 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+import typing
+from collections.abc import Callable
 from typing import Any, Literal
+
+from contract.atomic import atomic_write_json
 
 SceneBranch = Literal["none", "controlnet", "single"]
 Stage = Literal["nav-base", "nav-scene"]
@@ -42,7 +46,7 @@ class DenoiserConfig:
 
 
 @dataclass
-class FloorMapConfig:
+class FloorCropConfig:
     """Square floor-map crop in the canonical motion frame.
 
     Args:
@@ -152,7 +156,7 @@ class RunConfig:
 
     stage: Stage = "nav-base"
     denoiser: DenoiserConfig = field(default_factory=DenoiserConfig)
-    floor_map: FloorMapConfig = field(default_factory=FloorMapConfig)
+    floor_crop: FloorCropConfig = field(default_factory=FloorCropConfig)
     scene: SceneConfig = field(default_factory=SceneConfig)
     diffusion: DiffusionConfig = field(default_factory=DiffusionConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
@@ -168,9 +172,17 @@ class RunConfig:
         """Inverse of `to_dict`; unknown keys raise so stale configs fail loudly."""
         return _from_dict(cls, data)
 
+    @classmethod
+    def read_json(cls, path: Path) -> RunConfig:
+        """A config written by `write_json` (ValueError naming the file if it is not one)."""
+        try:
+            return cls.from_dict(json.loads(Path(path).read_text()))
+        except (json.JSONDecodeError, TypeError, ValueError) as error:
+            raise ValueError(f"{path}: not a run config ({error})") from None
+
     def write_json(self, path: Path) -> None:
         """Write the resolved config as indented JSON."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2, sort_keys=True) + "\n")
+        atomic_write_json(Path(path), self.to_dict(), indent=2)
 
 
 def _from_dict(cls: type, data: dict[str, Any]) -> Any:
@@ -187,26 +199,39 @@ def _from_dict(cls: type, data: dict[str, Any]) -> Any:
 
 _NESTED: dict[tuple[type, str], type] = {
     (RunConfig, "denoiser"): DenoiserConfig,
-    (RunConfig, "floor_map"): FloorMapConfig,
+    (RunConfig, "floor_crop"): FloorCropConfig,
     (RunConfig, "scene"): SceneConfig,
     (RunConfig, "diffusion"): DiffusionConfig,
     (RunConfig, "train"): TrainConfig,
 }
 
 
+def _paper() -> RunConfig:
+    """TeSMo's sizes (paper §4.1)."""
+    return RunConfig()
+
+
+def _small() -> RunConfig:
+    """Trains on 2 CPU cores in minutes (`make train`)."""
+    return RunConfig(
+        denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
+                                known_relative=True),
+        floor_crop=FloorCropConfig(size=128, resolution=0.1),
+        scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
+        diffusion=DiffusionConfig(sample_steps=50),
+        train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
+                          ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
+                          known_weight=20.0, collision_weight=20.0),
+    )
+
+
+PRESETS: dict[str, Callable[[], RunConfig]] = {"small": _small, "paper": _paper}
+STAGES: tuple[str, ...] = typing.get_args(Stage)
+SCENE_BRANCHES: tuple[str, ...] = typing.get_args(SceneBranch)
+
+
 def preset(name: str) -> RunConfig:
-    """`paper` (TeSMo sizes) or `small` (trains on a CPU in minutes)."""
-    if name == "paper":
-        return RunConfig()
-    if name == "small":
-        return RunConfig(
-            denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
-                                    known_relative=True),
-            floor_map=FloorMapConfig(size=128, resolution=0.1),
-            scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
-            diffusion=DiffusionConfig(sample_steps=50),
-            train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
-                              ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
-                              known_weight=20.0, collision_weight=20.0),
-        )
-    raise ValueError(f"unknown config preset {name!r} (expected 'small' or 'paper')")
+    """A fresh RunConfig of preset `name` (one of `PRESETS`)."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown config preset {name!r} (expected one of {sorted(PRESETS)})")
+    return PRESETS[name]()

@@ -17,17 +17,19 @@ import pyarrow as pa
 import torch
 from torch.utils.data import Dataset, Sampler
 
-from model.config import FloorMapConfig
+from contract.dataset import BuiltDataset, open_dataset
+from contract.parquet import DatasetError
+from contract.tables import LOCO3DFRONT
+from model.config import FloorCropConfig
 from model.floormap import RoomMap, crop_floor_map, outside_distance
-from model.shards import Manifest, ShardError, iter_record_batches, read_manifest
+from motion.root import ROOT_DIM
 from motion.seeding import item_rng
 
 PAIR_COLUMNS = [
     "sample_id", "room_id", "mirrored", "texts", "num_frames", "root",
-    "canonical_to_world", "start_pose", "goal_pose",
+    "canonical_to_world", "start_root", "goal_root",
 ]
 ROOM_COLUMNS = ["room_id", "mirrored", "resolution", "origin_x", "origin_z", "height", "width", "walkable"]
-ROOT_DIM = 5
 log = logging.getLogger(__name__)
 
 
@@ -49,23 +51,21 @@ class _Pairs:
     goal: np.ndarray
 
 
-def _fixed_lists(path: Path, batch: pa.RecordBatch, name: str, size: int) -> np.ndarray:
-    column = batch.column(name)
-    if np.any(column.value_lengths().to_numpy(zero_copy_only=False) != size):
-        raise ShardError(f"{path}: column {name!r} must hold {size} values per row")
-    return column.flatten().to_numpy(zero_copy_only=False).reshape(-1, size)
+def _fixed_lists(batch: pa.RecordBatch, name: str, size: int) -> np.ndarray:
+    """A fixed-size list column (the contract checked its size) as (rows, size)."""
+    return batch.column(name).flatten().to_numpy(zero_copy_only=False).reshape(-1, size)
 
 
-def _load_pairs(paths: list[Path], max_frames: int, skipped: Counter) -> _Pairs:
+def _load_pairs(dataset: BuiltDataset, split: str, max_frames: int, skipped: Counter) -> _Pairs:
     parts: dict[str, list] = {k: [] for k in ("ids", "rooms", "texts", "lengths", "roots", "c2w", "start", "goal")}
-    for path, batch in iter_record_batches(paths, PAIR_COLUMNS):
+    for path, batch in dataset.iter_batches("pairs", split, PAIR_COLUMNS):
         ids = batch.column("sample_id").to_pylist()
         frames = batch.column("num_frames").to_numpy(zero_copy_only=False).astype(np.int64)
         counts = batch.column("root").value_lengths().to_numpy(zero_copy_only=False)
         bad = np.flatnonzero(counts != frames * ROOT_DIM)
         if bad.size:
             i = int(bad[0])
-            raise ShardError(f"{path}: pair {ids[i]}: root has {counts[i]} values, "
+            raise DatasetError(f"{path}: pair {ids[i]}: root has {counts[i]} values, "
                              f"expected num_frames*5 = {frames[i] * ROOT_DIM}")
         texts = batch.column("texts").to_pylist()
         too_long = (frames < 2) | (frames > max_frames)
@@ -83,11 +83,11 @@ def _load_pairs(paths: list[Path], max_frames: int, skipped: Counter) -> _Pairs:
         parts["rooms"] += [(room_ids[i], bool(mirrored[i])) for i in rows]
         parts["texts"] += [texts[i] for i in rows]
         parts["lengths"].append(frames[keep])
-        parts["c2w"].append(_fixed_lists(path, batch, "canonical_to_world", 16)[keep])
-        parts["start"].append(_fixed_lists(path, batch, "start_pose", ROOT_DIM)[keep])
-        parts["goal"].append(_fixed_lists(path, batch, "goal_pose", ROOT_DIM)[keep])
+        parts["c2w"].append(_fixed_lists(batch, "canonical_to_world", 16)[keep])
+        parts["start"].append(_fixed_lists(batch, "start_root", ROOT_DIM)[keep])
+        parts["goal"].append(_fixed_lists(batch, "goal_root", ROOT_DIM)[keep])
     if not parts["ids"]:
-        raise ShardError(f"no usable pairs in {[str(p) for p in paths]} (skipped: {dict(skipped)})")
+        raise DatasetError(f"{dataset.root}: no usable pairs in split {split!r} (skipped: {dict(skipped)})")
     lengths = np.concatenate(parts["lengths"])
     return _Pairs(
         sample_ids=parts["ids"],
@@ -102,10 +102,10 @@ def _load_pairs(paths: list[Path], max_frames: int, skipped: Counter) -> _Pairs:
     )
 
 
-def load_room_maps(manifest: Manifest, keys: set[tuple[str, bool]]) -> dict[tuple[str, bool], RoomMap]:
+def load_room_maps(dataset: BuiltDataset, keys: set[tuple[str, bool]]) -> dict[tuple[str, bool], RoomMap]:
     """Walkable maps of the rooms `keys` ((room_id, mirrored)) from the `rooms` table."""
     rooms: dict[tuple[str, bool], RoomMap] = {}
-    for path, batch in iter_record_batches(manifest.shard_paths("rooms"), ROOM_COLUMNS):
+    for path, batch in dataset.iter_batches("rooms", None, ROOM_COLUMNS):
         room_ids, mirrored = batch.column("room_id").to_pylist(), batch.column("mirrored").to_pylist()
         for i, key in enumerate(zip(room_ids, map(bool, mirrored))):
             if key not in keys:
@@ -113,7 +113,7 @@ def load_room_maps(manifest: Manifest, keys: set[tuple[str, bool]]) -> dict[tupl
             height, width = batch.column("height")[i].as_py(), batch.column("width")[i].as_py()
             walkable = batch.column("walkable")[i].values.to_numpy(zero_copy_only=False).astype(np.uint8)
             if walkable.size != height * width:
-                raise ShardError(f"{path}: room {key}: walkable has {walkable.size} cells, expected {height}x{width}")
+                raise DatasetError(f"{path}: room {key}: walkable has {walkable.size} cells, expected {height}x{width}")
             rooms[key] = RoomMap(
                 walkable=torch.from_numpy(walkable.reshape(height, width)),
                 resolution=float(batch.column("resolution")[i].as_py()),
@@ -122,7 +122,7 @@ def load_room_maps(manifest: Manifest, keys: set[tuple[str, bool]]) -> dict[tupl
             )
     missing = keys - set(rooms)
     if missing:
-        raise ShardError(f"{manifest.root}: rooms table lacks {len(missing)} rooms used by pairs, e.g. {sorted(missing)[:3]}")
+        raise DatasetError(f"{dataset.root}: rooms table lacks {len(missing)} rooms used by pairs, e.g. {sorted(missing)[:3]}")
     return rooms
 
 
@@ -130,37 +130,37 @@ class NavPairDataset(Dataset):
     """Pairs of one split. Items are addressed by `(index, epoch)`; epoch None = first caption.
 
     Args:
-        root: dataset folder (holding `manifest.json`).
+        root: the Loco-3D-FRONT dataset folder (holding `manifest.json`).
         split: "train", "val" or "test".
-        floor_map: crop config, or None to skip floor maps (scene-agnostic stages).
+        crop: floor-map crop config, or None to skip floor maps (scene-agnostic stages).
         max_frames: longer clips are skipped and counted in `skipped`.
         seed: global seed for the per-epoch caption choice.
         root_stats: (mean, std) to normalise with instead of the manifest's (a checkpoint's).
         floor_distance: items also carry `floor_distance`, the crop's `outside_distance` map
-            (needs `floor_map`).
+            (needs `crop`).
     """
 
-    def __init__(self, root: Path, split: str, floor_map: FloorMapConfig | None = None,
+    def __init__(self, root: Path, split: str, crop: FloorCropConfig | None = None,
                  max_frames: int = 196, seed: int = 0,
                  root_stats: tuple[torch.Tensor, torch.Tensor] | None = None,
                  floor_distance: bool = False) -> None:
-        if floor_distance and floor_map is None:
-            raise ValueError("floor_distance needs a floor_map crop config")
-        self.manifest = read_manifest(root)
-        paths = self.manifest.shard_paths("pairs", split)
-        if not paths:
-            raise ShardError(f"{self.manifest.root / 'manifest.json'}: no pairs shards for split {split!r}")
+        if floor_distance and crop is None:
+            raise ValueError("floor_distance needs a floor-map crop config")
+        self.source = open_dataset(root, LOCO3DFRONT)
+        if not self.source.paths("pairs", split):
+            raise DatasetError(f"{self.source.manifest_path}: no pairs shards for split {split!r}")
         self.skipped: Counter = Counter()
-        self.pairs = _load_pairs(paths, max_frames, self.skipped)
+        self.pairs = _load_pairs(self.source, split, max_frames, self.skipped)
         if self.skipped:
-            log.warning("%s split %r: skipped %d pairs: %s", self.manifest.root, split,
+            log.warning("%s split %r: skipped %d pairs: %s", self.source.root, split,
                         sum(self.skipped.values()), dict(self.skipped))
         if root_stats is None:
-            root_stats = tuple(torch.from_numpy(s) for s in self.manifest.mean_std("root"))
+            stats = self.source.norm_stats("root")
+            root_stats = (torch.from_numpy(stats.mean.astype(np.float32)), torch.from_numpy(stats.std.astype(np.float32)))
         self.mean, self.std = root_stats
-        self.floor_map = floor_map
+        self.crop_config = crop
         self.seed = seed
-        self.rooms = load_room_maps(self.manifest, set(self.pairs.room_keys)) if floor_map else {}
+        self.rooms = load_room_maps(self.source, set(self.pairs.room_keys)) if crop else {}
         self.floor_distance = floor_distance
         self._crops: dict[int, torch.Tensor] = {}
         self._distances: dict[int, torch.Tensor] = {}
@@ -176,17 +176,17 @@ class NavPairDataset(Dataset):
         """The pair's (size, size) walkable crop in its canonical frame (cached)."""
         if index not in self._crops:
             room = self.rooms[self.pairs.room_keys[index]]
-            crop = crop_floor_map(room, self.pairs.canonical_to_world[index], self.floor_map)
-            self._crops[index] = crop.to(torch.uint8) if self.floor_map.interpolation == "nearest" else crop.half()
+            crop = crop_floor_map(room, self.pairs.canonical_to_world[index], self.crop_config)
+            self._crops[index] = crop.to(torch.uint8) if self.crop_config.interpolation == "nearest" else crop.half()
         return self._crops[index].float()
 
     def distance(self, index: int) -> torch.Tensor:
         """The pair's (size, size) `outside_distance` map of its crop, in metres (cached)."""
         if index not in self._distances:
             try:
-                distance = outside_distance(self.crop(index), self.floor_map.resolution)
+                distance = outside_distance(self.crop(index), self.crop_config.resolution)
             except ValueError as error:
-                raise ShardError(f"{self.manifest.root}: pair {self.pairs.sample_ids[index]!r}: {error}") from None
+                raise DatasetError(f"{self.source.root}: pair {self.pairs.sample_ids[index]!r}: {error}") from None
             self._distances[index] = distance.half()
         return self._distances[index].float()
 
@@ -203,7 +203,7 @@ class NavPairDataset(Dataset):
             "start": self.normalise(torch.from_numpy(p.start[index])),
             "goal": self.normalise(torch.from_numpy(p.goal[index])),
         }
-        if self.floor_map is not None:
+        if self.crop_config is not None:
             item["floor_map"] = self.crop(index)
         if self.floor_distance:
             item["floor_distance"] = self.distance(index)

@@ -23,9 +23,9 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
-from model.data import ROOT_DIM, NavPairDataset, load_room_maps
+from model.data import NavPairDataset, load_room_maps
 from model.floormap import RoomMap
-from motion.root import root_to_heading
+from motion.root import ROOT_DIM, root_to_heading
 
 GOAL_ERROR_UNITS = {"position_error": "m", "orientation_error": "rad", "height_error": "m"}
 GOAL_ERRORS = tuple(GOAL_ERROR_UNITS)
@@ -110,7 +110,7 @@ class SplitEvaluator:
         self.dataset = NavPairDataset(data, split)
         pairs = self.dataset.pairs
         self.index = {sid: i for i, sid in enumerate(pairs.sample_ids)}
-        self.rooms = load_room_maps(self.dataset.manifest, set(pairs.room_keys))
+        self.rooms = load_room_maps(self.dataset.source, set(pairs.room_keys))
 
     @property
     def skipped(self) -> dict[str, int]:

@@ -1,7 +1,7 @@
 """Floor-map crops in the canonical motion frame, resampled from a room's walkable map.
 
 Room maps: rows follow +z, columns follow +x, cell (0, 0)'s corner at world (origin_x, origin_z).
-Crops use the same layout in the canonical frame, centred on `FloorMapConfig.center_x/z`, so a
+Crops use the same layout in the canonical frame, centred on `FloorCropConfig.center_x/z`, so a
 canonical (x, z) maps to crop coordinates by `canonical_to_grid`.
 """
 
@@ -14,7 +14,7 @@ import torch
 import torch.nn.functional as F
 from scipy import ndimage
 
-from model.config import FloorMapConfig
+from model.config import FloorCropConfig
 
 
 @dataclass(frozen=True)
@@ -33,20 +33,20 @@ class RoomMap:
         return width * self.resolution, height * self.resolution
 
 
-def canonical_to_grid(xz: torch.Tensor, cfg: FloorMapConfig) -> torch.Tensor:
+def canonical_to_grid(xz: torch.Tensor, cfg: FloorCropConfig) -> torch.Tensor:
     """Canonical (..., 2) metres -> grid_sample coordinates (align_corners=False) of the crop."""
     center = xz.new_tensor([cfg.center_x, cfg.center_z])
     return (xz - center) / cfg.extent
 
 
-def crop_pixel_centres(cfg: FloorMapConfig) -> torch.Tensor:
+def crop_pixel_centres(cfg: FloorCropConfig) -> torch.Tensor:
     """Canonical xz (metres) of every crop pixel centre, shape (size, size, 2), [row, col]."""
     offsets = (torch.arange(cfg.size, dtype=torch.float64) + 0.5) * cfg.resolution - cfg.extent
     z, x = torch.meshgrid(offsets + cfg.center_z, offsets + cfg.center_x, indexing="ij")
     return torch.stack([x, z], dim=-1)
 
 
-def crop_floor_map(room: RoomMap, canonical_to_world: np.ndarray, cfg: FloorMapConfig) -> torch.Tensor:
+def crop_floor_map(room: RoomMap, canonical_to_world: np.ndarray, cfg: FloorCropConfig) -> torch.Tensor:
     """The (size, size) float32 walkable crop of `room` seen from the canonical motion frame.
 
     Outside the room counts as not walkable.
@@ -83,7 +83,7 @@ def outside_distance(walkable: torch.Tensor, resolution: float) -> torch.Tensor:
     return torch.from_numpy(distance.astype(np.float32))
 
 
-def sample_grid(grid: torch.Tensor, xz: torch.Tensor, cfg: FloorMapConfig) -> torch.Tensor:
+def sample_grid(grid: torch.Tensor, xz: torch.Tensor, cfg: FloorCropConfig) -> torch.Tensor:
     """Bilinear values (B, N, C) of a crop-aligned grid (B, C, h, w) at canonical xz (B, N, 2)
     metres; points beyond the crop take the border's value."""
     sampled = F.grid_sample(grid, canonical_to_grid(xz, cfg)[:, None], mode="bilinear",

@@ -48,10 +48,10 @@ def build_nav_model(cfg: RunConfig, root_mean: torch.Tensor, root_std: torch.Ten
         if base_state is not None:
             base.load_state_dict(base_state)
         base.requires_grad_(cfg.scene.one_stage)
-        return ControlNetDenoiser(base, cfg.scene, cfg.floor_map, root_mean, root_std)
+        return ControlNetDenoiser(base, cfg.scene, cfg.floor_crop, root_mean, root_std)
     if branch == "single":
         net = MotionDenoiser(cfg.denoiser, extra_frame_dim=cfg.scene.map_channels)
-        return SingleSceneDenoiser(net, cfg.scene, cfg.floor_map, root_mean, root_std)
+        return SingleSceneDenoiser(net, cfg.scene, cfg.floor_crop, root_mean, root_std)
     raise ValueError(f"unknown scene branch {branch!r} (expected none, controlnet or single)")
 
 

@@ -7,21 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 import torch
 
+from contract.parquet import conform_table, write_table_file
+from contract.tables import NAV_SAMPLES
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.data import NavPairDataset, collate
 from model.diffusion import GaussianDiffusion, classifier_free
 from model.nav import nav_condition, uses_floor_map
 from model.text import TextEncoder, build_text_encoder
 from motion.seeding import item_seed_sequence
-
-SAMPLES_SCHEMA = pa.schema([
-    ("sample_id", pa.string()), ("text", pa.string()), ("num_frames", pa.int32()),
-    ("root", pa.list_(pa.float32())), ("root_predicted", pa.list_(pa.float32())),
-])
-
 
 @dataclass
 class SampleConfig:
@@ -30,7 +25,7 @@ class SampleConfig:
     Args:
         split: which pairs to condition on.
         limit: at most this many pairs (in shard order); None = all.
-        steps: respaced denoising steps (None = the checkpoint's `diffusion.sample_steps`).
+        sample_steps: respaced denoising steps (None = the checkpoint's `diffusion.sample_steps`).
         guidance_scale: classifier-free guidance (None = the checkpoint's).
         batch_size: trajectories per forward pass.
         seed: global seed; each pair's noise comes from (seed, sample_id).
@@ -39,7 +34,7 @@ class SampleConfig:
 
     split: str = "test"
     limit: int | None = None
-    steps: int | None = None
+    sample_steps: int | None = None
     guidance_scale: float | None = None
     batch_size: int = 32
     seed: int = 0
@@ -57,12 +52,12 @@ def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: Sam
     start and goal imposed) and `root_predicted` (the model's own x0 at the last denoising step,
     before the imposition: goal errors are measured on it)."""
     run = trained.config
-    diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.steps or run.diffusion.sample_steps)
+    diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.sample_steps or run.diffusion.sample_steps)
     scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
     model = trained.model.to(cfg.device)
     denoiser = classifier_free(model, scale)
     count = len(dataset) if cfg.limit is None else min(cfg.limit, len(dataset))
-    rows: dict[str, list] = {name: [] for name in SAMPLES_SCHEMA.names}
+    rows: dict[str, list] = {name: [] for name in NAV_SAMPLES.names}
     for begin in range(0, count, cfg.batch_size):
         batch = collate([dataset[i] for i in range(begin, min(begin + cfg.batch_size, count))],
                         pad_to=run.denoiser.max_frames)
@@ -79,7 +74,7 @@ def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: Sam
             rows["num_frames"].append(length)
             rows["root"].append(root[i, :length].ravel())
             rows["root_predicted"].append(predicted[i, :length].ravel())
-    return pa.Table.from_pydict(rows, schema=SAMPLES_SCHEMA)
+    return conform_table(rows, NAV_SAMPLES, "samples")
 
 
 def sample_to_parquet(checkpoint: Path, data: Path, out: Path, cfg: SampleConfig,
@@ -87,13 +82,9 @@ def sample_to_parquet(checkpoint: Path, data: Path, out: Path, cfg: SampleConfig
     """Load `checkpoint`, sample the pairs of `cfg.split` under `data`, write `out` (Parquet)."""
     trained = model_from_checkpoint(checkpoint)
     run = trained.config
-    dataset = NavPairDataset(data, cfg.split, run.floor_map if uses_floor_map(run) else None,
+    dataset = NavPairDataset(data, cfg.split, run.floor_crop if uses_floor_map(run) else None,
                              run.denoiser.max_frames, cfg.seed, (trained.root_mean, trained.root_std))
     with torch.no_grad():
         table = sample_trajectories(trained, dataset, cfg, text or build_text_encoder(run.text_encoder))
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp")
-    pq.write_table(table, tmp)
-    tmp.replace(out)
-    return out
+    write_table_file(Path(out), table, NAV_SAMPLES)
+    return Path(out)

@@ -13,7 +13,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from model.config import FloorMapConfig, SceneConfig
+from model.config import FloorCropConfig, SceneConfig
 from model.denoiser import PREFIX_TOKENS, MotionDenoiser, impose
 from model.floormap import sample_grid
 from model.resnet import ResNet18
@@ -45,7 +45,7 @@ class FloorMapEncoder(nn.Module):
 
 
 def floor_penetration(distance: torch.Tensor, root: torch.Tensor, valid: torch.Tensor,
-                      floor_map: FloorMapConfig) -> torch.Tensor:
+                      floor_map: FloorCropConfig) -> torch.Tensor:
     """Mean over valid frames of how far (m) each pelvis of `root` (B, N, 5, canonical metres)
     lies off the walkable floor, read bilinearly from the crops' `outside_distance` maps
     (B, 1, S, S): the paper's collision objective J_c, differentiable in the pelvis xz."""
@@ -61,7 +61,7 @@ class SceneModule(nn.Module):
         root_mean, root_std: root normalisation (5,), to put the noisy pelvis back in metres.
     """
 
-    def __init__(self, scene: SceneConfig, floor_map: FloorMapConfig,
+    def __init__(self, scene: SceneConfig, floor_map: FloorCropConfig,
                  root_mean: torch.Tensor, root_std: torch.Tensor) -> None:
         super().__init__()
         self.floor_map_cfg = floor_map
@@ -84,7 +84,7 @@ class ControlNetDenoiser(SceneModule):
     """Frozen base plus a trainable copy of its embedding and layers; each copied layer's output
     enters the base after the same layer through a zero-initialised linear (OmniControl)."""
 
-    def __init__(self, base: MotionDenoiser, scene: SceneConfig, floor_map: FloorMapConfig,
+    def __init__(self, base: MotionDenoiser, scene: SceneConfig, floor_map: FloorCropConfig,
                  root_mean: torch.Tensor, root_std: torch.Tensor) -> None:
         super().__init__(scene, floor_map, root_mean, root_std)
         latent = base.cfg.latent_dim
@@ -112,7 +112,7 @@ class ControlNetDenoiser(SceneModule):
 class SingleSceneDenoiser(SceneModule):
     """One denoiser whose frame inputs are `[x~_t ; m ; f_t]` (TRACE-style), trained from scratch."""
 
-    def __init__(self, net: MotionDenoiser, scene: SceneConfig, floor_map: FloorMapConfig,
+    def __init__(self, net: MotionDenoiser, scene: SceneConfig, floor_map: FloorCropConfig,
                  root_mean: torch.Tensor, root_std: torch.Tensor) -> None:
         super().__init__(scene, floor_map, root_mean, root_std)
         self.net = net

@@ -1,28 +1,29 @@
-"""A tiny procedural dataset in the Loco-3D-FRONT shard contract, for tests, benchmarks and
-smoke runs without the real build.
+"""A tiny procedural dataset in the Loco-3D-FRONT contract, for tests, benchmarks and smoke runs
+without the real build.
 
 Rooms are rectangles with one box obstacle; motions are constant-speed arcs from the canonical
 origin facing +Z, placed in a room by a random rigid transform. Features are zeros and joints are
-the target skeleton carried along the root: the model does not read them.
+the target skeleton carried along the root: the model does not read them. The files are written
+by the contract's writer, so they are what a build writes.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 from scipy.ndimage import distance_transform_edt
 
+from contract.jsonable import config_hash
+from contract.manifest import Manifest, NormStats, ShardFile, shard_relpath, write_manifest
+from contract.parquet import write_table_file
+from contract.schema import SCHEMA_VERSION, TableSchema
+from contract.tables import DATASETS, LOCO3DFRONT, PAIRS, REJECTS, ROOMS
+from motion.features import FEATURE_DIM
+from motion.geometry import rigid_transform, transform_points
 from motion.seeding import item_rng
-from motion.skeleton import NUM_JOINTS, target_skeleton_positions
-
-SCHEMA_VERSION = "1.0"
-FEATURE_DIM = 263
+from motion.skeleton import JOINT_NAMES, target_skeleton_positions
 
 
 @dataclass
@@ -51,18 +52,23 @@ class SyntheticConfig:
 def _room_row(index: int, cfg: SyntheticConfig) -> dict:
     rng = item_rng(cfg.seed, f"room{index}")
     cells = int(round(cfg.room_size / cfg.resolution))
-    walkable = np.ones((cells, cells), dtype=np.uint8)
-    walkable[:4], walkable[-4:], walkable[:, :4], walkable[:, -4:] = 0, 0, 0, 0
+    floor = np.ones((cells, cells), dtype=np.uint8)
+    floor[:4], floor[-4:], floor[:, :4], floor[:, -4:] = 0, 0, 0, 0
+    walkable = floor.copy()
     box = rng.integers(cells // 4, cells // 2, size=2)
     corner = rng.integers(cells // 8, cells - box - cells // 8)
     walkable[corner[0]: corner[0] + box[0], corner[1]: corner[1] + box[1]] = 0
     sdf = (distance_transform_edt(walkable) - distance_transform_edt(1 - walkable)) * cfg.resolution
+    blocked = floor.astype(bool) & ~walkable.astype(bool)
+    height_min = np.where(blocked, 0.0, np.inf).astype(np.float32)
+    height_max = np.where(blocked, 0.8, -np.inf).astype(np.float32)
     return {
-        "room_id": f"house{index}_room", "mirrored": False, "resolution": cfg.resolution,
-        "origin_x": -0.5 * cfg.room_size, "origin_z": -0.5 * cfg.room_size,
-        "height": cells, "width": cells, "walkable": walkable.ravel().tolist(),
-        "signed_distance": sdf.astype(np.float32).ravel().tolist(),
-        "height_min": 0.0, "height_max": 2.8, "house_path": f"house{index}.json", "instance_id": "room",
+        "room_id": f"house{index}_room", "mirrored": False, "split": "train", "room_type": "LivingRoom",
+        "house_path": f"house{index}.json", "instance_id": "room", "floor_height": 0.0,
+        "area_m2": float(floor.sum()) * cfg.resolution ** 2, "num_furniture": 1, "resolution": cfg.resolution,
+        "origin_x": -0.5 * cfg.room_size, "origin_z": -0.5 * cfg.room_size, "center_x": 0.0, "center_z": 0.0,
+        "height": cells, "width": cells, "floor": floor, "walkable": walkable,
+        "signed_distance": sdf.astype(np.float32), "height_min": height_min, "height_max": height_max,
     }
 
 
@@ -85,80 +91,58 @@ def _caption(turn: float) -> list[str]:
     return ["a person walks forward", "someone walks straight ahead"]
 
 
-def _rigid(yaw: float, x: float, z: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, 0, s, x], [0, 1, 0, 0], [-s, 0, c, z], [0, 0, 0, 1]], dtype=np.float64)
-
-
 def _pair_row(split: str, index: int, cfg: SyntheticConfig) -> dict:
     sample_id = f"{split}{index:04d}"
     rng = item_rng(cfg.seed, sample_id)
     frames = int(rng.integers(cfg.min_frames, cfg.max_frames + 1))
     root, turn = _arc_root(rng, frames)
-    c2w = _rigid(rng.uniform(-np.pi, np.pi), *rng.uniform(-1.5, 1.5, size=2))
-    pelvis_world = root[:, :3] @ c2w[:3, :3].T + c2w[:3, 3]
+    yaw = rng.uniform(-np.pi, np.pi)
+    x, z = rng.uniform(-1.5, 1.5, size=2)
+    c2w = rigid_transform(yaw, (x, 0.0, z))
+    pelvis_world = transform_points(c2w, root[:, :3].astype(np.float64))
     skeleton = target_skeleton_positions() - target_skeleton_positions()[0]
-    joints = pelvis_world[:, None] + skeleton[None]
+    motion_id = f"m{index:04d}"
     return {
-        "sample_id": sample_id, "motion_id": f"m{index:04d}",
+        "sample_id": sample_id, "motion_id": motion_id, "source_motion_id": motion_id,
         "room_id": f"house{int(rng.integers(cfg.num_rooms))}_room", "mirrored": False,
         "split": split, "texts": _caption(turn), "fps": 20.0, "num_frames": frames,
-        "joints_world": joints.astype(np.float32).ravel().tolist(), "root": root.ravel().tolist(),
-        "features": np.zeros((frames - 1) * FEATURE_DIM, np.float32).tolist(),
-        "canonical_to_world": c2w.ravel().tolist(),
-        "start_pose": root[0].tolist(), "goal_pose": root[-1].tolist(),
+        "joints_world": (pelvis_world[:, None] + skeleton[None]).astype(np.float32), "root": root,
+        "features": np.zeros((frames, FEATURE_DIM), np.float32), "canonical_to_world": c2w,
+        "start_root": root[0], "goal_root": root[-1],
     }
 
 
-PAIRS_SCHEMA = pa.schema([
-    ("sample_id", pa.string()), ("motion_id", pa.string()), ("room_id", pa.string()),
-    ("mirrored", pa.bool_()), ("split", pa.string()), ("texts", pa.list_(pa.string())),
-    ("fps", pa.float32()), ("num_frames", pa.int32()), ("joints_world", pa.list_(pa.float32())),
-    ("root", pa.list_(pa.float32())), ("features", pa.list_(pa.float32())),
-    ("canonical_to_world", pa.list_(pa.float64())), ("start_pose", pa.list_(pa.float32())),
-    ("goal_pose", pa.list_(pa.float32())),
-])
-ROOMS_SCHEMA = pa.schema([
-    ("room_id", pa.string()), ("mirrored", pa.bool_()), ("resolution", pa.float32()),
-    ("origin_x", pa.float32()), ("origin_z", pa.float32()), ("height", pa.int32()),
-    ("width", pa.int32()), ("walkable", pa.list_(pa.uint8())), ("signed_distance", pa.list_(pa.float32())),
-    ("height_min", pa.float32()), ("height_max", pa.float32()), ("house_path", pa.string()),
-    ("instance_id", pa.string()),
-])
-
-
-def _write(root: Path, relative: str, rows: list[dict], schema: pa.Schema, split: str) -> dict:
-    path = root / relative
-    path.parent.mkdir(parents=True, exist_ok=True)
-    pq.write_table(pa.Table.from_pylist(rows, schema=schema), path, row_group_size=64)
-    return {"path": relative, "split": split, "rows": len(rows),
-            "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+def _write(root: Path, table: TableSchema, split: str, index: int, count: int, rows: list[dict]) -> ShardFile:
+    relpath = shard_relpath(table.name, split, index, count)
+    num_rows, digest = write_table_file(root / relpath, rows, table)
+    return ShardFile(relpath, split, index, count, num_rows, digest)
 
 
 def write_synthetic_dataset(root: Path, cfg: SyntheticConfig = SyntheticConfig()) -> Path:
     """Write `pairs`, `rooms`, `rejects` shards and `manifest.json` under `root`; returns root."""
     root = Path(root)
-    tables: dict[str, list[dict]] = {"pairs": [], "rooms": [], "rejects": []}
+    tables: dict[str, list[ShardFile]] = {"pairs": [], "rooms": [], "rejects": []}
     train_roots = []
     for split, count in zip(("train", "val", "test"), cfg.pairs_per_split):
         rows = [_pair_row(split, i, cfg) for i in range(count)]
         if split == "train":
-            train_roots = [np.asarray(r["root"]).reshape(-1, 5) for r in rows]
+            train_roots = [row["root"] for row in rows]
         chunks = np.array_split(np.arange(count), cfg.shards_per_split)
         for k, chunk in enumerate(chunks):
-            name = f"pairs/{split}-{k:05d}-of-{len(chunks):05d}.parquet"
-            tables["pairs"].append(_write(root, name, [rows[i] for i in chunk], PAIRS_SCHEMA, split))
-    rooms = [_room_row(i, cfg) for i in range(cfg.num_rooms)]
-    tables["rooms"].append(_write(root, "rooms/all-00000-of-00001.parquet", rooms, ROOMS_SCHEMA, "all"))
-    stacked = np.concatenate(train_roots)
-    manifest = {
-        "schema_version": SCHEMA_VERSION, "fps": 20.0,
-        "joint_names": [f"j{i}" for i in range(NUM_JOINTS)],
-        "stats": {
-            "root": {"mean": stacked.mean(0).tolist(), "std": (stacked.std(0) + 1e-3).tolist()},
-            "features": {"mean": [0.0] * FEATURE_DIM, "std": [1.0] * FEATURE_DIM},
-        },
-        "tables": tables, "rejects": {},
+            tables["pairs"].append(_write(root, PAIRS, split, k, len(chunks), [rows[i] for i in chunk]))
+            tables["rejects"].append(_write(root, REJECTS, split, k, len(chunks), []))
+    tables["rooms"].append(_write(root, ROOMS, "train", 0, 1, [_room_row(i, cfg) for i in range(cfg.num_rooms)]))
+    stacked = np.concatenate(train_roots).astype(np.float64)
+    stats = {
+        "root": NormStats(len(stacked), stacked.mean(0), stacked.std(0) + 1e-3),
+        "features": NormStats(len(stacked), np.zeros(FEATURE_DIM), np.ones(FEATURE_DIM)),
     }
-    (root / "manifest.json").write_text(json.dumps(manifest, indent=1))
+    contract = DATASETS[LOCO3DFRONT]
+    manifest = Manifest(
+        dataset=LOCO3DFRONT, schema_version=SCHEMA_VERSION, fps=20.0, joint_names=JOINT_NAMES,
+        tables=tables, field_docs={t.name: t.docs for t in contract.tables}, stats=stats, rejects={}, counts={},
+        config=cfg, config_hash=config_hash(cfg), plan_hash=config_hash(["synthetic", cfg]),
+        extra={"synthetic": True},
+    )
+    write_manifest(root, manifest)
     return root

@@ -159,7 +159,7 @@ class Trainer:
         tc = cfg.train
         scene = uses_floor_map(cfg)
         self.collision_weight = tc.collision_weight if scene else 0.0
-        self.dataset = NavPairDataset(data, "train", cfg.floor_map if scene else None, cfg.denoiser.max_frames,
+        self.dataset = NavPairDataset(data, "train", cfg.floor_crop if scene else None, cfg.denoiser.max_frames,
                                       tc.seed, floor_distance=self.collision_weight > 0)
         torch.manual_seed(tc.seed)
         model = build_nav_model(cfg, self.dataset.mean, self.dataset.std, base_state).to(self.dist.device)
@@ -211,7 +211,7 @@ class Trainer:
 
         def penalty(x0: torch.Tensor) -> torch.Tensor:
             return self.collision_weight * floor_penetration(batch["floor_distance"], x0 * std + mean,
-                                                             batch["valid"], self.cfg.floor_map)
+                                                             batch["valid"], self.cfg.floor_crop)
 
         return penalty
 

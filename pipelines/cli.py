@@ -1,74 +1,62 @@
-"""Command line: `python -m pipelines {datasets, bench, train} ...` (what the Makefile runs)."""
+"""`python -m pipelines <command>` (also `tesmo`): the one command face of the toolkit.
+
+Data: `datasets`, `build loco3dfront|sampaug`, `synth`, `rooms`, `show-room`, `inspect`,
+`render`, `schema`. Models: `train`, `train-stage`, `sample`, `evaluate`, `bench`. A user error
+(a missing or wrong input, an unwritable output, a checkpoint of the wrong stage, a build that
+would be empty) is one line on stderr and exit status 2.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
+import logging
+import sys
+import typing
 from collections.abc import Sequence
-from pathlib import Path
+
+from contract.parquet import DatasetError
+from pipelines.checks import UsageError
+
+USER_ERRORS: tuple[type[BaseException], ...] = (UsageError, DatasetError)
 
 
-def _datasets(args: argparse.Namespace) -> int:
-    from pipelines.datasets import build_datasets  # noqa: PLC0415
+def _user_errors() -> tuple[type[BaseException], ...]:
+    """Errors that report bad inputs (found while working) rather than bugs."""
+    from motion.errors import MotionInputError  # noqa: PLC0415
+    from pipelines.executor import PlanChangedError  # noqa: PLC0415
+    from pipelines.summary import EmptyBuildError  # noqa: PLC0415
 
-    print(json.dumps(build_datasets(args.data, args.scale, args.workers, args.backend, args.address), indent=1))
-    return 0
-
-
-def _bench(args: argparse.Namespace) -> int:
-    from pipelines.bench import run_benchmarks  # noqa: PLC0415
-
-    print(json.dumps(run_benchmarks(args.out, args.only), indent=1))
-    return 0
+    return (*USER_ERRORS, MotionInputError, PlanChangedError, EmptyBuildError)
 
 
-def _train(args: argparse.Namespace) -> int:
-    from pipelines.train import TrainPipelineConfig, run_train_pipeline  # noqa: PLC0415
+class OneLineErrors(argparse.ArgumentParser):
+    """argparse with its usage errors as one line (`error: <command>: <message>`), exit 2."""
 
-    cfg = TrainPipelineConfig(preset=args.config, split=args.split, sample_steps=args.sample_steps,
-                              guidance_scale=args.guidance_scale, workers=args.workers, threads=args.threads,
-                              seed=args.seed)
-    for settings, prefix in ((cfg.nav_base, "base"), (cfg.nav_scene, "scene")):
-        for name in ("steps", "lr", "batch_size"):
-            value = getattr(args, f"{prefix}_{name}")
-            if value is not None:
-                setattr(settings, name, value)
-    print(json.dumps(run_train_pipeline(args.data, args.runs, cfg), indent=1))
-    return 0
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m pipelines", description=__doc__)
+    """The parser with one subcommand per task."""
+    from pipelines import cli_data, cli_model  # noqa: PLC0415
+
+    parser = OneLineErrors(prog="python -m pipelines", description=__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
-    datasets = commands.add_parser("datasets", help="procedural sources + dataset builds")
-    datasets.add_argument("--data", type=Path, default=Path("data"))
-    datasets.add_argument("--scale", default="default", help="default, small or paper")
-    datasets.add_argument("--workers", type=int, default=2)
-    datasets.add_argument("--backend", choices=("local", "ray"), default="local")
-    datasets.add_argument("--address", default=None)
-    datasets.set_defaults(run=_datasets)
-    bench = commands.add_parser("bench", help="benchmarks, JSON under --out")
-    bench.add_argument("--out", type=Path, default=Path("bench"))
-    bench.add_argument("--only", nargs="*", default=None, help="benchmark names to run")
-    bench.set_defaults(run=_bench)
-    train = commands.add_parser("train", help="nav-base, nav-scene, test sampling, RUNS/metrics.json")
-    train.add_argument("--data", type=Path, default=Path("data"), help="folder holding loco3dfront/")
-    train.add_argument("--runs", type=Path, default=Path("runs"))
-    train.add_argument("--config", choices=("small", "paper"), default="small")
-    for prefix in ("base", "scene"):
-        train.add_argument(f"--{prefix}-steps", type=int, default=None, help=f"nav-{prefix} steps")
-        train.add_argument(f"--{prefix}-lr", type=float, default=None)
-        train.add_argument(f"--{prefix}-batch-size", type=int, default=None, help="global batch (all workers)")
-    train.add_argument("--split", default="test")
-    train.add_argument("--sample-steps", type=int, default=None)
-    train.add_argument("--guidance-scale", type=float, default=None)
-    train.add_argument("--workers", type=int, default=2, help="training (DDP) and sampling processes")
-    train.add_argument("--threads", type=int, default=1, help="torch threads per process")
-    train.add_argument("--seed", type=int, default=0)
-    train.set_defaults(run=_train)
+    cli_data.add_commands(commands)
+    cli_model.add_commands(commands)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    return args.run(args)
+    """Run one command; returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exit_:
+        return int(exit_.code or 0)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return args.run(args)
+    except _user_errors() as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2

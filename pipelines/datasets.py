@@ -2,21 +2,20 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from loco3dfront.build import BuildConfig
+from loco3dfront.build import LocoBuildConfig
 from loco3dfront.pairs import PairConfig
 from loco3dfront.procedural import ProceduralConfig, generate_dataset
+from motion.synth.dataset import SynthConfig, write_synthetic_dataset
 from pipelines.executor import ExecutorConfig
 from pipelines.loco3dfront_build import timed_build
-from pipelines.manifest import canonical_json, to_jsonable
+from contract.atomic import atomic_write_json, atomic_write_text
+from contract.jsonable import canonical_json, to_jsonable
 from pipelines.sampaug_build import timed_build as timed_sampaug_build
-from sampaug.build import BuildConfig as SampAugConfig
+from sampaug.build import SampAugBuildConfig
 from sampaug.chairs import write_procedural_chairs
 
 
@@ -59,41 +58,34 @@ def write_sources(root: Path, config: SourcesConfig) -> dict:
         return {"sources": "up to date", "dir": str(root)}
     root.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    subprocess.run(
-        [sys.executable, "-m", "motion", "synth", "--out", str(root), "--clips", str(config.clips),
-         "--takes", str(config.takes), "--seed", str(config.seed)],
-        check=True,
-    )
+    write_synthetic_dataset(SynthConfig(root, config.clips, config.takes, config.seed))
     houses = generate_dataset(root, config.houses, config.seed, ProceduralConfig())
     # After the houses: their generator rewrites model_info.json, the chairs' merges into it.
     chairs = write_procedural_chairs(root / "3D-FUTURE-model", config.chairs, config.seed)
-    marker.write_text(wanted)
+    atomic_write_text(marker, wanted)
     return {"sources": "written", "dir": str(root), "houses": houses.houses, "rooms": houses.rooms,
             "chairs": len(chairs), "seconds": round(time.perf_counter() - start, 1)}
 
 
-def build_datasets(data: Path, scale: str, workers: int, backend: str = "local",
-                   address: str | None = None) -> dict:
+def build_datasets(data: Path, config: DatasetsConfig, executor: ExecutorConfig, scale: str = "") -> dict:
     """Sources into `data/sources/`, Loco-3D-FRONT into `data/loco3dfront/`, the SAMP
-    augmentation into `data/sampaug/`; returns a summary."""
-    if scale not in SCALES:
-        raise ValueError(f"unknown SCALE {scale!r}; choose one of {sorted(SCALES)}")
-    config = SCALES[scale]
+    augmentation into `data/sampaug/`; writes and returns a summary (`datasets_summary.json`,
+    with the resolved config)."""
     data = Path(data)
     start = time.perf_counter()
     sources = data / "sources"
-    report = {"scale": scale, "workers": workers, "sources": write_sources(sources, config.sources)}
-    loco = BuildConfig(
+    report = {"scale": scale, "workers": executor.workers, "config": to_jsonable(config),
+              "sources": write_sources(sources, config.sources)}
+    loco = LocoBuildConfig(
         humanml3d=str(sources / "HumanML3D"), front=str(sources / "3D-FRONT"),
         future=str(sources / "3D-FUTURE-model"), out=str(data / "loco3dfront"),
         seed=config.sources.seed, motions_per_shard=config.motions_per_shard,
         pairs=PairConfig(rooms_per_clip=config.rooms_per_clip),
     )
-    executor = ExecutorConfig(backend=backend, workers=workers, address=address)
     report["loco3dfront"] = timed_build(loco, executor)
-    augmentation = SampAugConfig(samp=str(sources / "SAMP"), future=str(sources / "3D-FUTURE-model"),
-                                 out=str(data / "sampaug"), seed=config.sources.seed)
+    augmentation = SampAugBuildConfig(samp=str(sources / "SAMP"), future=str(sources / "3D-FUTURE-model"),
+                                      out=str(data / "sampaug"), seed=config.sources.seed)
     report["sampaug"] = timed_sampaug_build(augmentation, executor)
     report["seconds"] = round(time.perf_counter() - start, 1)
-    (data / "datasets_summary.json").write_text(json.dumps(report, indent=1) + "\n")
+    atomic_write_json(data / "datasets_summary.json", report, sort_keys=False)
     return report

@@ -33,31 +33,15 @@ from typing import Any, Callable, Iterator, Literal, Mapping, Sequence
 
 import pyarrow as pa
 
+from contract.atomic import atomic_write_json, remove_stale_tmp
+from contract.jsonable import canonical_json, config_hash, to_jsonable
+from contract.manifest import MANIFEST_NAME, Manifest, NormStats, ShardFile, manifest_name, shard_relpath, shard_stem, write_manifest
+from contract.parquet import conform_table, write_table_file
+from contract.schema import SCHEMA_VERSION, TableSchema
+from contract.tables import StatsColumn
 from motion.skeleton import JOINT_NAMES
-from pipelines.manifest import (
-    MANIFEST_NAME,
-    Manifest,
-    NormStats,
-    ShardFile,
-    canonical_json,
-    config_hash,
-    to_jsonable,
-    write_manifest,
-)
+from pipelines.markers import ShardMarker, TableFile, marker_dir, read_valid_marker, write_marker
 from pipelines.progress import ShardProgress
-from pipelines.shards import (
-    ShardMarker,
-    atomic_write_bytes,
-    conform_table,
-    documented_schema,
-    marker_dir,
-    read_valid_marker,
-    remove_stale_tmp,
-    shard_relpath,
-    shard_stem,
-    write_marker,
-    write_shard_table,
-)
 from pipelines.stats import RunningStats, column_samples, merge_all
 
 log = logging.getLogger(__name__)
@@ -107,23 +91,14 @@ class ShardResult:
 
 
 @dataclass(frozen=True)
-class StatsColumn:
-    """Normalisation statistics of a flat list<float> column, read as `(-1, dim)` rows."""
-
-    table: str
-    column: str
-    dim: int
-
-
-@dataclass(frozen=True)
 class DatasetSpec:
     """What a dataset declares to the executor.
 
     Args:
         name: dataset name (must equal every task's `dataset`).
-        schema_version: `"<major>.<minor>"` of the column contract.
-        tables: table name -> Arrow schema, written identically for every shard.
-        field_docs: table name -> {column: doc}; every column needs a doc (shapes of flat arrays).
+        tables: the contract's schemas of the tables this build (stage) writes, by name; each
+            is written identically for every shard.
+        schema_version: the contract version recorded in every file and the manifest.
         fps, joint_names: motion frame rate and joint order recorded in the manifest.
         stats_columns: stats computed by the executor from written tables when the shard
             function does not return that name itself.
@@ -136,9 +111,8 @@ class DatasetSpec:
     """
 
     name: str
-    schema_version: str
-    tables: Mapping[str, pa.Schema]
-    field_docs: Mapping[str, Mapping[str, str]]
+    tables: Mapping[str, TableSchema]
+    schema_version: str = SCHEMA_VERSION
     fps: float = MOTION_FPS
     joint_names: tuple[str, ...] = JOINT_NAMES
     stats_columns: Mapping[str, StatsColumn] = field(default_factory=dict)
@@ -153,8 +127,9 @@ class DatasetSpec:
         return f"_plan.{self.stage}.json" if self.stage else PLAN_NAME
 
     def __post_init__(self) -> None:
-        if set(self.field_docs) != set(self.tables):
-            raise ValueError(f"{self.name}: field_docs tables {sorted(self.field_docs)} != {sorted(self.tables)}")
+        for name, table in self.tables.items():
+            if (table.dataset, table.name) != (self.name, name):
+                raise ValueError(f"{self.name}: table {name!r} has the schema of {table.dataset}.{table.name}")
         for name, col in self.stats_columns.items():
             if col.table not in self.tables or col.column not in self.tables[col.table].names:
                 raise ValueError(f"{self.name}: stats {name!r} names unknown column {col.table}.{col.column}")
@@ -165,17 +140,10 @@ class DatasetSpec:
                     f"{self.name}: rejects table {self.rejects_table!r} with column {self.reason_column!r} "
                     "not among the tables (set rejects_table=None if the dataset has none)"
                 )
-        self.documented_schemas()
 
-    def documented_schemas(self) -> dict[str, pa.Schema]:
-        """Each table's schema with the version and field docs in its metadata."""
-        return {
-            table: documented_schema(
-                schema, self.field_docs[table], dataset=self.name, table=table,
-                schema_version=self.schema_version,
-            )
-            for table, schema in sorted(self.tables.items())
-        }
+    def arrow_schemas(self) -> dict[str, pa.Schema]:
+        """Each table's Arrow schema as written (version, doc and shape metadata included)."""
+        return {name: table.arrow(self.schema_version) for name, table in sorted(self.tables.items())}
 
 
 @dataclass(frozen=True)
@@ -277,18 +245,18 @@ def execute_shard(job: _ShardJob) -> ShardMarker:
     task, spec = job.task, job.spec
     where = f"{spec.name} shard {task.name}"
     result = ShardResult.from_output(job.shard_fn(task), where)
-    schemas = spec.documented_schemas()
-    unknown = sorted(set(result.tables) - set(schemas))
+    unknown = sorted(set(result.tables) - set(spec.tables))
     if unknown:
-        raise ValueError(f"{where}: returned unknown tables {unknown} (schemas: {sorted(schemas)})")
+        raise ValueError(f"{where}: returned unknown tables {unknown} (schemas: {sorted(spec.tables)})")
     tables = {
         name: conform_table(result.tables.get(name), schema, f"{where} table {name!r}")
-        for name, schema in schemas.items()
+        for name, schema in sorted(spec.tables.items())
     }
-    files = {
-        name: write_shard_table(Path(job.out_dir), shard_relpath(name, task.split, task.index, task.count), table)
-        for name, table in tables.items()
-    }
+    files = {}
+    for name, table in tables.items():
+        relpath = shard_relpath(name, task.split, task.index, task.count)
+        rows, digest = write_table_file(Path(job.out_dir) / relpath, table, spec.tables[name])
+        files[name] = TableFile(relpath, rows, digest)
     rejects: dict[str, int] = {}
     if spec.rejects_table is not None:
         rejects = dict(Counter(tables[spec.rejects_table].column(spec.reason_column).to_pylist()))
@@ -321,7 +289,7 @@ def _shard_stats(
 
 def _plan_record(tasks: Sequence[ShardTask], spec: DatasetSpec) -> dict[str, Any]:
     """Everything that determines the build's bytes, hashed; plus readable parts for messages."""
-    schemas = {t: s.to_string(show_schema_metadata=True) for t, s in spec.documented_schemas().items()}
+    schemas = {t: s.to_string(show_schema_metadata=True, show_field_metadata=True) for t, s in spec.arrow_schemas().items()}
     content = {
         "dataset": spec.name,
         "config": tasks[0].config,
@@ -351,7 +319,7 @@ def _describe_change(old: Mapping[str, Any], new: Mapping[str, Any]) -> str:
 
 def _clear_build(out_dir: Path, tables: Sequence[str], spec: DatasetSpec) -> None:
     """Remove only the files a build (stage) writes (never the whole directory)."""
-    for name in (MANIFEST_NAME, spec.plan_name):
+    for name in (MANIFEST_NAME, manifest_name(spec.stage), spec.plan_name):
         (out_dir / name).unlink(missing_ok=True)
     for directory in [marker_dir(out_dir, spec.stage), *(out_dir / t for t in tables)]:
         if not directory.is_dir():
@@ -377,7 +345,7 @@ def _prepare_out_dir(out_dir: Path, record: Mapping[str, Any], spec: DatasetSpec
     removed = remove_stale_tmp(out_dir) if out_dir.is_dir() else 0
     if removed:
         log.info("%s: removed %d stale temporary file(s)", out_dir, removed)
-    atomic_write_bytes(plan_path, (json.dumps(record, indent=1, sort_keys=True) + "\n").encode())
+    atomic_write_json(plan_path, record)
 
 
 Outcome = tuple[_ShardJob, ShardMarker | ShardFailure]
@@ -459,7 +427,7 @@ def _assemble_manifest(
         fps=spec.fps,
         joint_names=tuple(spec.joint_names),
         tables=tables,
-        field_docs={t: dict(d) for t, d in sorted(spec.field_docs.items())},
+        field_docs={name: table.docs for name, table in sorted(spec.tables.items())},
         stats=stats,
         rejects={s: dict(sorted(c.items())) for s, c in sorted(rejects.items())},
         counts={s: dict(sorted(c.items())) for s, c in sorted(counts.items())},
@@ -477,7 +445,9 @@ def run_build(
     spec: DatasetSpec,
     config: ExecutorConfig = ExecutorConfig(),
 ) -> Manifest:
-    """Build (or resume) every shard of `tasks` into `out_dir`, then write `manifest.json`.
+    """Build (or resume) every shard of `tasks` into `out_dir`, then write `manifest.json` (for a
+    stage: `_manifest.<stage>.json`, which later stages read; `merge_stage_manifests` writes the
+    dataset's).
 
     Complete shards (valid marker, unchanged file hashes) are skipped. A shard whose task raises
     is logged and the rest still run; then BuildError lists the failed shards.
@@ -505,7 +475,8 @@ def run_build(
         if task.name not in markers
     ]
     if jobs:
-        (out_dir / MANIFEST_NAME).unlink(missing_ok=True)
+        for name in {MANIFEST_NAME, manifest_name(spec.stage)}:
+            (out_dir / name).unlink(missing_ok=True)
         log.info("%s: %d of %d shards to build", spec.name, len(jobs), len(tasks))
     failures = []
     backend = _run_ray if config.backend == "ray" else _run_local
@@ -520,8 +491,7 @@ def run_build(
     if failures:
         raise BuildError(sorted(failures, key=lambda f: f.shard))
     manifest = _assemble_manifest(tasks, markers, spec, record)
-    if not spec.stage:
-        write_manifest(out_dir, manifest)
+    write_manifest(out_dir, manifest, spec.stage)
     return manifest
 
 

@@ -22,9 +22,11 @@ from typing import Callable
 
 import torch
 
-from model.cli import main as model_main
+from contract.atomic import atomic_write_json
+from model.config import RunConfig, preset
 from model.evaluate import SplitEvaluator, summarise
 from model.sample import SampleConfig, sample_to_parquet
+from model.train import train
 
 STAGES = ("nav-base", "nav-scene")
 LEDGER = "stages.json"
@@ -32,8 +34,13 @@ LEDGER = "stages.json"
 
 @dataclass
 class StageSettings:
-    """Per-stage overrides of the preset's `train` section (None keeps the preset's value);
-    `batch_size` is the global batch, split among the workers."""
+    """Per-stage overrides of the preset's `train` section (None keeps the preset's value).
+
+    Args:
+        steps: optimisation steps.
+        lr: learning rate.
+        batch_size: the global batch, split among the workers.
+    """
 
     steps: int | None = None
     lr: float | None = None
@@ -48,7 +55,8 @@ class TrainPipelineConfig:
         preset: model preset of both stages ("small" trains on a CPU).
         nav_base, nav_scene: per-stage step count, learning rate and batch size.
         split: the pairs sampled and scored.
-        sample_steps, guidance_scale: sampling (None = the checkpoint's).
+        sample_steps: respaced denoising steps of the sampling (None: the checkpoint's).
+        guidance_scale: classifier-free guidance of the sampling (None: the checkpoint's).
         workers: training processes (DDP through torchrun when > 1; the batch is split among
             them) and parallel sampling processes.
         threads: torch intra-op threads per process (1 on shared cores: a multi-threaded step
@@ -69,26 +77,25 @@ class TrainPipelineConfig:
     seed: int = 0
     text_encoder: str | None = None
 
-    def train_args(self, stage: str, dataset: Path, out: Path) -> list[str]:
-        """`python -m model train` arguments of `stage` (one process's share of the batch)."""
+    def stage_config(self, stage: str) -> RunConfig:
+        """The resolved run config of `stage` as each training process runs it (its share of
+        the batch)."""
         settings = self.nav_base if stage == "nav-base" else self.nav_scene
-        args = ["train", "--stage", stage, "--data", str(dataset), "--out", str(out), "--config", self.preset,
-                "--seed", str(self.seed)]
+        cfg = preset(self.preset)
+        cfg.stage = stage
+        cfg.scene.branch = "controlnet" if stage == "nav-scene" else "none"
+        cfg.train.seed = self.seed
         if settings.steps is not None:
-            args += ["--steps", str(settings.steps)]
+            cfg.train.steps = settings.steps
         if settings.lr is not None:
-            args += ["--lr", str(settings.lr)]
+            cfg.train.lr = settings.lr
         if settings.batch_size is not None:
             if settings.batch_size % self.workers:
                 raise ValueError(f"{stage}: batch size {settings.batch_size} does not split into {self.workers} workers")
-            args += ["--batch-size", str(settings.batch_size // self.workers)]
+            cfg.train.batch_size = settings.batch_size // self.workers
         if self.text_encoder is not None:
-            args += ["--text-encoder", self.text_encoder]
-        if stage == "nav-scene":
-            args += ["--base", str(out.parent / "nav-base" / "last.pt")]
-        if (out / "last.pt").is_file():
-            args.append("--resume")
-        return args
+            cfg.text_encoder = self.text_encoder
+        return cfg
 
 
 class _Ledger:
@@ -117,19 +124,32 @@ class _Ledger:
         return seconds[name]
 
     def _write(self) -> None:
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        tmp.write_text(json.dumps(self.data, indent=1) + "\n")
-        tmp.replace(self.path)
+        atomic_write_json(self.path, self.data, sort_keys=False)
+
+
+LAUNCH_CONFIG = "launch_config.json"
 
 
 def _train_stage(cfg: TrainPipelineConfig, stage: str, dataset: Path, runs: Path) -> None:
-    args = cfg.train_args(stage, dataset, runs / stage)
+    """Train (or resume) one stage into RUNS/<stage>: in this process, or in `cfg.workers`
+    torchrun processes that read the resolved config from RUNS/<stage>/launch_config.json."""
+    out = runs / stage
+    run_config = cfg.stage_config(stage)
+    base = runs / "nav-base" / "last.pt" if stage == "nav-scene" else None
+    resume = (out / "last.pt").is_file()
     if cfg.workers == 1:
-        model_main(args)
+        train(run_config, dataset, out, resume=resume, base=base)
         return
-    launcher = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", str(cfg.workers),
-                "-m", "model"]
-    subprocess.run(launcher + args, check=True, env={**os.environ, "OMP_NUM_THREADS": str(cfg.threads)})
+    out.mkdir(parents=True, exist_ok=True)
+    run_config.write_json(out / LAUNCH_CONFIG)
+    command = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", str(cfg.workers),
+               "-m", "pipelines", "train-stage", "--config-file", str(out / LAUNCH_CONFIG),
+               "--dataset", str(dataset), "--out", str(out)]
+    if base is not None:
+        command += ["--base", str(base)]
+    if resume:
+        command.append("--resume")
+    subprocess.run(command, check=True, env={**os.environ, "OMP_NUM_THREADS": str(cfg.threads)})
 
 
 def _sample_stage(checkpoint: Path, dataset: Path, out: Path, sampling: SampleConfig, threads: int) -> None:
@@ -139,7 +159,7 @@ def _sample_stage(checkpoint: Path, dataset: Path, out: Path, sampling: SampleCo
 
 def _sample_stages(cfg: TrainPipelineConfig, dataset: Path, runs: Path) -> None:
     """Sample the split with both stages, in parallel processes when `cfg.workers` > 1."""
-    sampling = SampleConfig(cfg.split, steps=cfg.sample_steps, guidance_scale=cfg.guidance_scale, seed=cfg.seed)
+    sampling = SampleConfig(cfg.split, sample_steps=cfg.sample_steps, guidance_scale=cfg.guidance_scale, seed=cfg.seed)
     jobs = [(runs / s / "last.pt", dataset, samples_path(runs, s, cfg.split), sampling, cfg.threads) for s in STAGES]
     if cfg.workers == 1:
         for job in jobs:
@@ -155,11 +175,10 @@ def samples_path(runs: Path, stage: str, split: str) -> Path:
     return runs / stage / f"{split}_samples.parquet"
 
 
-def run_train_pipeline(data: Path, runs: Path, cfg: TrainPipelineConfig = TrainPipelineConfig()) -> dict:
-    """Train both stages on `data/loco3dfront`, sample `cfg.split` with each, score samples and
-    ground truth; writes and returns `RUNS/metrics.json`'s content."""
-    data, runs = Path(data), Path(runs)
-    dataset = data / "loco3dfront"
+def run_train_pipeline(dataset: Path, runs: Path, cfg: TrainPipelineConfig = TrainPipelineConfig()) -> dict:
+    """Train both stages on the Loco-3D-FRONT folder `dataset`, sample `cfg.split` with each,
+    score samples and ground truth; writes and returns `RUNS/metrics.json`'s content."""
+    dataset, runs = Path(dataset), Path(runs)
     runs.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.threads)
     settings = dataclasses.asdict(cfg)
@@ -183,5 +202,5 @@ def run_train_pipeline(data: Path, runs: Path, cfg: TrainPipelineConfig = TrainP
     metrics["settings"] = {"pipeline": settings,
                            **{stage: json.loads((runs / stage / "config.json").read_text()) for stage in STAGES}}
     metrics["wall_seconds"] = seconds
-    (runs / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    atomic_write_json(runs / "metrics.json", metrics, sort_keys=False)
     return metrics

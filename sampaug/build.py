@@ -21,10 +21,10 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 import torch
 
+from contract.dataset import open_dataset
+from contract.tables import SAMPAUG
 from motion.errors import MotionInputError
 from motion.features import retarget_to_target_skeleton
 from motion.mirror import mirror_caption, mirror_motion_id
@@ -41,13 +41,11 @@ from sampaug.takes import PICKLE_SUFFIX, find_takes, read_take, take_id_of
 from sampaug.verify import VerifyConfig, VerifyReport, verify_fit
 from sampaug.watertight import ChairRejected
 
-DATASET = "sampaug"
-SCHEMA_VERSION = "1.0"
 CONTACT_REGIONS = ("buttocks", "thighs", "back")
 
 
 @dataclass(frozen=True)
-class BuildConfig:
+class SampAugBuildConfig:
     """Everything that determines a SAMP augmentation build's bytes.
 
     Args:
@@ -90,30 +88,9 @@ class BuildConfig:
     verify: VerifyConfig = VerifyConfig()
 
 
-REJECTS_SCHEMA = pa.schema([("item", pa.string()), ("reason", pa.string()), ("details", pa.string())])
-REJECTS_DOCS = {
-    "item": "chair id, take id, segment id, or <segment group>/<chair id> for a rejected fit",
-    "reason": "why it was dropped", "details": "message (JSON with the losses for fits)",
-}
-
 # --- stage 1: chairs --------------------------------------------------------------------------
 
-CHAIRS_SCHEMA = pa.schema([
-    ("object_id", pa.string()), ("split", pa.string()), ("category", pa.string()),
-    ("super_category", pa.string()), ("repair", pa.string()), ("num_faces", pa.int32()),
-    ("volume_m3", pa.float64()), ("bounds", pa.list_(pa.float64())),
-])
-CHAIRS_DOCS = {
-    "object_id": "3D-FUTURE jid (folder of raw_model.obj under the manifest's config.future)",
-    "split": "train/val/test: samples of a split only use chairs of that split",
-    "category": "model_info.json category", "super_category": "model_info.json super-category",
-    "repair": "watertight repair applied before fitting (none, fill_holes, component_union, voxel_remesh)",
-    "num_faces": "faces of the watertight mesh", "volume_m3": "its volume",
-    "bounds": "6 float64: min xyz, max xyz of the watertight mesh (model space, m)",
-}
-
-
-def chair_items(config: BuildConfig) -> dict[str, list[str]]:
+def chair_items(config: SampAugBuildConfig) -> dict[str, list[str]]:
     """Seating model ids by split (seeded rank, as houses are split)."""
     ids = [m.model_id for m in select_chairs(config.future, config.chair_categories)]
     return ranked_split(ids, config.seed, "chair", config.splits.val, config.splits.test)
@@ -121,7 +98,7 @@ def chair_items(config: BuildConfig) -> dict[str, list[str]]:
 
 def build_chairs_shard(task) -> dict:
     """Load and repair the chairs of one shard: rows, or rejects with the reason."""
-    config: BuildConfig = task.config
+    config: SampAugBuildConfig = task.config
     models = {m.model_id: m for m in select_chairs(config.future, config.chair_categories)}
     rows, rejects = [], []
     for model_id in task.item_ids:
@@ -136,74 +113,13 @@ def build_chairs_shard(task) -> dict:
 @lru_cache(maxsize=4)
 def split_chairs(out: str, split: str) -> tuple[str, ...]:
     """The accepted chairs of a split, read back from the chairs stage's shards."""
-    ids: list[str] = []
-    for path in sorted((Path(out) / "chairs").glob(f"{split}-*-of-*.parquet")):
-        ids += pq.read_table(path, columns=["object_id"]).column("object_id").to_pylist()
-    return tuple(sorted(ids))
+    chairs = open_dataset(Path(out), SAMPAUG, stage="chairs").table("chairs", split, columns=["model_id"])
+    return tuple(sorted(chairs.column("model_id").to_pylist()))
 
 
 # --- stage 2: interactions --------------------------------------------------------------------
 
-INTERACTIONS_SCHEMA = pa.schema([
-    ("sample_id", pa.string()), ("segment_id", pa.string()), ("take_id", pa.string()),
-    ("segment_type", pa.string()), ("mirrored", pa.bool_()), ("split", pa.string()),
-    ("texts", pa.list_(pa.string())), ("fps", pa.float32()), ("num_frames", pa.int32()),
-    ("take_start_frame", pa.int32()), ("take_end_frame", pa.int32()),
-    ("seated_frames", pa.list_(pa.int32())),
-    ("joints_world", pa.list_(pa.float32())), ("features", pa.list_(pa.float32())),
-    ("root", pa.list_(pa.float32())), ("interaction", pa.list_(pa.float32())),
-    ("canonical_to_world", pa.list_(pa.float64())),
-    ("object_id", pa.string()), ("object_category", pa.string()),
-    ("object_to_world", pa.list_(pa.float64())),
-    ("bps_object", pa.list_(pa.float32())), ("bps_center", pa.list_(pa.float64())),
-    ("start_pose", pa.list_(pa.float32())), ("goal_pelvis", pa.list_(pa.float32())),
-    ("fit_yaw", pa.float64()), ("fit_scale", pa.float64()), ("fit_height_scale", pa.float64()),
-    ("fit_losses", pa.string()),
-    ("verify_contact_distance", pa.float64()), ("verify_penetrating_fraction", pa.float64()),
-    ("verify_max_depth", pa.float64()), ("verify_seat_hit_fraction", pa.float64()),
-    ("recovery_residual", pa.float64()),
-])
-INTERACTIONS_DOCS = {
-    "sample_id": "segment_id, with the M prefix for the mirrored sample",
-    "segment_id": "<take_id>_<segment type>_<k> (the original segment)",
-    "take_id": "the SAMP take (file stem)",
-    "segment_type": "walk_then_sit, stand_up_then_sit, stand_up_from_sitting or walk_from_sitting",
-    "mirrored": "left-right mirrored motion, captions and chair (x negated)",
-    "split": "train/val/test, by take (and chairs by chair)",
-    "texts": "captions (mirrored for mirrored rows)",
-    "fps": "frames per second (20)",
-    "num_frames": "N: rows of joints_world, features, root and interaction (from N + 1 take frames, "
-                  "HumanML3D's new_joints convention)",
-    "take_start_frame": "first take frame of the segment (20 fps)",
-    "take_end_frame": "end (exclusive) take frame: take_end_frame - take_start_frame = N + 1",
-    "seated_frames": "sample frames (0..N-1) where the body sits on the chair (fitted and verified)",
-    "joints_world": "N x 22 x 3 float32, world frame (the take's floor y = 0, where the chair is "
-                    "placed; x negated for mirrored rows), recovered from `features` by canonical_to_world",
-    "features": "N x 263 float32 HumanML3D features",
-    "root": "N x 5 float32 [x, y, z, cos(theta), sin(theta)] of the pelvis, canonical frame",
-    "interaction": "N x 268 float32 [x, y, z, sin(theta), cos(theta)] + the 263 features (paper 3.4)",
-    "canonical_to_world": "4 x 4 float64 row-major: canonical motion frame -> world frame",
-    "object_id": "3D-FUTURE jid of the chair (chairs.object_id)",
-    "object_category": "its model_info.json category",
-    "object_to_world": "4 x 4 float64 row-major: vertices of <future>/<object_id>/raw_model.obj -> "
-                       "world frame (rotation, uniform and height scale, translation, mirror included)",
-    "bps_object": "1024 float32: distance (m) from each manifest basis point, centred at bps_center, "
-                  "to the chair surface, in the canonical frame",
-    "bps_center": "3 float64: the chair's bounding-box centre in the canonical frame",
-    "start_pose": "268 float32: interaction[0]",
-    "goal_pelvis": "5 float32: interaction[N-1, :5], the pelvis [x, y, z, sin, cos] at the last frame",
-    "fit_yaw": "chair yaw of the fit (rad, before mirroring)", "fit_scale": "uniform scale",
-    "fit_height_scale": "height scale",
-    "fit_losses": "JSON of the fit's losses over the seated frames of its group (m, fractions)",
-    "verify_contact_distance": "independent check on the stored joints: mean |sdf| of contact points (m)",
-    "verify_penetrating_fraction": "fraction of seated frames with a proxy point deeper than 3 cm",
-    "verify_max_depth": "deepest proxy point inside the chair (m)",
-    "verify_seat_hit_fraction": "fraction of seated frames with the seat found below the pelvis",
-    "recovery_residual": "largest distance (m) between joints_world and the take's retargeted joints",
-}
-
-
-def take_items(config: BuildConfig) -> tuple[dict[str, list[str]], int]:
+def take_items(config: SampAugBuildConfig) -> tuple[dict[str, list[str]], int]:
     """Take files (relative to the SAMP folder) by split, and how many alternates were left out:
     SAMP ships each take as BVH and as SMPL-X pickle; one file per take id is used (the pickle
     when `smplx_model` is given, else the BVH)."""
@@ -221,7 +137,7 @@ def take_items(config: BuildConfig) -> tuple[dict[str, list[str]], int]:
     return ranked_split(names, config.seed, "take", config.splits.val, config.splits.test), alternates
 
 
-def basis(config: BuildConfig) -> np.ndarray:
+def basis(config: SampAugBuildConfig) -> np.ndarray:
     """The build's BPS basis (stored in the manifest)."""
     return make_basis(config.bps_points, config.bps_radius, config.seed)
 
@@ -248,7 +164,7 @@ class _Proxy:
 class _TakeBuild:
     """The rows of one take (see the module docstring)."""
 
-    def __init__(self, config: BuildConfig, split: str, name: str) -> None:
+    def __init__(self, config: SampAugBuildConfig, split: str, name: str) -> None:
         self.config, self.split, self.name = config, split, name
         self.rows: list[dict] = []
         self.rejects: list[dict] = []
@@ -383,9 +299,10 @@ class _TakeBuild:
             "joints_world": frames.joints_world.ravel(), "features": frames.features.ravel(),
             "root": columns["root"].ravel(), "interaction": columns["interaction"].ravel(),
             "canonical_to_world": frames.canonical_to_world.ravel(),
-            "object_id": fit.model_id, "object_category": self.chair(fit.model_id).model.category,
+            "model_id": fit.model_id, "object_category": self.chair(fit.model_id).model.category,
             "object_to_world": object_to_world.ravel(), "bps_object": bps, "bps_center": center,
-            "start_pose": columns["start_pose"], "goal_pelvis": columns["goal_pelvis"],
+            "start_interaction": columns["start_interaction"], "start_root": columns["start_root"],
+            "goal_root": columns["goal_root"],
             "fit_yaw": fit.params.yaw, "fit_scale": fit.params.scale,
             "fit_height_scale": fit.params.height_scale,
             "fit_losses": json.dumps(fit.losses, sort_keys=True),
@@ -411,7 +328,7 @@ def _one_torch_thread():
 
 def build_interactions_shard(task) -> dict:
     """Segment, caption, fit and mirror the takes of one shard."""
-    config: BuildConfig = task.config
+    config: SampAugBuildConfig = task.config
     rows, rejects = [], []
     counts: Counter[str] = Counter()
     with _one_torch_thread():

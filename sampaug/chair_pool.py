@@ -30,7 +30,7 @@ def chair_row(model: ChairModel, split: str) -> dict:
     """The `chairs` row of a model that loads, watertight (raises ChairRejected otherwise)."""
     mesh = load_watertight(model)
     return {
-        "object_id": model.model_id, "split": split, "category": model.category,
+        "model_id": model.model_id, "split": split, "category": model.category,
         "super_category": model.super_category or "", "repair": mesh.metadata.get("watertight_repair", "none"),
         "num_faces": int(len(mesh.faces)), "volume_m3": float(mesh.volume),
         "bounds": np.asarray(mesh.bounds, dtype=np.float64).ravel(),

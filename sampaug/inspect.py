@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
-import pyarrow.dataset as ds
 import trimesh
 
-from loco3dfront.inspect import dataset_dir, one_row
+from contract.dataset import open_dataset
+from contract.tables import SAMPAUG
 from motion.proxy import BodyProxy
 from motion.skeleton import KINEMATIC_CHAIN
 from sampaug.objects import placed_chair
@@ -66,14 +65,15 @@ def draw_sample(mesh: trimesh.Trimesh, joints: np.ndarray, object_to_world: np.n
     return out
 
 
-def inspect_sample(data: Path, sample_id: str, out: Path) -> Path:
-    """Write the PNG of sample `sample_id` at the middle of its seated frames."""
-    directory = dataset_dir(data, "sampaug")
-    manifest = json.loads((directory / "manifest.json").read_text())
-    row = one_row(directory, "interactions", ds.field("sample_id") == sample_id)
-    transform = np.asarray(row["object_to_world"]).reshape(4, 4)
-    mesh = placed_chair(manifest["extra"]["future"], row["object_id"], transform)
-    joints = np.asarray(row["joints_world"], dtype=np.float64).reshape(row["num_frames"], 22, 3)
+def inspect_sample(dataset: Path, sample_id: str, out: Path) -> Path:
+    """Write the PNG of sample `sample_id` of the SAMP augmentation in folder `dataset` at the
+    middle of its seated frames; KeyError if there is no such sample."""
+    built = open_dataset(dataset, SAMPAUG)
+    row = built.row("interactions", sample_id=sample_id)
+    table = built.schema("interactions")
+    transform = table.array(row, "object_to_world").astype(np.float64)
+    mesh = placed_chair(built.manifest.extra["future"], row["model_id"], transform)
+    joints = table.array(row, "joints_world").astype(np.float64)
     seated = row["seated_frames"]
     frame = seated[len(seated) // 2] if seated else 0
     title = f"{sample_id} ({row['segment_type']}, frame {frame}, {row['object_category']})\n{row['texts'][0]}"

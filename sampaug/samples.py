@@ -87,7 +87,9 @@ def canonical_bps(basis: np.ndarray, mesh: trimesh.Trimesh, object_to_world: np.
 
 
 def interaction_columns(frames: SampleFrames) -> dict[str, np.ndarray]:
-    """`root` (N, 5), `interaction` (N, 268), `start_pose` (268) and `goal_pelvis` (5)."""
+    """`root` (N, 5), `interaction` (N, 268), `start_interaction` (268), `start_root` and
+    `goal_root` (5, the root layout)."""
     interaction = interaction_vector(frames.features)
-    return {"root": features_to_root(frames.features), "interaction": interaction,
-            "start_pose": interaction[0], "goal_pelvis": interaction[-1, :5]}
+    root = features_to_root(frames.features)
+    return {"root": root, "interaction": interaction,
+            "start_interaction": interaction[0], "start_root": root[0], "goal_root": root[-1]}

@@ -27,7 +27,15 @@ SPLIT_BOUNDS = (("train", 0.80), ("val", 0.85), ("test", 1.0))
 
 @dataclass(frozen=True)
 class SynthConfig:
-    """`python -m motion synth` options."""
+    """What `write_synthetic_dataset` writes (`python -m pipelines synth`).
+
+    Args:
+        out: output folder (gets HumanML3D/ and SAMP/).
+        clips: locomotion clips (each also written mirrored).
+        takes: sitting takes (BVH + JSON sidecar).
+        seed: global seed.
+        workers: processes.
+    """
 
     out: Path
     clips: int = 100

@@ -28,7 +28,7 @@ def loader_throughput(data: Path, cfg: RunConfig, batches: int = 20) -> dict:
     preset trains with the collision term), and the nav-scene training loader's samples/s (crops
     cached after their first use, as in training)."""
     distances = cfg.train.collision_weight > 0
-    dataset = NavPairDataset(data, "train", cfg.floor_map, cfg.denoiser.max_frames, cfg.train.seed,
+    dataset = NavPairDataset(data, "train", cfg.floor_crop, cfg.denoiser.max_frames, cfg.train.seed,
                              floor_distance=distances)
     start = time.perf_counter()
     for index in range(len(dataset)):
@@ -65,7 +65,7 @@ def sampling_time(checkpoint: Path, data: Path, step_counts: tuple[int, ...] = (
     """Seconds per trajectory (batch of one, classifier-free guidance) at each step count."""
     trained = model_from_checkpoint(checkpoint)
     run = trained.config
-    dataset = NavPairDataset(data, "test", run.floor_map if uses_floor_map(run) else None,
+    dataset = NavPairDataset(data, "test", run.floor_crop if uses_floor_map(run) else None,
                              run.denoiser.max_frames, 0, (trained.root_mean, trained.root_std))
     batch = collate([dataset[0]])
     text = build_text_encoder(run.text_encoder)

@@ -12,7 +12,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Point
 
-from loco3dfront.floormap import FloorMapConfig, rasterize_rooms
+from loco3dfront.floormap import RoomRasterConfig, rasterize_rooms
 from loco3dfront.front import iter_rooms
 from loco3dfront.placement import Placement, PlacementConfig, place_in_room
 from loco3dfront.procedural import ProceduralConfig, generate_dataset
@@ -24,7 +24,7 @@ from motion.skeleton import FOOT_JOINTS
 from motion.synth.locomotion import synthesize_locomotion
 
 
-def bench_rooms(houses: int = 8, seed: int = 0, data_dir: Path | None = None, config: FloorMapConfig = FloorMapConfig()) -> dict[str, float]:
+def bench_rooms(houses: int = 8, seed: int = 0, data_dir: Path | None = None, config: RoomRasterConfig = RoomRasterConfig()) -> dict[str, float]:
     """Generate `houses` procedural houses (untimed), then time reading and rasterising all rooms.
 
     Args:
@@ -81,7 +81,7 @@ def bench_placement(houses: int = 6, clips: int = 6, seed: int = 0, loop_candida
         root = Path(tmp)
         generate_dataset(root, houses, seed, ProceduralConfig())
         rooms = list(rasterize_rooms(iter_rooms(root / FRONT_DIR, root / FUTURE_DIR, room_types=None),
-                                     FloorMapConfig(), Counter()))
+                                     RoomRasterConfig(), Counter()))
         config = PlacementConfig()
         start = time.perf_counter()
         evaluated = accepted = attempts = 0

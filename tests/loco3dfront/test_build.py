@@ -12,7 +12,7 @@ import shapely
 import trimesh
 from shapely.geometry import MultiPoint
 
-from loco3dfront.build import BuildConfig
+from loco3dfront.build import LocoBuildConfig
 from loco3dfront.categories import blocks_walking
 from loco3dfront.front import read_house
 from loco3dfront.pairs import PairConfig
@@ -22,8 +22,8 @@ from motion.mirror import mirror_caption, mirror_joints
 from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
 from pipelines.executor import ExecutorConfig
 from pipelines.loco3dfront_build import build_loco3dfront
-from pipelines.manifest import open_dataset, read_table
-from tests.helpers import sources
+from contract.dataset import open_dataset
+from tests.helpers import row_digests, sources
 
 QUIET = ExecutorConfig(progress=False)
 FOOT_MARGIN = 0.05
@@ -42,8 +42,8 @@ def src(tmp_path_factory) -> dict[str, Path]:
             "nan_id": nan_id, "bad_json": bad_json, "missing_jid": missing}
 
 
-def _config(src, out: Path) -> BuildConfig:
-    return BuildConfig(
+def _config(src, out: Path) -> LocoBuildConfig:
+    return LocoBuildConfig(
         humanml3d=str(src["humanml3d"]), front=str(src["front"]), future=str(src["future"]),
         out=str(out), seed=3, motions_per_shard=2, houses_per_shard=2,
         pairs=PairConfig(rooms_per_clip=3),
@@ -58,7 +58,7 @@ def built(src, tmp_path_factory) -> Path:
 
 
 def _hashes(out: Path) -> dict[str, str]:
-    manifest = open_dataset(out)
+    manifest = open_dataset(out).manifest
     return {f.path: f.sha256 for files in manifest.tables.values() for f in files}
 
 
@@ -72,11 +72,11 @@ def _footprint(mesh: trimesh.Trimesh, floor_y: float, low: float = 0.02, high: f
 
 
 def test_every_pair_is_collision_free_against_the_source_geometry(built, src):
-    pairs = read_table(built, "pairs").to_pylist()
+    pairs = open_dataset(built).table("pairs").to_pylist()
     assert len(pairs) > 0
     houses = {}
     for row in [r for r in pairs if not r["mirrored"]]:
-        room_row = pq.read_table(built / "rooms", filters=[("room_id", "=", row["room_id"])]).to_pylist()[0]
+        room_row = open_dataset(built).row("rooms", room_id=row["room_id"])
         path = src["front"] / room_row["house_path"]
         house = houses.setdefault(path, read_house(path, src["future"]))
         room = next(r for r in house.rooms if r.room_id == row["room_id"])
@@ -101,7 +101,7 @@ def test_every_pair_is_collision_free_against_the_source_geometry(built, src):
 
 
 def test_mirror_of_a_mirrored_row_equals_its_original(built):
-    rows = {r["sample_id"]: r for r in read_table(built, "pairs").to_pylist()}
+    rows = {r["sample_id"]: r for r in open_dataset(built).table("pairs").to_pylist()}
     mirrored = [r for r in rows.values() if r["mirrored"]]
     assert mirrored and len(mirrored) * 2 == len(rows)
     for m in mirrored:
@@ -115,8 +115,8 @@ def test_mirror_of_a_mirrored_row_equals_its_original(built):
 
 
 def test_splits_are_disjoint_by_motion_and_by_room(built):
-    pairs = read_table(built, "pairs", columns=["source_motion_id", "room_id", "split"]).to_pylist()
-    rooms = read_table(built, "rooms", columns=["room_id", "split"]).to_pylist()
+    pairs = open_dataset(built).table("pairs", columns=["source_motion_id", "room_id", "split"]).to_pylist()
+    rooms = open_dataset(built).table("rooms", columns=["room_id", "split"]).to_pylist()
     room_split = {r["room_id"]: r["split"] for r in rooms}
     motion_split = {}
     for p in pairs:
@@ -125,12 +125,12 @@ def test_splits_are_disjoint_by_motion_and_by_room(built):
 
 
 def test_bad_inputs_are_counted_and_the_rest_completes(built, src):
-    manifest = open_dataset(built)
+    manifest = open_dataset(built).manifest
     reasons = {r for split in manifest.rejects.values() for r in split}
     assert "bad_house_json" in reasons and "non_finite" in reasons
-    room_rejects = read_table(built, "room_rejects").to_pylist()
+    room_rejects = open_dataset(built).table("room_rejects").to_pylist()
     assert any(r["item"] == src["bad_json"].name for r in room_rejects)
-    rejects = read_table(built, "rejects").to_pylist()
+    rejects = open_dataset(built).table("rejects").to_pylist()
     assert any(r["item"] == src["nan_id"] and src["nan_id"] in r["details"] for r in rejects)
     counts = {k: v for split in manifest.counts.values() for k, v in split.items()}
     assert counts.get("skipped:missing_model", 0) >= 1
@@ -161,3 +161,33 @@ def test_ray_backend_writes_the_same_shards(built, src, tmp_path):
     out = tmp_path / "ray"
     build_loco3dfront(_config(src, out), ExecutorConfig(backend="ray", workers=2, progress=False))
     assert _hashes(out) == _hashes(built)
+
+
+def _as_schema_1_0(row: dict) -> dict:
+    """A pairs row under its schema 1.0 names."""
+    row = dict(row)
+    row["start_pose"], row["goal_pose"] = row.pop("start_root"), row.pop("goal_root")
+    return row
+
+
+def test_rows_are_those_schema_1_0_wrote_under_the_new_names(built):
+    """Schema 2.0 renamed and retyped columns; the rows hold what the 1.0 build wrote from the
+    same sources and config (digests in tests/fixtures/rows_schema_1_0.json)."""
+    rejects = lambda r: (r["item"], r["reason"], r["details"])  # noqa: E731
+    digests = row_digests.dataset_digests(
+        built, {"pairs": lambda r: r["sample_id"], "rooms": lambda r: (r["room_id"], r["mirrored"]),
+                "rejects": rejects, "room_rejects": rejects},
+        {"pairs": _as_schema_1_0, "rejects": row_digests.rejects_view, "room_rejects": row_digests.rejects_view})
+    assert digests == json.loads(row_digests.SCHEMA_1_0.read_text())["loco3dfront"]
+
+
+def test_inspect_draws_a_pair(built, tmp_path, capsys):
+    from pipelines.cli import main
+
+    sample_id = open_dataset(built).table("pairs", columns=["sample_id"]).column("sample_id")[0].as_py()
+    data = ["--data", str(built.parent)]
+    assert main(["inspect", "pair", sample_id, *data, "--out", str(tmp_path / "p.png")]) == 0
+    assert (tmp_path / "p.png").stat().st_size > 10_000
+    capsys.readouterr()
+    assert main(["inspect", "pair", "nope", *data, "--out", str(tmp_path / "x.png")]) == 2
+    assert capsys.readouterr().err.strip().endswith("pairs: no row with sample_id='nope'")

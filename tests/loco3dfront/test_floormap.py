@@ -3,7 +3,7 @@ import pytest
 import shapely
 import trimesh
 
-from loco3dfront.floormap import FloorMapConfig, rasterize_room, signed_distance
+from loco3dfront.floormap import RoomRasterConfig, rasterize_room, signed_distance
 from loco3dfront.front import read_house
 from loco3dfront.procedural import build_catalog, generate_house
 from loco3dfront.procedural.dataset import write_house, write_models
@@ -39,7 +39,7 @@ def test_signed_distance_of_a_disc():
 
 def test_empty_room_distances_to_walls(tmp_path):
     room = box_room(tmp_path, (0.0, 0.0, 4.0, 3.0), [])
-    fm = rasterize_room(room, FloorMapConfig(resolution=RES))
+    fm = rasterize_room(room, RoomRasterConfig(resolution=RES))
     samples = fm.sample_signed_distance(np.array([[2.0, 1.5], [0.5, 1.5], [2.0, 0.2], [2.0, -0.1], [-5.0, 0.0]]))
     np.testing.assert_allclose(samples[:3], [1.5, 0.5, 0.2], atol=0.03)
     assert samples[3] < 0 and samples[4] < 0
@@ -92,7 +92,7 @@ def _band_shadow(mesh: trimesh.Trimesh, lo: float, hi: float):
 
 
 def test_footprints_match_independent_projection(procedural_rooms):
-    config = FloorMapConfig()
+    config = RoomRasterConfig()
     checked = 0
     for room in procedural_rooms:
         fm = rasterize_room(room, config)

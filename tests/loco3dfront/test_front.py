@@ -4,7 +4,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from loco3dfront.floormap import FloorMapConfig, rasterize_rooms
+from loco3dfront.floormap import RoomRasterConfig, rasterize_rooms
 from loco3dfront.front import HouseFormatError, iter_rooms, read_house
 from loco3dfront.procedural import ProceduralConfig, build_catalog, generate_house
 from loco3dfront.procedural.dataset import write_house, write_models
@@ -69,7 +69,7 @@ def test_scan_counts_bad_json_and_bad_obj(tmp_path):
     scan = iter_rooms(front, MINIMAL_FUTURE, room_types=None, min_area=0.0)
     failures: Counter[str] = Counter()
     details: list[tuple[str, str]] = []
-    maps = list(rasterize_rooms(scan, FloorMapConfig(), failures, details))
+    maps = list(rasterize_rooms(scan, RoomRasterConfig(), failures, details))
     assert [room.room_id for room, _ in maps] == ["minimal_house_LivingRoom-7"]
     assert scan.skips["bad_house_json"] == 2 and scan.houses_read == 1
     assert failures == Counter(bad_model_mesh=1)

@@ -24,7 +24,7 @@ def _one_thread():
 @pytest.fixture(scope="session")
 def nav_data(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A contract-conforming dataset: 24/6/6 pairs in 2 shards per split, 3 rooms."""
-    return write_synthetic_dataset(tmp_path_factory.mktemp("loco3dfront"), SyntheticConfig())
+    return write_synthetic_dataset(tmp_path_factory.mktemp("data") / "loco3dfront", SyntheticConfig())
 
 
 @pytest.fixture
@@ -37,7 +37,7 @@ def _tiny_config(stage: str = "nav-base", branch: str = "controlnet") -> RunConf
     cfg = preset("small")
     cfg.stage, cfg.scene.branch = stage, branch
     cfg.denoiser.latent_dim, cfg.denoiser.num_layers, cfg.denoiser.ff_dim = 32, 2, 64
-    cfg.floor_map.size, cfg.floor_map.resolution = 64, 0.2
+    cfg.floor_crop.size, cfg.floor_crop.resolution = 64, 0.2
     cfg.scene.map_channels, cfg.scene.map_encoder_width = 8, 8
     cfg.diffusion.num_steps, cfg.diffusion.sample_steps = 100, 5
     cfg.train.batch_size, cfg.train.log_every, cfg.train.save_every = 4, 1, 3

@@ -4,15 +4,16 @@ import pyarrow.parquet as pq
 import pytest
 import torch
 
-from model.config import FloorMapConfig
+from model.config import FloorCropConfig
 from model.data import NavPairDataset, StepBatchSampler, caption_index, collate
 from model.floormap import outside_distance
-from model.shards import ShardError, read_manifest
+from contract.dataset import open_dataset
+from contract.parquet import DatasetError
 from model.synthetic import SyntheticConfig, write_synthetic_dataset
 
 
 def test_batch_contract(nav_data):
-    dataset = NavPairDataset(nav_data, "train", FloorMapConfig(size=32, resolution=0.25))
+    dataset = NavPairDataset(nav_data, "train", FloorCropConfig(size=32, resolution=0.25))
     items = [dataset[(i, 0)] for i in range(5)]
     batch = collate(items)
     lengths = torch.tensor([it["root"].shape[0] for it in items])
@@ -28,7 +29,8 @@ def test_batch_contract(nav_data):
 
 def test_normalisation_uses_manifest_stats(nav_data):
     dataset = NavPairDataset(nav_data, "train")
-    mean, std = read_manifest(nav_data).mean_std("root")
+    stats = open_dataset(nav_data).norm_stats("root")
+    mean, std = stats.mean.astype(np.float32), stats.std.astype(np.float32)
     raw = dataset.pairs.roots[: dataset.pairs.lengths[0]]
     np.testing.assert_allclose(dataset[0]["root"].numpy(), (raw - mean) / std, rtol=1e-6)
 
@@ -81,30 +83,31 @@ def test_long_clips_are_counted_not_silently_dropped(nav_data, caplog):
 
 def test_root_length_mismatch_names_the_shard(tmp_path):
     root = write_synthetic_dataset(tmp_path, SyntheticConfig(pairs_per_split=(4, 2, 2), shards_per_split=1))
-    path = read_manifest(root).shard_paths("pairs", "train")[0]
+    path = open_dataset(root).paths("pairs", "train")[0]
     table = pq.read_table(path)
     bad = table.column("root").to_pylist()
     bad[0] = bad[0][:-5]
-    pq.write_table(table.set_column(table.schema.get_field_index("root"), "root",
-                                    pa.array(bad, pa.list_(pa.float32()))), path)
-    with pytest.raises(ShardError, match=f"{path.name}.*root has"):
+    index = table.schema.get_field_index("root")
+    pq.write_table(table.set_column(index, table.schema.field(index), pa.array(bad, pa.list_(pa.float32()))), path)
+    with pytest.raises(DatasetError, match=f"{path.name}.*root has"):
         NavPairDataset(root, "train")
 
 
 def test_missing_room_is_reported(tmp_path):
     root = write_synthetic_dataset(tmp_path, SyntheticConfig(pairs_per_split=(4, 2, 2)))
-    rooms = read_manifest(root).shard_paths("rooms")[0]
+    rooms = open_dataset(root).paths("rooms")[0]
     table = pq.read_table(rooms)
     renamed = pa.array([f"other_{r}" for r in table.column("room_id").to_pylist()])
-    pq.write_table(table.set_column(table.schema.get_field_index("room_id"), "room_id", renamed), rooms)
-    with pytest.raises(ShardError, match="rooms table lacks"):
-        NavPairDataset(root, "train", FloorMapConfig(size=16))
+    index = table.schema.get_field_index("room_id")
+    pq.write_table(table.set_column(index, table.schema.field(index), renamed), rooms)
+    with pytest.raises(DatasetError, match="rooms table lacks"):
+        NavPairDataset(root, "train", FloorCropConfig(size=16))
 
 
 def test_crop_and_trajectory_share_coordinates(nav_data):
-    cfg = FloorMapConfig(size=256, resolution=0.05, interpolation="nearest")
+    cfg = FloorCropConfig(size=256, resolution=0.05, interpolation="nearest")
     dataset = NavPairDataset(nav_data, "train", cfg)
-    table = pq.read_table(read_manifest(nav_data).shard_paths("pairs", "train"), columns=["sample_id", "joints_world"])
+    table = pq.read_table(open_dataset(nav_data).paths("pairs", "train"), columns=["sample_id", "joints_world"])
     pelvis_world = {sid: np.asarray(j, dtype=np.float64).reshape(-1, 22, 3)[:, 0]
                     for sid, j in zip(table.column("sample_id").to_pylist(), table.column("joints_world").to_pylist())}
     agree = []
@@ -126,7 +129,7 @@ def test_crop_and_trajectory_share_coordinates(nav_data):
 
 
 def test_floor_distance_items_are_the_crops_outside_distance(nav_data):
-    cfg = FloorMapConfig(size=32, resolution=0.25)
+    cfg = FloorCropConfig(size=32, resolution=0.25)
     dataset = NavPairDataset(nav_data, "train", cfg, floor_distance=True)
     batch = collate([dataset[i] for i in range(3)])
     assert batch["floor_distance"].shape == (3, 1, 32, 32)
@@ -134,5 +137,5 @@ def test_floor_distance_items_are_the_crops_outside_distance(nav_data):
         expected = outside_distance(dataset.crop(i), cfg.resolution)
         torch.testing.assert_close(batch["floor_distance"][i, 0], expected, atol=2e-3, rtol=1e-3)
     assert "floor_distance" not in NavPairDataset(nav_data, "train", cfg)[0]
-    with pytest.raises(ValueError, match="floor_map"):
+    with pytest.raises(ValueError, match="crop config"):
         NavPairDataset(nav_data, "train", floor_distance=True)

@@ -8,13 +8,13 @@ import pyarrow.parquet as pq
 import pytest
 import torch
 
-from loco3dfront.build import BuildConfig
+from loco3dfront.build import LocoBuildConfig
 from loco3dfront.pairs import PairConfig
-from model.cli import main
+from pipelines.cli import main
 from model.evaluate import (SplitEvaluator, arrival_errors, goal_errors, off_floor, pelvis_acceleration, summarise,
                             world_pelvis_xz)
 from model.floormap import RoomMap
-from model.sample import SAMPLES_SCHEMA
+from contract.tables import NAV_SAMPLES
 from motion.geometry import rigid_transform
 from pipelines.executor import ExecutorConfig
 from pipelines.loco3dfront_build import build_loco3dfront
@@ -28,7 +28,7 @@ def built(tmp_path_factory) -> Path:
     front, future = sources.write_houses(root, houses=2, seed=1)
     humanml3d = sources.write_locomotion(root, clips=3, seed=2)
     out = root / "loco3dfront"
-    config = BuildConfig(humanml3d=str(humanml3d), front=str(front), future=str(future), out=str(out), seed=3,
+    config = LocoBuildConfig(humanml3d=str(humanml3d), front=str(front), future=str(future), out=str(out), seed=3,
                          motions_per_shard=2, houses_per_shard=2, pairs=PairConfig(rooms_per_clip=3))
     build_loco3dfront(config, ExecutorConfig(progress=False))
     return out
@@ -110,7 +110,7 @@ def _write_samples(path: Path, roots: dict, predicted: dict) -> Path:
     rows = {"sample_id": list(roots), "text": ["t"] * len(roots),
             "num_frames": [len(r) for r in roots.values()],
             "root": [r.ravel() for r in roots.values()], "root_predicted": [predicted[s].ravel() for s in roots]}
-    pq.write_table(pa.Table.from_pydict(rows, schema=SAMPLES_SCHEMA), path)
+    pq.write_table(pa.Table.from_pydict(rows, schema=NAV_SAMPLES.arrow()), path)
     return path
 
 
@@ -143,6 +143,6 @@ def test_bad_samples_are_refused_naming_the_file(built, tmp_path):
 
 
 def test_evaluate_cli_scores_ground_truth_and_writes_per_pair(built, tmp_path, capsys):
-    main(["evaluate", "--data", str(built), "--split", "train", "--per-pair", str(tmp_path / "p.csv")])
+    assert main(["evaluate", "--data", str(built.parent), "--split", "train", "--per-pair", str(tmp_path / "p.csv")]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["collision_ratio"] == 0.0 and summary["pairs"] == len(pd.read_csv(tmp_path / "p.csv"))

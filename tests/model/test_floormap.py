@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from model.config import FloorMapConfig
+from model.config import FloorCropConfig
 from model.floormap import (RoomMap, canonical_to_grid, crop_floor_map, crop_pixel_centres, outside_distance,
                             sample_grid)
 from motion.geometry import rigid_transform
@@ -20,7 +20,7 @@ def _yaw(angle: float, tx: float = 0.0, tz: float = 0.0) -> np.ndarray:
 def test_identity_crop_reproduces_room_cells():
     rng = np.random.default_rng(0)
     walkable = rng.integers(0, 2, size=(20, 20))
-    cfg = FloorMapConfig(size=20, resolution=0.1, interpolation="nearest")
+    cfg = FloorCropConfig(size=20, resolution=0.1, interpolation="nearest")
     crop = crop_floor_map(_room(walkable), np.eye(4), cfg)
     np.testing.assert_array_equal(crop.numpy(), walkable)
 
@@ -28,7 +28,7 @@ def test_identity_crop_reproduces_room_cells():
 def test_translated_crop_shifts_and_outside_is_not_walkable():
     walkable = np.zeros((10, 10))
     walkable[2, 7] = 1  # row = z, col = x
-    cfg = FloorMapConfig(size=10, resolution=0.1, interpolation="nearest")
+    cfg = FloorCropConfig(size=10, resolution=0.1, interpolation="nearest")
     crop = crop_floor_map(_room(walkable), _yaw(0.0, tx=0.3), cfg).numpy()
     # canonical x = world x - 0.3: the cell moves 3 columns left; 3 columns enter from outside.
     assert crop[2, 4] == 1 and crop.sum() == 1
@@ -41,7 +41,7 @@ def test_crop_follows_trajectory_through_canonical_to_world():
     walkable = np.ones((60, 60))
     walkable[:, 40:] = 0  # world x >= 1.0 (origin -3, 0.1 m cells)
     c2w = _yaw(np.pi / 2)
-    cfg = FloorMapConfig(size=60, resolution=0.1, interpolation="nearest")
+    cfg = FloorCropConfig(size=60, resolution=0.1, interpolation="nearest")
     crop = crop_floor_map(_room(walkable), c2w, cfg)
     centres = crop_pixel_centres(cfg).numpy()
     world_x = c2w[0, 0] * centres[..., 0] + c2w[0, 2] * centres[..., 1] + c2w[0, 3]
@@ -53,7 +53,7 @@ def test_crop_follows_trajectory_through_canonical_to_world():
 
 
 def test_sample_grid_reads_the_cell_under_each_point():
-    cfg = FloorMapConfig(size=8, resolution=0.5)  # spans [-2, 2] m in x and z
+    cfg = FloorCropConfig(size=8, resolution=0.5)  # spans [-2, 2] m in x and z
     xs = (torch.arange(8) + 0.5) * 0.5 - 2.0
     grid = torch.stack([xs[None].expand(8, 8), xs[:, None].expand(8, 8)])[None]  # channel 0 = x, 1 = z
     xz = torch.tensor([[[0.25, -1.75], [1.25, 0.75], [-0.3, 0.1]]])

@@ -2,30 +2,30 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from model.cli import main
-from model.shards import read_manifest
+from pipelines.cli import main
+from contract.dataset import open_dataset
 
 
 @pytest.fixture(scope="module")
 def scene_checkpoint(nav_data, tmp_path_factory):
     runs = tmp_path_factory.mktemp("runs")
-    common = ["--data", str(nav_data), "--config", "small", "--steps", "2", "--batch-size", "4",
+    common = ["--data", str(nav_data.parent), "--preset", "small", "--steps", "2", "--batch-size", "4",
               "--text-encoder", "hash", "--log-every", "1"]
-    main(["train", "--stage", "nav-base", "--out", str(runs / "nav-base"), *common])
-    main(["train", "--stage", "nav-scene", "--out", str(runs / "nav-scene"), *common])
+    assert main(["train-stage", "--stage", "nav-base", "--out", str(runs / "nav-base"), *common]) == 0
+    assert main(["train-stage", "--stage", "nav-scene", "--out", str(runs / "nav-scene"), *common]) == 0
     return runs / "nav-scene" / "last.pt"
 
 
 def _pairs(nav_data):
-    table = pq.read_table(read_manifest(nav_data).shard_paths("pairs", "test"))
+    table = open_dataset(nav_data).table("pairs", "test")
     return {r["sample_id"]: r for r in table.to_pylist()}
 
 
 @pytest.mark.parametrize("scale", ["1.0", "3.0"])
 def test_sample_cli_imposes_start_and_goal(nav_data, scene_checkpoint, tmp_path, scale):
     out = tmp_path / "samples.parquet"
-    main(["sample", "--checkpoint", str(scene_checkpoint), "--data", str(nav_data), "--split", "test",
-          "--limit", "3", "--steps", "3", "--guidance-scale", scale, "--out", str(out)])
+    main(["sample", "--checkpoint", str(scene_checkpoint), "--data", str(nav_data.parent), "--split", "test",
+          "--limit", "3", "--sample-steps", "3", "--guidance-scale", scale, "--out", str(out)])
     rows = pq.read_table(out).to_pylist()
     pairs = _pairs(nav_data)
     assert len(rows) == 3
@@ -33,21 +33,21 @@ def test_sample_cli_imposes_start_and_goal(nav_data, scene_checkpoint, tmp_path,
         pair = pairs[row["sample_id"]]
         root = np.asarray(row["root"], dtype=np.float32).reshape(-1, 5)
         assert row["num_frames"] == pair["num_frames"] == len(root)
-        np.testing.assert_allclose(root[0], pair["start_pose"], atol=1e-5)
-        np.testing.assert_allclose(root[-1], pair["goal_pose"], atol=1e-5)
+        np.testing.assert_allclose(root[0], pair["start_root"], atol=1e-5)
+        np.testing.assert_allclose(root[-1], pair["goal_root"], atol=1e-5)
         assert np.isfinite(root).all() and not np.allclose(root[1:-1], 0)
         # The prediction is the same trajectory before the start and goal were imposed.
         predicted = np.asarray(row["root_predicted"], dtype=np.float32).reshape(-1, 5)
         np.testing.assert_array_equal(predicted[1:-1], root[1:-1])
-        assert not np.allclose(predicted[-1], pair["goal_pose"], atol=1e-5)
+        assert not np.allclose(predicted[-1], pair["goal_root"], atol=1e-5)
         assert row["text"] in pair["texts"]
 
 
 def test_samples_are_seeded_per_pair(nav_data, scene_checkpoint, tmp_path):
     def run(limit, batch):
         out = tmp_path / f"s{limit}-{batch}.parquet"
-        main(["sample", "--checkpoint", str(scene_checkpoint), "--data", str(nav_data), "--limit", str(limit),
-              "--steps", "2", "--batch-size", str(batch), "--out", str(out)])
+        main(["sample", "--checkpoint", str(scene_checkpoint), "--data", str(nav_data.parent), "--limit", str(limit),
+              "--sample-steps", "2", "--batch-size", str(batch), "--out", str(out)])
         return {r["sample_id"]: np.asarray(r["root"]) for r in pq.read_table(out).to_pylist()}
 
     alone, batched = run(1, 1), run(3, 3)

@@ -1,7 +1,7 @@
 import pytest
 import torch
 
-from model.config import FloorMapConfig
+from model.config import FloorCropConfig
 from model.denoiser import MotionDenoiser
 from model.floormap import outside_distance
 from model.scene import ControlNetDenoiser, FloorMapEncoder, floor_penetration
@@ -20,8 +20,8 @@ def test_zero_initialised_branch_leaves_base_output_unchanged(make_config):
     cfg = make_config("nav-scene", "controlnet")
     torch.manual_seed(0)
     base = MotionDenoiser(cfg.denoiser).eval()
-    model = ControlNetDenoiser(base, cfg.scene, cfg.floor_map, torch.zeros(5), torch.ones(5)).eval()
-    cond = _cond(3, 12, cfg.floor_map.size)
+    model = ControlNetDenoiser(base, cfg.scene, cfg.floor_crop, torch.zeros(5), torch.ones(5)).eval()
+    cond = _cond(3, 12, cfg.floor_crop.size)
     xt, t = torch.randn(3, 12, 5), torch.tensor([1, 50, 99])
     with torch.no_grad():
         assert torch.equal(model(xt, t, cond), base(xt, t, cond))
@@ -40,7 +40,7 @@ def test_feature_grid_resolution(make_config):
 
 
 def test_floor_penetration_measures_and_pushes_pelvis_back_to_the_floor():
-    cfg = FloorMapConfig(size=20, resolution=0.1)  # [-1, 1] m; walkable where x < 0
+    cfg = FloorCropConfig(size=20, resolution=0.1)  # [-1, 1] m; walkable where x < 0
     walkable = torch.zeros(20, 20)
     walkable[:, :10] = 1.0
     distance = outside_distance(walkable, cfg.resolution)[None, None]

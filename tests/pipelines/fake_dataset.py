@@ -14,20 +14,23 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from contract.schema import Column, TableSchema
+from contract.tables import DatasetContract, StatsColumn
 from motion.seeding import item_rng
-from pipelines.executor import DatasetSpec, StatsColumn, plan_shards
+from pipelines.executor import DatasetSpec, plan_shards
 
 DIM = 3
-SCHEMAS = {
-    "pairs": pa.schema(
-        [("item_id", pa.string()), ("num_frames", pa.int32()), ("features", pa.list_(pa.float32()))]
-    ),
-    "rejects": pa.schema([("item_id", pa.string()), ("reason", pa.string())]),
-}
-DOCS = {
-    "pairs": {"item_id": "item id", "num_frames": "frames T", "features": f"flat T x {DIM} float32"},
-    "rejects": {"item_id": "item id", "reason": "why the item was rejected"},
-}
+PAIRS = TableSchema("fake", "pairs", "items with features", (
+    Column("item_id", pa.string(), "item id"),
+    Column("num_frames", pa.int32(), "frames T"),
+    Column("features", pa.float32(), "features", ("num_frames", DIM)),
+))
+REJECTS = TableSchema("fake", "rejects", "rejected items", (
+    Column("item_id", pa.string(), "item id"),
+    Column("reason", pa.string(), "why the item was rejected"),
+))
+CONTRACT = DatasetContract("fake", "the executor tests' dataset", (PAIRS, REJECTS),
+                           (("features", StatsColumn("pairs", "features", DIM)),))
 
 
 @dataclass(frozen=True)
@@ -62,14 +65,9 @@ def build_shard(task) -> dict:
     return {"tables": {"pairs": pairs, "rejects": rejects}, "counts": {"kept": len(pairs["item_id"])}}
 
 
-def spec(schema_version: str = "1.0") -> DatasetSpec:
-    return DatasetSpec(
-        name="fake",
-        schema_version=schema_version,
-        tables=SCHEMAS,
-        field_docs=DOCS,
-        stats_columns={"features": StatsColumn("pairs", "features", DIM)},
-    )
+def spec(**changes) -> DatasetSpec:
+    return DatasetSpec(name="fake", tables={"pairs": PAIRS, "rejects": REJECTS},
+                       stats_columns=dict(CONTRACT.stats), **changes)
 
 
 def tasks(control_dir: Path, num_train: int = 10, num_test: int = 3, items_per_shard: int = 3):

@@ -132,7 +132,7 @@ def _bad_shard(task: ShardTask) -> dict:
 
 def test_malformed_shard_output_fails_naming_the_shard(tmp_path, ctl):
     tasks = fake_dataset.tasks(ctl, num_train=2, num_test=1)
-    with pytest.raises(BuildError, match=r"test-00000-of-00001: ValueError: fake shard test-00000-of-00001 table 'pairs'.*missing"):
+    with pytest.raises(BuildError, match=r"test-00000-of-00001: DatasetError: fake shard test-00000-of-00001 table 'pairs'.*missing"):
         run_build(tasks, _bad_shard, tmp_path / "out", fake_dataset.spec(), QUIET)
 
 
@@ -182,25 +182,26 @@ def test_two_stages_share_a_directory_resume_separately_and_merge_one_manifest(t
 
     import pyarrow as pa
 
+    from contract.dataset import open_dataset
+    from contract.schema import Column, TableSchema
+    from contract.tables import DatasetContract
     from pipelines.executor import DatasetSpec, merge_stage_manifests
-    from pipelines.manifest import open_dataset
 
     out = tmp_path / "out"
     first_spec = dataclasses.replace(fake_dataset.spec(), stage="first")
-    second_spec = DatasetSpec(
-        name="fake", schema_version="1.0",
-        tables={"summary": pa.schema([("item_id", pa.string()), ("reason", pa.string())])},
-        field_docs={"summary": {"item_id": "item id", "reason": "placeholder reason"}},
-        rejects_table=None, stage="second",
-    )
+    summary = TableSchema("fake", "summary", "one row per item", (
+        Column("item_id", pa.string(), "item id"), Column("reason", pa.string(), "placeholder reason")))
+    second_spec = DatasetSpec(name="fake", tables={"summary": summary}, rejects_table=None, stage="second")
     second_tasks = plan_shards({"train": ["a", "b", "c"]}, 2, "fake", {"k": 1})
     first = run_build(fake_dataset.tasks(ctl), fake_dataset.build_shard, out, first_spec, QUIET)
     second = run_build(second_tasks, _stage_shard, out, second_spec, QUIET)
     assert not (out / "manifest.json").exists()
+    contract = DatasetContract("fake", "two stages", (*fake_dataset.CONTRACT.tables, summary))
+    assert open_dataset(out, stage="first", contract=contract).manifest.num_rows("pairs") == first.num_rows("pairs")
     merged = merge_stage_manifests(out, {"first": first, "second": second})
     assert sorted(merged.tables) == ["pairs", "rejects", "summary"]
     assert set(merged.config) == {"first", "second"}
-    assert open_dataset(out).num_rows("summary") == 3
+    assert open_dataset(out, contract=contract).table("summary").num_rows == 3
     assert (out / "_complete" / "first").is_dir() and (out / "_complete" / "second").is_dir()
     calls = _calls(ctl)
     run_build(fake_dataset.tasks(ctl), fake_dataset.build_shard, out, first_spec, QUIET)

@@ -5,7 +5,9 @@ import torch
 
 from model.synthetic import write_synthetic_dataset
 from pipelines.cli import main
-from pipelines.train import LEDGER, STAGES, StageSettings, TrainPipelineConfig, run_train_pipeline, samples_path
+from model.config import RunConfig
+from pipelines.train import (LEDGER, STAGES, StageSettings, TrainPipelineConfig, _train_stage, run_train_pipeline,
+                             samples_path)
 
 
 def _tiny(steps: int = 2) -> TrainPipelineConfig:
@@ -15,9 +17,7 @@ def _tiny(steps: int = 2) -> TrainPipelineConfig:
 
 @pytest.fixture(scope="module")
 def data(tmp_path_factory):
-    root = tmp_path_factory.mktemp("data")
-    write_synthetic_dataset(root / "loco3dfront")
-    return root
+    return write_synthetic_dataset(tmp_path_factory.mktemp("data") / "loco3dfront")
 
 
 @pytest.fixture(autouse=True)
@@ -69,21 +69,34 @@ def test_cli_subcommand(data, tmp_path, monkeypatch, capsys):
     seen = {}
     monkeypatch.setattr("pipelines.train.run_train_pipeline",
                         lambda d, r, cfg: seen.update(data=d, runs=r, cfg=cfg) or {"ok": 1})
-    assert main(["train", "--data", str(data), "--runs", str(tmp_path), "--scene-steps", "7",
-                 "--scene-lr", "0.001", "--workers", "3"]) == 0
+    assert main(["train", "--data", str(data.parent), "--runs", str(tmp_path), "--nav-scene-steps", "7",
+                 "--nav-scene-lr", "0.001", "--workers", "3"]) == 0
     assert seen["cfg"].nav_scene == StageSettings(7, 0.001, TrainPipelineConfig().nav_scene.batch_size)
     assert seen["cfg"].nav_base == TrainPipelineConfig().nav_base and seen["cfg"].workers == 3
-    assert seen["runs"] == tmp_path and json.loads(capsys.readouterr().out) == {"ok": 1}
+    assert seen["runs"] == tmp_path and seen["data"] == data
+    assert json.loads(capsys.readouterr().out) == {"ok": 1}
 
 
-def test_train_args_split_the_batch_among_workers_and_resume(tmp_path):
-    cfg = TrainPipelineConfig(nav_scene=StageSettings(5, 1e-3, 32), workers=2)
-    out = tmp_path / "nav-scene"
-    args = cfg.train_args("nav-scene", tmp_path / "data", out)
-    assert args[args.index("--batch-size") + 1] == "16" and args[args.index("--steps") + 1] == "5"
-    assert args[args.index("--base") + 1] == str(tmp_path / "nav-base" / "last.pt") and "--resume" not in args
-    out.mkdir()
-    (out / "last.pt").touch()
-    assert "--resume" in cfg.train_args("nav-scene", tmp_path / "data", out)
+def test_stage_config_splits_the_batch_among_workers():
+    cfg = TrainPipelineConfig(nav_scene=StageSettings(5, 1e-3, 32), workers=2, seed=4)
+    scene = cfg.stage_config("nav-scene")
+    assert scene.train.batch_size == 16 and scene.train.steps == 5 and scene.train.lr == 1e-3
+    assert scene.stage == "nav-scene" and scene.scene.branch == "controlnet" and scene.train.seed == 4
+    assert cfg.stage_config("nav-base").scene.branch == "none"
     with pytest.raises(ValueError, match="does not split"):
-        TrainPipelineConfig(nav_base=StageSettings(batch_size=33)).train_args("nav-base", tmp_path, tmp_path)
+        TrainPipelineConfig(nav_base=StageSettings(batch_size=33)).stage_config("nav-base")
+
+
+def test_torchrun_stages_read_the_resolved_config_file(data, tmp_path, monkeypatch):
+    launched = []
+    monkeypatch.setattr("pipelines.train.subprocess.run", lambda command, **kw: launched.append(command))
+    cfg = TrainPipelineConfig(nav_scene=StageSettings(5, batch_size=8), workers=2, text_encoder="hash")
+    _train_stage(cfg, "nav-scene", data, tmp_path)
+    command = launched[0]
+    assert command[command.index("--nproc-per-node") + 1] == "2"
+    config_file = command[command.index("--config-file") + 1]
+    assert RunConfig.read_json(config_file) == cfg.stage_config("nav-scene")
+    assert command[command.index("--base") + 1] == str(tmp_path / "nav-base" / "last.pt") and "--resume" not in command
+    (tmp_path / "nav-scene" / "last.pt").touch()
+    _train_stage(cfg, "nav-scene", data, tmp_path)
+    assert "--resume" in launched[1]

@@ -15,16 +15,16 @@ from motion.mirror import mirror_caption, mirror_joints
 from motion.proxy import BodyProxy
 from motion.root import interaction_vector
 from pipelines.executor import ExecutorConfig
-from pipelines.manifest import open_dataset, read_table
+from contract.dataset import open_dataset
 from pipelines.sampaug_build import build_sampaug
 from sampaug.bps import bps_distances, object_center
-from sampaug.build import CONTACT_REGIONS, BuildConfig, take_items
+from sampaug.build import CONTACT_REGIONS, SampAugBuildConfig, take_items
 from sampaug.chairs import write_procedural_chairs
 from sampaug.fitting import FitConfig
 from sampaug.objects import placed_chair
 from sampaug.segment import SegmentConfig
 from sampaug.verify import verify_fit
-from tests.helpers import sources
+from tests.helpers import row_digests, sources
 
 QUIET = ExecutorConfig(progress=False)
 FAST_FIT = dataclasses.replace(FitConfig(), iterations=20)
@@ -41,8 +41,8 @@ def src(tmp_path_factory) -> dict:
     return {"samp": samp, "future": future, "broken": broken}
 
 
-def _config(src, out: Path, **changes) -> BuildConfig:
-    return BuildConfig(samp=str(src["samp"]), future=str(src["future"]), out=str(out), seed=2,
+def _config(src, out: Path, **changes) -> SampAugBuildConfig:
+    return SampAugBuildConfig(samp=str(src["samp"]), future=str(src["future"]), out=str(out), seed=2,
                        chairs_per_shard=5, chairs_per_group=6, min_fits_per_group=1, max_chairs_per_group=12,
                        sdf_resolution=40, bps_points=256, segments=SegmentConfig(per_take=4), fit=FAST_FIT,
                        **changes)
@@ -56,8 +56,8 @@ def built(src, tmp_path_factory) -> Path:
 
 
 def _rows(out: Path, table: str) -> list[dict]:
-    manifest = open_dataset(out)
-    return [row for split in manifest.splits() for row in read_table(out, table, split).to_pylist()]
+    dataset = open_dataset(out)
+    return [row for split in dataset.manifest.splits() for row in dataset.table(table, split).to_pylist()]
 
 
 def _hashes(out: Path) -> dict[str, str]:
@@ -76,15 +76,16 @@ def test_rows_have_the_contract_columns_and_consistent_frames(built):
         to_world = np.asarray(row["canonical_to_world"]).reshape(4, 4)
         assert np.abs(transform_points(to_world, features_to_joints(features)) - joints).max() < 1e-4
         assert np.allclose(np.asarray(row["interaction"]).reshape(n, 268), interaction_vector(features), atol=1e-5)
-        assert np.allclose(row["start_pose"], np.asarray(row["interaction"])[:268])
-        assert np.allclose(row["goal_pelvis"], np.asarray(row["interaction"]).reshape(n, 268)[-1, :5])
+        assert np.allclose(row["start_interaction"], np.asarray(row["interaction"])[:268])
+        assert np.allclose(row["start_root"], np.asarray(row["root"])[:5])
+        assert np.allclose(row["goal_root"], np.asarray(row["root"]).reshape(n, 5)[-1])
         assert row["seated_frames"] and max(row["seated_frames"]) < n
         assert len(row["bps_object"]) == 256 and len(row["texts"]) >= 1
         assert row["segment_type"] in ("walk_then_sit", "stand_up_then_sit", "stand_up_from_sitting", "walk_from_sitting")
 
 
 def test_every_fit_passes_the_independent_check_from_the_stored_row(built):
-    """Reload raw_model.obj by object_id, place it by object_to_world, check the stored joints
+    """Reload raw_model.obj by model_id, place it by object_to_world, check the stored joints
     (open3d exact signed distance + downward ray), for originals and mirrors alike."""
     manifest = json.loads((built / "manifest.json").read_text())
     proxy = BodyProxy.default()
@@ -94,7 +95,7 @@ def test_every_fit_passes_the_independent_check_from_the_stored_row(built):
         joints = np.asarray(row["joints_world"], dtype=np.float64).reshape(row["num_frames"], 22, 3)
         seated = joints[row["seated_frames"]]
         transform = np.asarray(row["object_to_world"]).reshape(4, 4)
-        mesh = placed_chair(manifest["extra"]["future"], row["object_id"], np.eye(4))
+        mesh = placed_chair(manifest["extra"]["future"], row["model_id"], np.eye(4))
         report = verify_fit(mesh, transform, proxy.pose(seated), masks, seated[:, 0])
         assert report.ok, (row["sample_id"], report)
         assert (np.linalg.det(transform[:3, :3]) < 0) == row["mirrored"]
@@ -108,7 +109,7 @@ def test_mirrored_rows_mirror_motion_captions_and_chair(built):
     for row in originals:
         twin = rows["M" + row["sample_id"]]
         n = row["num_frames"]
-        assert twin["object_id"] == row["object_id"] and twin["split"] == row["split"]
+        assert twin["model_id"] == row["model_id"] and twin["split"] == row["split"]
         assert np.allclose(np.asarray(twin["joints_world"]).reshape(n, 22, 3),
                            mirror_joints(np.asarray(row["joints_world"]).reshape(n, 22, 3)), atol=1e-5)
         assert twin["texts"] == [mirror_caption(t) for t in row["texts"]]
@@ -123,7 +124,7 @@ def test_bps_is_the_manifest_basis_around_the_chair_in_the_canonical_frame(built
     assert basis.shape == (256, 3) and np.linalg.norm(basis, axis=1).max() <= 1.0
     row = _rows(built, "interactions")[1]
     to_canonical = np.linalg.inv(np.asarray(row["canonical_to_world"]).reshape(4, 4))
-    mesh = placed_chair(manifest["extra"]["future"], row["object_id"],
+    mesh = placed_chair(manifest["extra"]["future"], row["model_id"],
                         to_canonical @ np.asarray(row["object_to_world"]).reshape(4, 4))
     assert np.allclose(row["bps_center"], object_center(mesh), atol=1e-6)
     assert np.allclose(row["bps_object"], bps_distances(basis, mesh), atol=1e-4)
@@ -131,16 +132,16 @@ def test_bps_is_the_manifest_basis_around_the_chair_in_the_canonical_frame(built
 
 def test_splits_by_take_and_by_chair(built):
     rows = _rows(built, "interactions")
-    chairs = {r["object_id"]: r["split"] for r in _rows(built, "chairs")}
+    chairs = {r["model_id"]: r["split"] for r in _rows(built, "chairs")}
     takes: dict[str, set] = {}
     for row in rows:
         takes.setdefault(row["take_id"], set()).add(row["split"])
-        assert chairs[row["object_id"]] == row["split"]
+        assert chairs[row["model_id"]] == row["split"]
     assert all(len(s) == 1 for s in takes.values())
 
 
 def test_bad_chairs_and_takes_are_counted_with_reasons(built, src):
-    chairs = {r["object_id"]: r for r in _rows(built, "chairs")}
+    chairs = {r["model_id"]: r for r in _rows(built, "chairs")}
     assert chairs[src["broken"]["repairable"]]["repair"] != "none"
     chair_rejects = {r["item"]: r for r in _rows(built, "chair_rejects")}
     assert chair_rejects[src["broken"]["broken"]]["reason"] == "chair_rejected"
@@ -148,7 +149,7 @@ def test_bad_chairs_and_takes_are_counted_with_reasons(built, src):
         "degenerate" in chair_rejects[src["broken"]["broken"]]["details"]
     rejects = {r["item"]: r for r in _rows(built, "rejects")}
     assert rejects["walk-only.bvh"]["reason"] == "no_sitting"
-    manifest = open_dataset(built)
+    manifest = open_dataset(built).manifest
     totals = {}
     for split_rejects in manifest.rejects.values():
         for reason, count in split_rejects.items():
@@ -206,20 +207,51 @@ def test_resume_rebuilds_a_lost_shard_to_the_same_bytes(built, src):
     assert all(p.stat().st_mtime_ns == t for p, t in untouched.items())
 
 
-def test_inspect_draws_a_sample(built, tmp_path):
-    from sampaug.cli import main
+def test_inspect_draws_a_sample(built, tmp_path, capsys):
+    from pipelines.cli import main
 
     sample_id = _rows(built, "interactions")[0]["sample_id"]
-    assert main(["inspect", str(built.parent), sample_id, "--out", str(tmp_path / "s.png")]) == 0
+    data = ["--data", str(built.parent)]
+    assert main(["inspect", "sample", sample_id, *data, "--out", str(tmp_path / "s.png")]) == 0
     assert (tmp_path / "s.png").stat().st_size > 10_000
-    assert main(["inspect", str(built), "no-such-sample", "--out", str(tmp_path / "x.png")]) == 2
+    capsys.readouterr()
+    assert main(["inspect", "sample", "no-such-sample", *data, "--out", str(tmp_path / "x.png")]) == 2
+    assert capsys.readouterr().err.strip().endswith("interactions: no row with sample_id='no-such-sample'")
 
 
 def test_one_file_per_take_when_samp_ships_bvh_and_pickle(tmp_path):
     for name in ("chair_mo001.bvh", "chair_mo001_stageII.pkl", "chair_mo002.bvh"):
         (tmp_path / name).write_bytes(b"")
-    config = BuildConfig(samp=str(tmp_path), future="unused", out="unused")
+    config = SampAugBuildConfig(samp=str(tmp_path), future="unused", out="unused")
     items, alternates = take_items(config)
     assert sorted(sum(items.values(), [])) == ["chair_mo001.bvh", "chair_mo002.bvh"] and alternates == 1
     items, _ = take_items(dataclasses.replace(config, smplx_model="/models/smplx"))
     assert sorted(sum(items.values(), [])) == ["chair_mo001_stageII.pkl", "chair_mo002.bvh"]
+
+
+def _interaction_as_schema_1_0(row: dict) -> dict:
+    """An interactions row under its schema 1.0 names: goal_pelvis was [x, y, z, sin, cos]."""
+    row = dict(row)
+    row["object_id"], row["start_pose"] = row.pop("model_id"), row.pop("start_interaction")
+    goal = row.pop("goal_root")
+    row["goal_pelvis"] = [*goal[:3], goal[4], goal[3]]
+    del row["start_root"]
+    return row
+
+
+def _chair_as_schema_1_0(row: dict) -> dict:
+    row = dict(row)
+    row["object_id"] = row.pop("model_id")
+    return row
+
+
+def test_rows_are_those_schema_1_0_wrote_under_the_new_names(built):
+    """Schema 2.0 renamed and retyped columns; the rows hold what the 1.0 build wrote from the
+    same sources and config (digests in tests/fixtures/rows_schema_1_0.json)."""
+    rejects = lambda r: (r["item"], r["reason"], r["details"])  # noqa: E731
+    digests = row_digests.dataset_digests(
+        built, {"interactions": lambda r: r["sample_id"], "chairs": lambda r: r["object_id"],
+                "rejects": rejects, "chair_rejects": rejects},
+        {"interactions": _interaction_as_schema_1_0, "chairs": _chair_as_schema_1_0,
+         "rejects": row_digests.rejects_view, "chair_rejects": row_digests.rejects_view})
+    assert digests == json.loads(row_digests.SCHEMA_1_0.read_text())["sampaug"]

@@ -1,0 +1,132 @@
+"""Parquet files of the contract's tables: the deterministic writer and the checked reader.
+
+Writing is byte-deterministic: fixed zstd level, fixed row-group size, the table's schema (with
+its metadata) in every file, no timestamps or random ids, and an atomic move into place. Reading
+checks the file's contract version and column types against the table's schema and names the
+file in every error.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from contract.atomic import atomic_write_bytes, sha256_bytes
+from contract.schema import META_SCHEMA_VERSION, SCHEMA_VERSION, TableSchema, version_accepted
+
+ROW_GROUP_SIZE = 256
+COMPRESSION = "zstd"
+COMPRESSION_LEVEL = 3
+
+Rows = pa.Table | Mapping[str, Any] | list[Mapping[str, Any]] | None
+
+
+class DatasetError(ValueError):
+    """A dataset, manifest or shard that does not follow the contract (the message names the file)."""
+
+
+class SchemaVersionError(DatasetError):
+    """Data written with a contract version this reader does not accept."""
+
+
+def conform_table(data: Rows, table: TableSchema, where: str) -> pa.Table:
+    """`data` (a Table, a `{column: values}` mapping, a list of `{column: value}` rows, or None for
+    no rows) as a Table of exactly `table`'s Arrow schema.
+
+    Array values may be numpy arrays of any shape; they are stored flattened row-major (a
+    `(T, 22, 3)` array becomes `T*66` values).
+
+    Raises DatasetError naming `where` on missing or unexpected columns or a failed cast.
+    """
+    schema = table.arrow()
+    if data is None:
+        return schema.empty_table()
+    if isinstance(data, list):
+        odd = next((set(row) for row in data if set(row) != set(schema.names)), None)
+        if odd is not None:
+            raise DatasetError(f"{where}: a row's columns differ from the schema: missing "
+                               f"{sorted(set(schema.names) - odd)}, unexpected {sorted(odd - set(schema.names))}")
+        data = {name: [row[name] for row in data] for name in schema.names}
+    names = data.column_names if isinstance(data, pa.Table) else list(data)
+    missing = [n for n in schema.names if n not in names]
+    unexpected = [n for n in names if n not in schema.names]
+    if missing or unexpected:
+        raise DatasetError(f"{where}: columns differ from the schema: missing {missing}, unexpected {unexpected}")
+    try:
+        if isinstance(data, pa.Table):
+            return data.select(schema.names).cast(schema)
+        columns = {f.name: _flatten_arrays(data[f.name], f.type) for f in schema}
+        return pa.Table.from_pydict(columns, schema=schema)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError) as exc:
+        raise DatasetError(f"{where}: does not fit the schema: {exc}") from exc
+
+
+def _flatten_arrays(values: Any, type_: pa.DataType) -> Any:
+    is_list = pa.types.is_list(type_) or pa.types.is_large_list(type_) or pa.types.is_fixed_size_list(type_)
+    if not is_list or isinstance(values, (pa.Array, pa.ChunkedArray)):
+        return values
+    return [np.ravel(v) if isinstance(v, np.ndarray) else v for v in values]
+
+
+def parquet_bytes(table: pa.Table) -> bytes:
+    """The table serialised with the fixed, deterministic writer settings."""
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, row_group_size=ROW_GROUP_SIZE, compression=COMPRESSION,
+                   compression_level=COMPRESSION_LEVEL, write_statistics=True, store_schema=True)
+    return sink.getvalue().to_pybytes()
+
+
+def write_table_file(path: Path, data: Rows, table: TableSchema, where: str | None = None) -> tuple[int, str]:
+    """Conform `data` to `table`, write it atomically to `path`; returns (rows, sha256)."""
+    conformed = conform_table(data, table, where or str(path))
+    payload = parquet_bytes(conformed)
+    atomic_write_bytes(path, payload)
+    return conformed.num_rows, sha256_bytes(payload)
+
+
+def file_version(path: Path) -> str:
+    """The contract version recorded in a Parquet file's schema metadata ('' if none)."""
+    try:
+        schema = pq.read_schema(path)
+    except (OSError, pa.ArrowInvalid) as err:
+        raise DatasetError(f"{path}: cannot open Parquet file ({err})") from err
+    return (schema.metadata or {}).get(META_SCHEMA_VERSION, b"").decode()
+
+
+def open_table_file(path: Path, table: TableSchema, columns: Sequence[str] | None = None,
+                    expected: str = SCHEMA_VERSION) -> pq.ParquetFile:
+    """Open one file of `table`, checking its contract version and the types of `columns`
+    (default: all of the table's)."""
+    found = file_version(path)
+    if not version_accepted(found, expected):
+        raise SchemaVersionError(f"{path}: written with schema version {found or 'none'!r}, this reader expects "
+                                 f"{expected!r}; rebuild the dataset with this version of the toolkit")
+    parquet = pq.ParquetFile(path)
+    stored = parquet.schema_arrow
+    for name in columns if columns is not None else table.names:
+        want = table.column(name).arrow_type
+        if name not in stored.names:
+            raise DatasetError(f"{path}: no column {name!r} (table {table.dataset}.{table.name})")
+        if not stored.field(name).type.equals(want):
+            raise DatasetError(f"{path}: column {name!r} is {stored.field(name).type}, the contract says {want}")
+    return parquet
+
+
+def read_table_file(path: Path, table: TableSchema, columns: Sequence[str] | None = None,
+                    filters: Any = None) -> pa.Table:
+    """One checked file as a Table (optionally some columns, pyarrow `filters`)."""
+    open_table_file(path, table, columns)
+    return pq.read_table(path, columns=list(columns) if columns is not None else None, filters=filters)
+
+
+def iter_table_batches(paths: Sequence[Path], table: TableSchema,
+                       columns: Sequence[str]) -> Iterator[tuple[Path, pa.RecordBatch]]:
+    """`columns` of checked files, one row group at a time, with the file each came from."""
+    for path in paths:
+        for batch in open_table_file(path, table, columns).iter_batches(columns=list(columns)):
+            yield path, batch

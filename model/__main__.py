@@ -1,5 +1,0 @@
-"""`python -m model`."""
-
-from model.cli import main
-
-main()

@@ -1,5 +1,0 @@
-"""`python -m motion ...`"""
-
-from motion.cli import main
-
-raise SystemExit(main())

@@ -1,0 +1,208 @@
+"""Commands on models: `train` (make train), `train-stage`, `sample`, `evaluate`, `bench`
+(registered by `pipelines.cli`)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+
+from contract.dataset import dataset_dir, open_dataset
+from contract.tables import LOCO3DFRONT
+from pipelines.checks import UsageError, input_file, output_dir, output_file, positive
+from pipelines.options import add_options, values_from
+
+
+def _print(value: object) -> int:
+    print(json.dumps(value, indent=2))
+    return 0
+
+
+def _checkpoint(option: str, path: Path, stages: tuple[str, ...]):
+    """The config of the checkpoint at `path`, which must be of one of `stages`."""
+    from model.checkpoint import checkpoint_config  # noqa: PLC0415
+
+    input_file(option, path, "checkpoint")
+    try:
+        return checkpoint_config(path, stages)
+    except ValueError as error:
+        raise UsageError(f"{option} {error}") from None
+
+
+def _split(dataset: Path, split: str) -> None:
+    splits = open_dataset(dataset, LOCO3DFRONT).manifest.splits()
+    if split not in splits:
+        raise UsageError(f"--split {split}: {dataset} has the splits {', '.join(splits)}")
+
+
+def _train(args: argparse.Namespace) -> int:
+    from pipelines.train import StageSettings, TrainPipelineConfig, run_train_pipeline  # noqa: PLC0415
+
+    dataset = dataset_dir(args.data, LOCO3DFRONT)
+    output_dir("--runs", args.runs)
+    stages = {name: StageSettings(**{**dataclasses.asdict(getattr(TrainPipelineConfig(), name)),
+                                     **values_from(args, StageSettings, f"{name}_", skip_none=True)})
+              for name in ("nav_base", "nav_scene")}
+    cfg = TrainPipelineConfig(**values_from(args, TrainPipelineConfig), **stages)
+    positive("--workers", cfg.workers)
+    positive("--threads", cfg.threads)
+    for settings in stages.values():
+        positive("--*-steps", settings.steps)
+        positive("--*-batch-size", settings.batch_size)
+    _split(dataset, cfg.split)
+    return _print(run_train_pipeline(dataset, args.runs, cfg))
+
+
+def stage_config(args: argparse.Namespace):
+    """The run config of `train-stage`: the config file or the preset, with the overrides."""
+    from model.config import DenoiserConfig, RunConfig, TrainConfig, preset  # noqa: PLC0415
+
+    if args.config_file is not None:
+        if args.preset is not None:
+            raise UsageError("--config-file and --preset: give one of them")
+        input_file("--config-file", args.config_file, "run config JSON")
+        try:
+            cfg = RunConfig.read_json(args.config_file)
+        except ValueError as error:
+            raise UsageError(f"--config-file {error}") from None
+    else:
+        cfg = preset(args.preset or "paper")
+    if args.stage is not None:
+        cfg.stage = args.stage
+    if args.scene_branch is not None:
+        cfg.scene.branch = args.scene_branch
+    elif args.config_file is None:
+        cfg.scene.branch = "controlnet" if cfg.stage == "nav-scene" else "none"
+    if cfg.stage != "nav-scene":
+        cfg.scene.branch = "none"
+    if args.one_stage is not None:
+        cfg.scene.one_stage = args.one_stage
+    if args.text_encoder is not None:
+        cfg.text_encoder = args.text_encoder
+    for name, value in values_from(args, DenoiserConfig, skip_none=True).items():
+        setattr(cfg.denoiser, name, value)
+    for name, value in values_from(args, TrainConfig, skip_none=True).items():
+        setattr(cfg.train, name, value)
+    return cfg
+
+
+def _train_stage(args: argparse.Namespace) -> int:
+    from model.train import default_base_checkpoint, train  # noqa: PLC0415
+    from model.nav import needs_base_checkpoint  # noqa: PLC0415
+
+    dataset = args.dataset if args.dataset is not None else dataset_dir(args.data, LOCO3DFRONT)
+    if args.dataset is not None:
+        open_dataset(dataset, LOCO3DFRONT)
+    cfg = stage_config(args)
+    output_dir("--out", args.out)
+    if args.resume:
+        _checkpoint("--resume", args.out / "last.pt", (cfg.stage,))
+    elif (args.out / "last.pt").exists():
+        raise UsageError(f"--out {args.out}: holds last.pt; pass --resume or choose another --out")
+    elif needs_base_checkpoint(cfg):
+        _checkpoint("--base", args.base or default_base_checkpoint(args.out), ("nav-base",))
+    positive("--steps", cfg.train.steps)
+    positive("--batch-size", cfg.train.batch_size)
+    return _print(str(train(cfg, dataset, args.out, resume=args.resume, base=args.base)))
+
+
+def _sample(args: argparse.Namespace) -> int:
+    from model.config import STAGES  # noqa: PLC0415
+    from model.sample import SampleConfig, sample_to_parquet  # noqa: PLC0415
+
+    _checkpoint("--checkpoint", args.checkpoint, STAGES)
+    dataset = dataset_dir(args.data, LOCO3DFRONT)
+    output_file("--out", args.out, (".parquet",))
+    cfg = SampleConfig(**values_from(args, SampleConfig))
+    _split(dataset, cfg.split)
+    positive("--limit", cfg.limit)
+    positive("--sample-steps", cfg.sample_steps)
+    positive("--batch-size", cfg.batch_size)
+    return _print(str(sample_to_parquet(args.checkpoint, dataset, args.out, cfg)))
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from model.evaluate import SplitEvaluator, summarise  # noqa: PLC0415
+
+    dataset = dataset_dir(args.data, LOCO3DFRONT)
+    _split(dataset, args.split)
+    if args.samples is not None:
+        input_file("--samples", args.samples, "samples Parquet of `sample`")
+    if args.per_pair is not None:
+        output_file("--per-pair", args.per_pair, (".csv",))
+    evaluator = SplitEvaluator(dataset, args.split)
+    try:
+        scored = evaluator.score(*evaluator.read_samples(args.samples)) if args.samples else \
+            evaluator.score(evaluator.ground_truth())
+    except ValueError as error:
+        raise UsageError(f"--samples {error}") from None
+    if args.per_pair:
+        scored.to_csv(args.per_pair, index=False)
+    return _print(summarise(scored))
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from pipelines.bench import run_benchmarks  # noqa: PLC0415
+
+    output_dir("--out", args.out)
+    return _print(run_benchmarks(args.out, args.only))
+
+
+def add_commands(commands: argparse._SubParsersAction) -> None:
+    """Register the model commands on `python -m pipelines`."""
+    from model.config import PRESETS, SCENE_BRANCHES, STAGES, DenoiserConfig, TrainConfig  # noqa: PLC0415
+    from model.sample import SampleConfig  # noqa: PLC0415
+    from pipelines.bench import BENCHMARKS  # noqa: PLC0415
+    from pipelines.train import StageSettings, TrainPipelineConfig  # noqa: PLC0415
+
+    data_help = "data root holding loco3dfront/ (default: %(default)s)"
+    train = commands.add_parser("train", help="nav-base, nav-scene, test sampling and RUNS/metrics.json (make train)")
+    train.add_argument("--data", type=Path, default=Path("data"), help=data_help)
+    train.add_argument("--runs", type=Path, default=Path("runs"), help="run folder (default: %(default)s)")
+    add_options(train, TrainPipelineConfig)
+    train.set_defaults(run=_train)
+    for name in ("nav_base", "nav_scene"):
+        add_options(train, StageSettings, prefix=f"{name}_", overrides=True,
+                    defaults=getattr(TrainPipelineConfig(), name))
+    for action in train._actions:
+        if action.dest == "preset":
+            action.choices = sorted(PRESETS)
+
+    stage = commands.add_parser("train-stage", help="train one stage into a run folder (what torchrun runs)")
+    source = stage.add_mutually_exclusive_group()
+    source.add_argument("--data", type=Path, default=Path("data"), help=data_help)
+    source.add_argument("--dataset", type=Path, default=None, help="a Loco-3D-FRONT folder instead of DATA/loco3dfront")
+    stage.add_argument("--out", type=Path, required=True, help="run folder (e.g. runs/nav-base)")
+    stage.add_argument("--stage", choices=STAGES, default=None, help="(default: the config's)")
+    stage.add_argument("--preset", choices=sorted(PRESETS), default=None, help="model preset (default: 'paper')")
+    stage.add_argument("--config-file", type=Path, default=None, help="a resolved run config JSON instead of a preset")
+    stage.add_argument("--scene-branch", choices=SCENE_BRANCHES, default=None,
+                       help="nav-scene's branch (default: controlnet; single is the TRACE-style map model)")
+    stage.add_argument("--one-stage", action=argparse.BooleanOptionalAction, default=None,
+                       help="train branch and base together from scratch")
+    stage.add_argument("--text-encoder", default=None, help="minilm[:dir] | clip:dir | hash[:dim]")
+    add_options(stage, DenoiserConfig, fields=["known_relative"], overrides=True)
+    add_options(stage, TrainConfig, overrides=True)
+    stage.add_argument("--resume", action="store_true", help="continue from OUT/last.pt")
+    stage.add_argument("--base", type=Path, default=None, help="nav-base checkpoint (default: OUT/../nav-base/last.pt)")
+    stage.set_defaults(run=_train_stage)
+
+    sample = commands.add_parser("sample", help="generate root trajectories for the pairs of a split")
+    sample.add_argument("--checkpoint", type=Path, required=True)
+    sample.add_argument("--data", type=Path, default=Path("data"), help=data_help)
+    sample.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.nav_samples)")
+    add_options(sample, SampleConfig, skip=("device",))
+    sample.set_defaults(run=_sample)
+
+    evaluate = commands.add_parser("evaluate", help="goal errors and collision ratio of samples (or the ground truth)")
+    evaluate.add_argument("--data", type=Path, default=Path("data"), help=data_help)
+    evaluate.add_argument("--split", default="test")
+    evaluate.add_argument("--samples", type=Path, default=None, help="samples .parquet of `sample` (default: the ground truth)")
+    evaluate.add_argument("--per-pair", type=Path, default=None, help="also write the per-pair metrics to this CSV")
+    evaluate.set_defaults(run=_evaluate)
+
+    bench = commands.add_parser("bench", help="benchmarks, one JSON per stage under --out (make bench)")
+    bench.add_argument("--out", type=Path, default=Path("bench"))
+    bench.add_argument("--only", nargs="*", choices=sorted(BENCHMARKS), default=None, help="benchmark names to run")
+    bench.set_defaults(run=_bench)

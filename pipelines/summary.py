@@ -1,0 +1,52 @@
+"""What a data engineer sees after a build."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from contract.manifest import Manifest
+
+
+class EmptyBuildError(RuntimeError):
+    """A build wrote no row of its main table."""
+
+
+def build_summary(manifest: Manifest, seconds: float, tables: tuple[str, ...]) -> dict:
+    """What a data engineer wants to see after a build: rows of `tables` per split, rejects and
+    counters summed over splits, wall time."""
+    totals: dict[str, dict[str, int]] = {"rejects": {}, "counts": {}}
+    for key, per_split in (("rejects", manifest.rejects), ("counts", manifest.counts)):
+        for split_counts in per_split.values():
+            for name, value in split_counts.items():
+                totals[key][name] = totals[key].get(name, 0) + value
+    return {
+        "dataset": manifest.dataset,
+        **{table: {s: manifest.num_rows(table, s) for s in manifest.splits()} for table in tables},
+        "rejects": dict(sorted(totals["rejects"].items())),
+        "counts": dict(sorted(totals["counts"].items())),
+        "seconds": round(seconds, 1),
+    }
+
+
+def require_rows(summary: dict, table: str, out: Path) -> None:
+    """EmptyBuildError naming the folder and the counted reasons when `table` has no rows."""
+    if sum(summary[table].values()) > 0:
+        return
+    reasons = ", ".join(f"{k}: {v}" for k, v in summary["rejects"].items()) or "no rejects"
+    counts = ", ".join(f"{k}: {v}" for k, v in summary["counts"].items()) or "none"
+    raise EmptyBuildError(f"{out}: the build wrote no {table} rows (rejects {reasons}; counts {counts}); "
+                          "fix the inputs, or pass --allow-empty to keep an empty dataset")
+
+
+def timed_summary(build: Callable[[Any, Any], Manifest], config: Any, executor: Any, tables: tuple[str, ...],
+                  allow_empty: bool = False) -> dict:
+    """Run `build(config, executor)` and return its summary of `tables`; EmptyBuildError (with
+    the reasons counted) when the first of them got no rows, unless `allow_empty`."""
+    start = time.perf_counter()
+    summary = build_summary(build(config, executor), time.perf_counter() - start, tables)
+    if not allow_empty:
+        require_rows(summary, tables[0], Path(config.out))
+    return summary

@@ -1,5 +1,0 @@
-"""`python -m sampaug ...`"""
-
-from sampaug.cli import main
-
-raise SystemExit(main())

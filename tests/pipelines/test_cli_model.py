@@ -1,0 +1,111 @@
+"""`python -m pipelines` model commands: train-stage overrides and the one-line user errors of
+train, train-stage, sample, evaluate and bench."""
+
+import json
+
+import pytest
+
+from tests.pipelines.cli_helpers import assert_user_error, run
+
+TINY = ["--preset", "small", "--steps", "1", "--batch-size", "2", "--text-encoder", "hash:64", "--log-every", "1"]
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    from model.synthetic import SyntheticConfig, write_synthetic_dataset
+
+    root = tmp_path_factory.mktemp("data")
+    write_synthetic_dataset(root / "loco3dfront", SyntheticConfig(pairs_per_split=(8, 2, 2), shards_per_split=1))
+    return root
+
+
+@pytest.fixture(scope="module")
+def base_checkpoint(data, tmp_path_factory):
+    from pipelines.cli import main
+
+    out = tmp_path_factory.mktemp("runs") / "nav-base"
+    assert main(["train-stage", "--stage", "nav-base", "--data", str(data), "--out", str(out), *TINY]) == 0
+    return out / "last.pt"
+
+
+def test_train_stage_flags_override_the_preset(data, tmp_path, capsys):
+    out = tmp_path / "nav-scene"
+    status, _, err = run(capsys, "train-stage", "--stage", "nav-scene", "--scene-branch", "single", "--one-stage",
+                         "--data", data, "--out", out, "--preset", "small", "--steps", 1, "--batch-size", 2, "--lr",
+                         0.001, "--text-encoder", "hash:64", "--save-every", 7, "--collision-weight", 2.5)
+    assert status == 0, err
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["scene"]["branch"] == "single" and cfg["scene"]["one_stage"] is True
+    assert cfg["train"]["lr"] == 0.001 and cfg["train"]["save_every"] == 7 and cfg["train"]["steps"] == 1
+    assert cfg["train"]["collision_weight"] == 2.5
+    assert cfg["text_encoder"] == "hash:64" and cfg["denoiser"]["text_dim"] == 64
+    assert cfg["denoiser"]["latent_dim"] == 128
+
+
+def test_train_stage_from_a_config_file_equals_the_flags(data, base_checkpoint, tmp_path, capsys):
+    from model.config import RunConfig
+
+    written = RunConfig.from_dict(json.loads((base_checkpoint.parent / "config.json").read_text()))
+    written.write_json(tmp_path / "run.json")
+    out = tmp_path / "again"
+    assert run(capsys, "train-stage", "--config-file", tmp_path / "run.json", "--data", data, "--out", out)[0] == 0
+    assert json.loads((out / "config.json").read_text()) == json.loads((base_checkpoint.parent / "config.json").read_text())
+    assert_user_error(capsys, ["train-stage", "--config-file", tmp_path / "run.json", "--preset", "small", "--data", data,
+                               "--out", tmp_path / "x"], "--config-file and --preset")
+    (tmp_path / "bad.json").write_text('{"stage": "nav-base", "wings": 2}')
+    assert_user_error(capsys, ["train-stage", "--config-file", tmp_path / "bad.json", "--data", data, "--out",
+                               tmp_path / "y"], "--config-file", "bad.json: not a run config", "wings")
+
+
+def test_train_stage_user_errors(data, base_checkpoint, tmp_path, capsys):
+    runs = base_checkpoint.parent.parent
+    assert_user_error(capsys, ["train-stage", "--stage", "nav-base", "--data", tmp_path, "--out", tmp_path / "o", *TINY],
+                      "loco3dfront: no manifest.json; run `make datasets`")
+    assert_user_error(capsys, ["train-stage", "--stage", "nav-base", "--data", data / "loco3dfront", "--out",
+                               tmp_path / "o", *TINY], "is a dataset folder: pass the folder that holds it")
+    assert_user_error(capsys, ["train-stage", "--stage", "nav-base", "--data", data, "--out", runs / "nav-base", *TINY],
+                      "--out", "holds last.pt; pass --resume")
+    assert_user_error(capsys, ["train-stage", "--stage", "nav-scene", "--data", data, "--out", tmp_path / "scene", *TINY],
+                      "--base", "nav-base/last.pt: no such file")
+    scene = tmp_path / "scene"
+    assert run(capsys, "train-stage", "--stage", "nav-scene", "--data", data, "--out", scene, "--base", base_checkpoint,
+               *TINY)[0] == 0
+    assert_user_error(capsys, ["train-stage", "--stage", "nav-scene", "--data", data, "--out", tmp_path / "scene2",
+                               "--base", scene / "last.pt", *TINY],
+                      "--base", "a nav-scene checkpoint, expected nav-base")
+    assert_user_error(capsys, ["train-stage", "--stage", "nav-base", "--data", data, "--out", tmp_path / "z",
+                               "--preset", "small", "--steps", 0], "--steps 0: must be > 0")
+
+
+def test_sample_and_evaluate_user_errors(data, base_checkpoint, tmp_path, capsys):
+    out = tmp_path / "s.parquet"
+    assert_user_error(capsys, ["sample", "--checkpoint", "/nonexistent.pt", "--data", data, "--out", out],
+                      "--checkpoint /nonexistent.pt: no such file")
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"not a checkpoint")
+    assert_user_error(capsys, ["sample", "--checkpoint", junk, "--data", data, "--out", out],
+                      "--checkpoint", "junk.pt: not a model checkpoint")
+    assert_user_error(capsys, ["sample", "--checkpoint", base_checkpoint, "--data", data, "--out", out,
+                               "--split", "dev"], "--split dev", "has the splits test, train, val")
+    assert_user_error(capsys, ["sample", "--checkpoint", base_checkpoint, "--data", data, "--out", tmp_path / "s.csv"],
+                      "--out", "expected a .parquet file")
+    status, _, err = run(capsys, "sample", "--checkpoint", base_checkpoint, "--data", data, "--out", out,
+                         "--limit", 2, "--sample-steps", 2)
+    assert status == 0, err
+    status, printed, err = run(capsys, "evaluate", "--data", data, "--samples", out)
+    assert status == 0 and json.loads(printed)["pairs"] == 2, err
+    assert_user_error(capsys, ["evaluate", "--data", data, "--split", "train", "--samples", out],
+                      "--samples", "s.parquet", "is not a pair of split 'train'")
+    assert_user_error(capsys, ["evaluate", "--data", data, "--samples", tmp_path / "none.parquet"],
+                      "--samples", "none.parquet: no such file")
+
+
+def test_train_and_bench_user_errors(data, tmp_path, capsys):
+    assert_user_error(capsys, ["train", "--data", tmp_path, "--runs", tmp_path / "runs"],
+                      "loco3dfront: no manifest.json")
+    assert_user_error(capsys, ["train", "--data", data, "--runs", tmp_path / "runs", "--split", "dev"],
+                      "--split dev")
+    assert_user_error(capsys, ["train", "--data", data, "--runs", tmp_path / "runs", "--workers", 0],
+                      "--workers 0: must be > 0")
+    assert_user_error(capsys, ["bench", "--only", "nope"], "--only", "invalid choice: 'nope'")
+    assert_user_error(capsys, ["train-stage", "--stage", "nav-fly", "--out", tmp_path], "--stage", "nav-fly")
