@@ -38,7 +38,7 @@ __all__ = [
 SKIP_REASONS: dict[str, str] = {
     "invalid_furniture": "furniture entry has valid: false",
     "no_model_info": "jid not listed in model_info.json",
-    "missing_model": "no <jid>/raw_model.obj in the 3D-FUTURE folder",
+    "missing_model": "no <model_id>/raw_model.obj in the 3D-FUTURE folder",
     "absurd_scale": "a scale component outside [min_scale, max_scale]",
     "bad_transform": "child pos/rot/scale missing or malformed",
     "unresolved_ref": "child ref names no furniture or mesh entry",
@@ -234,16 +234,16 @@ def _read_furniture(
     meshes: MeshLibrary,
     config: ReadConfig,
 ) -> FurnitureInstance | None:
-    jid = entry.get("jid")
+    model_id = entry.get("jid")
     if entry.get("valid", True) is False:
-        house.skip("invalid_furniture", where, f"jid={jid}")
+        house.skip("invalid_furniture", where, f"jid={model_id}")
         return None
-    labels = model_info.get(jid) if isinstance(jid, str) else None
+    labels = model_info.get(model_id) if isinstance(model_id, str) else None
     if labels is None:
-        house.skip("no_model_info", where, f"jid={jid}")
+        house.skip("no_model_info", where, f"jid={model_id}")
         return None
-    if not meshes.has_model(jid):
-        house.skip("missing_model", where, str(meshes.path(jid)))
+    if not meshes.has_model(model_id):
+        house.skip("missing_model", where, str(meshes.path(model_id)))
         return None
     try:
         scale = np.asarray(child["scale"], dtype=np.float64)
@@ -255,7 +255,7 @@ def _read_furniture(
         house.skip("absurd_scale", where, f"scale={scale.tolist()}")
         return None
     return FurnitureInstance(
-        jid=jid,
+        model_id=model_id,
         category=labels.category,
         super_category=labels.super_category,
         to_world=matrix,

@@ -1,4 +1,4 @@
-"""Lazy, cached loading of 3D-FUTURE model meshes (`<future_dir>/<jid>/raw_model.obj`)."""
+"""Lazy, cached loading of 3D-FUTURE model meshes (`<future_dir>/<model_id>/raw_model.obj`)."""
 
 from __future__ import annotations
 
@@ -56,23 +56,23 @@ class MeshLibrary:
         self._cache: OrderedDict[str, trimesh.Trimesh] = OrderedDict()
         self.loads = 0
 
-    def path(self, jid: str) -> Path:
-        """Where the model of `jid` lives."""
-        return self.future_dir / jid / RAW_MODEL_NAME
+    def path(self, model_id: str) -> Path:
+        """Where the model of `model_id` lives."""
+        return self.future_dir / model_id / RAW_MODEL_NAME
 
-    def has_model(self, jid: str) -> bool:
+    def has_model(self, model_id: str) -> bool:
         """Whether the model's OBJ file exists (it is not parsed)."""
-        return self.path(jid).is_file()
+        return self.path(model_id).is_file()
 
-    def model(self, jid: str) -> trimesh.Trimesh:
-        """The model-space mesh of `jid` (shared: do not modify it); raises MeshLoadError."""
-        mesh = self._cache.get(jid)
+    def model(self, model_id: str) -> trimesh.Trimesh:
+        """The model-space mesh of `model_id` (shared: do not modify it); raises MeshLoadError."""
+        mesh = self._cache.get(model_id)
         if mesh is not None:
-            self._cache.move_to_end(jid)
+            self._cache.move_to_end(model_id)
             return mesh
-        mesh = load_obj(self.path(jid))
+        mesh = load_obj(self.path(model_id))
         self.loads += 1
-        self._cache[jid] = mesh
+        self._cache[model_id] = mesh
         if len(self._cache) > self.max_cached:
             self._cache.popitem(last=False)
         return mesh

@@ -1,4 +1,4 @@
-"""3D-FUTURE `model_info.json`: one entry per model (`model_id` = the furniture `jid`)."""
+"""3D-FUTURE `model_info.json`: one entry per model; its `model_id` is what 3D-FRONT furniture calls `jid`."""
 
 from __future__ import annotations
 
@@ -57,9 +57,9 @@ class ModelInfo:
         """Read `<future_dir>/model_info.json`."""
         return cls.load(Path(future_dir) / "model_info.json")
 
-    def get(self, jid: str) -> ModelEntry | None:
+    def get(self, model_id: str) -> ModelEntry | None:
         """The entry of a model, or None when it is not listed."""
-        return self.entries.get(jid)
+        return self.entries.get(model_id)
 
     def to_json(self) -> list[dict[str, str | None]]:
         """The entries in the `model_info.json` layout."""

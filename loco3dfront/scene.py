@@ -33,15 +33,15 @@ class FurnitureInstance:
     """One placed 3D-FUTURE model.
 
     Args:
-        jid: the 3D-FUTURE model id (`<future_dir>/<jid>/raw_model.obj`).
+        model_id: the 3D-FUTURE model id (`<future_dir>/<model_id>/raw_model.obj`).
         category, super_category: labels from `model_info.json` (None when unlabelled).
         to_world: (4, 4) float64 model -> world matrix, T(pos) R(rot) S(scale).
-        library: where the model-space mesh is loaded from (shared, cached per jid).
+        library: where the model-space mesh is loaded from (shared, cached per model_id).
         uid: the house's furniture entry uid; instance_id: the room child's instanceid.
         title: the furniture entry's title.
     """
 
-    jid: str
+    model_id: str
     category: str | None
     super_category: str | None
     to_world: np.ndarray
@@ -63,7 +63,7 @@ class FurnitureInstance:
 
     def model_mesh(self) -> trimesh.Trimesh:
         """The model-space mesh (shared cache; do not modify). Raises MeshLoadError."""
-        return self.library.model(self.jid)
+        return self.library.model(self.model_id)
 
     def mesh(self) -> trimesh.Trimesh:
         """The mesh in world coordinates, built on first use and cached. Raises MeshLoadError."""

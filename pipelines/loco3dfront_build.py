@@ -21,7 +21,7 @@ def build_loco3dfront(config: loco.LocoBuildConfig, executor: ExecutorConfig = E
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "config.json", to_jsonable(config))
-    extra = {"floor_map_resolution": config.raster.resolution, "front": config.front,
+    extra = {"raster_resolution": config.raster.resolution, "front": config.front,
              "future": config.future, "humanml3d": config.humanml3d}
     rooms_spec = DatasetSpec(name=LOCO3DFRONT, stage="rooms",
                              extra=extra, **ROOMS_SPEC)

@@ -2,7 +2,7 @@
 
 Each chair is a union of boxes and cylinders (manifold3d through trimesh), so it is watertight.
 Model space follows 3D-FUTURE: y up, metres, the seat front faces +Z and the origin is the floor
-centre of the footprint. `write_procedural_chairs` writes `<future_dir>/<jid>/raw_model.obj`, a
+centre of the footprint. `write_procedural_chairs` writes `<future_dir>/<model_id>/raw_model.obj`, a
 `procedural_chair.json` sidecar (seat height, seat rectangle, backrest; for tests only: fitting
 never reads it, real 3D-FUTURE chairs have none) and merges entries into
 `<future_dir>/model_info.json`.

@@ -1,6 +1,6 @@
 """Writing procedural houses in the real 3D-FRONT / 3D-FUTURE layout.
 
-`<out>/3D-FRONT/<house uid>.json`, `<out>/3D-FUTURE-model/<jid>/raw_model.obj`,
+`<out>/3D-FRONT/<house uid>.json`, `<out>/3D-FUTURE-model/<model_id>/raw_model.obj`,
 `<out>/3D-FUTURE-model/model_info.json`.
 """
 
@@ -36,15 +36,15 @@ class DatasetSummary:
 
 
 def write_models(catalog: dict[str, list[CatalogModel]], future_dir: Path) -> None:
-    """Every catalog model as `<jid>/raw_model.obj`, plus `model_info.json`."""
+    """Every catalog model as `<model_id>/raw_model.obj`, plus `model_info.json`."""
     info = []
     for models in catalog.values():
         for model in models:
-            folder = future_dir / model.jid
+            folder = future_dir / model.model_id
             folder.mkdir(parents=True, exist_ok=True)
             model.mesh.export(folder / RAW_MODEL_NAME, file_type="obj", include_normals=False, include_texture=False)
             info.append({
-                "model_id": model.jid, "super-category": model.labels.super_category,
+                "model_id": model.model_id, "super-category": model.labels.super_category,
                 "category": model.labels.category, "style": "Modern", "theme": None, "material": None,
             })
     (future_dir / "model_info.json").write_text(json.dumps(info, indent=1), encoding="utf-8")
@@ -88,9 +88,9 @@ def house_json(house: HouseSpec) -> dict[str, Any]:
             written_openings.add(opening.uid)
             add_mesh(opening.uid, opening.type, opening_quad(opening))
         for k, item in enumerate(room.furniture):
-            uid = f"{item.model.jid}/model"
+            uid = f"{item.model.model_id}/model"
             furniture.setdefault(uid, {
-                "uid": uid, "jid": item.model.jid, "valid": True,
+                "uid": uid, "jid": item.model.model_id, "valid": True,
                 "title": item.model.labels.category, "category": item.model.labels.category,
                 "size": np.round(item.model.extents, 6).tolist(),
             })

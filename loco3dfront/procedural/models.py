@@ -185,9 +185,9 @@ KINDS: dict[str, Kind] = {
 
 @dataclass(frozen=True, eq=False)
 class CatalogModel:
-    """One built model: its jid, kind and model-space mesh."""
+    """One built model: its model_id, kind and model-space mesh."""
 
-    jid: str
+    model_id: str
     kind: str
     mesh: trimesh.Trimesh
 
@@ -215,7 +215,7 @@ def build_catalog(seed: int, variants_per_kind: int) -> dict[str, list[CatalogMo
         models = []
         for variant in range(variants_per_kind):
             rng = item_rng(seed, f"model/{kind}/{variant}")
-            jid = uuid_from_rng(rng)
-            models.append(CatalogModel(jid=jid, kind=kind, mesh=spec.build(rng)))
+            model_id = uuid_from_rng(rng)
+            models.append(CatalogModel(model_id=model_id, kind=kind, mesh=spec.build(rng)))
         catalog[kind] = models
     return catalog

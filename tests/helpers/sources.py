@@ -40,7 +40,7 @@ def corrupt_house(front: Path) -> Path:
 
 
 def remove_one_model(future: Path) -> str:
-    """Delete the OBJ of the first model in model_info.json that has one; returns its jid."""
+    """Delete the OBJ of the first model in model_info.json that has one; returns its model_id."""
     for entry in json.loads((future / "model_info.json").read_text()):
         obj = future / entry["model_id"] / "raw_model.obj"
         if obj.exists():

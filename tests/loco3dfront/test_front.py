@@ -35,7 +35,7 @@ def test_procedural_round_trip(procedural):
             assert room.floor.symmetric_difference(room_spec.polygon).area < 1e-6
             assert len(room.furniture) == len(room_spec.furniture)
             for got, want in zip(room.furniture, room_spec.furniture):
-                assert got.jid == want.model.jid and got.category == want.model.labels.category
+                assert got.model_id == want.model.model_id and got.category == want.model.labels.category
                 np.testing.assert_allclose(got.to_world, want.to_world, atol=1e-9)
                 world = want.model.mesh.copy().apply_transform(want.to_world)
                 np.testing.assert_allclose(got.mesh().bounds, world.bounds, atol=1e-5)
@@ -57,7 +57,7 @@ def test_minimal_real_schema_house():
     # 0.5 x 0.4 footprint, x scaled by 2, then a +90 degree yaw: 0.4 wide in x, 1.0 deep in z.
     np.testing.assert_allclose(rotated.mesh().bounds, [[0.8, 0.0, 1.0], [1.2, 0.9, 2.0]], atol=1e-9)
     np.testing.assert_allclose(plain.mesh().bounds, [[2.75, 0.0, 1.8], [3.25, 0.9, 2.2]], atol=1e-9)
-    assert rotated.model_mesh() is plain.model_mesh()  # cached per jid
+    assert rotated.model_mesh() is plain.model_mesh()  # cached per model_id
 
 
 def test_scan_counts_bad_json_and_bad_obj(tmp_path):
