@@ -53,6 +53,11 @@ def _gather(values: np.ndarray, t: torch.Tensor, like: torch.Tensor) -> torch.Te
     return out.reshape(-1, *([1] * (like.ndim - 1)))
 
 
+def loss_terms(velocity_weight: float = 0.0, penalty: bool = False) -> list[str]:
+    """The keys `GaussianDiffusion.training_loss` returns for these settings, in order."""
+    return ["mse", "x0_mse", "known_mse"] + ["velocity"] * bool(velocity_weight) + ["collision"] * penalty + ["total"]
+
+
 class GaussianDiffusion:
     """Forward process, x0-prediction loss and ancestral sampling for one beta schedule.
 
@@ -105,31 +110,60 @@ class GaussianDiffusion:
     def training_loss(self, model: Denoiser, x0: torch.Tensor, cond: dict, valid: torch.Tensor,
                       generator: torch.Generator | None = None, known_weight: float = 1.0,
                       x0_penalty: Callable[[torch.Tensor], torch.Tensor] | None = None,
-                      velocity_weight: float = 0.0) -> torch.Tensor:
-        """Masked MSE between x0 and the denoiser's prediction at a uniform random step.
+                      velocity_weight: float = 0.0, penalty_weight: float = 1.0) -> dict[str, torch.Tensor]:
+        """The loss terms of the denoiser's prediction at a uniform random step, as named 0-d tensors.
+
+        MSEs are in normalised units (the data's per-channel standardisation); `x0_penalty` in
+        its own units (metres for the trainer's floor collision). Keys, in `loss_terms` order:
+
+        - "mse": the masked MSE that is optimised, sum(w * (x0_hat - x0)^2) / sum(w) with
+          w = valid * (1 + (known_weight - 1) * known_mask): the w-weighted mean of the next two.
+        - "x0_mse": the MSE over the free (not imposed) valid values.
+        - "known_mse": the MSE over the imposed valid values (`cond["known_mask"]`, e.g. start
+          and goal); 0 without a known_mask.
+        - "velocity" (only when velocity_weight != 0): MDM's velocity loss, the MSE of the
+          frame-to-frame differences between consecutive valid frames, unweighted.
+        - "collision" (only when `x0_penalty` is given): `x0_penalty(x0_hat)`, unweighted.
+        - "total": mse + velocity_weight * velocity + penalty_weight * collision, the one to
+          backpropagate; every other term is detached (for logging).
 
         Args:
             x0: (B, N, D) clean motions; valid: (B, N) bool, False on padding.
             known_weight: weight of the values given in `cond["known_mask"]` (e.g. start and goal)
                 relative to the others: above 1 the model learns to reach its constraints.
             x0_penalty: a scalar objective of the predicted x0 (e.g. scene collisions) added to
-                the MSE.
-            velocity_weight: weight of MDM's velocity loss, the MSE of the frame-to-frame
-                differences between consecutive valid frames.
+                the MSE with weight `penalty_weight`.
+            velocity_weight: weight of the velocity loss.
         """
         t = torch.randint(0, self.num_steps, (x0.shape[0],), generator=generator, device=x0.device)
         noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
         x0_hat = model(self.q_sample(x0, t, noise), self.model_timesteps(t), cond)
-        weight = valid.to(x0.dtype)[..., None]
+        squared = (x0_hat - x0) ** 2
+        valid_values = valid.to(x0.dtype)[..., None]
+        weight = valid_values
         if known_weight != 1.0 and "known_mask" in cond:
             weight = weight * (1.0 + (known_weight - 1.0) * cond["known_mask"].to(x0.dtype))
         weight = weight.expand_as(x0)
-        loss = ((x0_hat - x0) ** 2 * weight).sum() / weight.sum().clamp(min=1.0)
+        mse = (squared * weight).sum() / weight.sum().clamp(min=1.0)
+        terms = {"mse": mse.detach()}
+        with torch.no_grad():
+            known = cond["known_mask"].to(x0.dtype) if "known_mask" in cond else torch.zeros_like(x0)
+            for name, mask in (("x0_mse", valid_values * (1.0 - known)), ("known_mse", valid_values * known)):
+                mask = mask.expand_as(x0)
+                terms[name] = (squared * mask).sum() / mask.sum().clamp(min=1.0)
+        total = mse
         if velocity_weight:
             pairs = (valid[:, 1:] & valid[:, :-1]).to(x0.dtype)[..., None].expand_as(x0[:, 1:])
             error = (x0_hat.diff(dim=1) - x0.diff(dim=1)) ** 2
-            loss = loss + velocity_weight * (error * pairs).sum() / pairs.sum().clamp(min=1.0)
-        return loss if x0_penalty is None else loss + x0_penalty(x0_hat)
+            velocity = (error * pairs).sum() / pairs.sum().clamp(min=1.0)
+            terms["velocity"] = velocity.detach()
+            total = total + velocity_weight * velocity
+        if x0_penalty is not None:
+            penalty = x0_penalty(x0_hat)
+            terms["collision"] = penalty.detach()
+            total = total + penalty_weight * penalty
+        terms["total"] = total
+        return terms
 
     def predict_x0(self, model: Denoiser, xt: torch.Tensor, t: torch.Tensor, cond: dict,
                    x0_guidance: X0Guidance | None = None) -> torch.Tensor:

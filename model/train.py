@@ -3,6 +3,11 @@
 Randomness (noise, timesteps, text dropout, network dropout) is re-seeded at every step from
 (seed, rank, step) and the data order is a function of the step, so a resumed run continues
 exactly as an uninterrupted one. Runs unchanged under `torchrun` (gloo on CPU, nccl on GPU).
+
+loss.csv has the columns step, total (the optimised loss), then the other terms of
+`GaussianDiffusion.training_loss` (mse, x0_mse, known_mse, velocity when velocity_weight != 0,
+collision when the stage has a collision weight; see `loss_columns`), then samples_per_s; each
+term is the mean over the `log_every` steps ending at `step` and over the ranks.
 """
 
 from __future__ import annotations
@@ -26,12 +31,12 @@ from torch.utils.data import DataLoader
 from model.checkpoint import load_checkpoint, save_checkpoint
 from model.config import RunConfig, TrainConfig
 from model.data import NavPairDataset, StepBatchSampler, collate
-from model.diffusion import TEXT_DROPPED, GaussianDiffusion
+from model.diffusion import TEXT_DROPPED, GaussianDiffusion, loss_terms
 from model.nav import build_nav_model, nav_condition, needs_base_checkpoint, uses_floor_map
 from model.scene import floor_penetration
 from model.text import CachedTextEncoder, TextEncoder, build_text_encoder
 
-LOSS_COLUMNS = ["step", "loss", "samples_per_s"]
+LEGACY_LOSS_COLUMNS = ["step", "loss", "samples_per_s"]  # loss.csv before the loss was split into terms
 TEXT_CACHE = "text_embeddings.pt"
 
 
@@ -105,22 +110,42 @@ def _with_base(cfg: RunConfig, base: Path) -> tuple[RunConfig, dict]:
     return cfg, data["ema"]
 
 
-def _loss_log(out: Path, resume_step: int | None) -> None:
-    """Create loss.csv, or on resume keep only rows up to the resumed step."""
+def loss_columns(terms: list[str]) -> list[str]:
+    """loss.csv's header for the `training_loss` keys `terms`: step, total, each other term,
+    samples_per_s."""
+    return ["step", "total", *(t for t in terms if t != "total"), "samples_per_s"]
+
+
+def _loss_log(out: Path, resume_step: int | None, columns: list[str]) -> None:
+    """Create loss.csv, or on resume keep only rows up to the resumed step.
+
+    A loss.csv of the old format (step, loss, samples_per_s) is rewritten in the new one: its
+    `loss` becomes `total` and the terms it did not log are left empty. Any other header that
+    differs from `columns` is refused (the run would mix columns of different meaning).
+    """
     path = out / "loss.csv"
     rows = []
     if resume_step is not None and path.is_file():
         with path.open() as f:
-            rows = [r for r in csv.DictReader(f) if int(r["step"]) <= resume_step]
+            reader = csv.DictReader(f)
+            header = reader.fieldnames or []
+            if header == LEGACY_LOSS_COLUMNS:
+                rows = [{"step": r["step"], "total": r["loss"], "samples_per_s": r["samples_per_s"]} for r in reader]
+            elif header == columns:
+                rows = list(reader)
+            else:
+                raise ValueError(f"{path} has columns {header}, this run logs {columns}: "
+                                 "move the file away to resume")
+        rows = [r for r in rows if int(r["step"]) <= resume_step]
     with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, LOSS_COLUMNS)
+        writer = csv.DictWriter(f, columns, restval="")
         writer.writeheader()
         writer.writerows(rows)
 
 
-def _append_loss(out: Path, row: dict) -> None:
+def _append_loss(out: Path, columns: list[str], row: dict) -> None:
     with (out / "loss.csv").open("a", newline="") as f:
-        csv.DictWriter(f, LOSS_COLUMNS).writerow(row)
+        csv.DictWriter(f, columns).writerow(row)
 
 
 class Trainer:
@@ -180,10 +205,12 @@ class Trainer:
             ids = [self.dist.device.index] if self.dist.device.type == "cuda" else None
             self.wrapped = DistributedDataParallel(model, device_ids=ids)
         self.diffusion = GaussianDiffusion.cosine(cfg.diffusion.num_steps)
+        self.loss_terms = loss_terms(tc.velocity_weight, self.collision_weight != 0)
+        self.loss_columns = loss_columns(self.loss_terms)
         if self.dist.is_main:
             self.out.mkdir(parents=True, exist_ok=True)
             cfg.write_json(self.out / "config.json")
-            _loss_log(self.out, self.step if resumed is not None else None)
+            _loss_log(self.out, self.step if resumed is not None else None, self.loss_columns)
 
     def _loader(self) -> DataLoader:
         tc = self.cfg.train
@@ -191,7 +218,7 @@ class Trainer:
                                    self.dist.rank, self.dist.world, self.dataset.pairs.lengths, tc.bucket_batches)
         return DataLoader(self.dataset, batch_sampler=sampler, collate_fn=collate, num_workers=tc.num_workers)
 
-    def _loss(self, batch: dict) -> torch.Tensor:
+    def _loss(self, batch: dict) -> dict[str, torch.Tensor]:
         device = self.dist.device
         batch = {k: v.to(device) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
         generator = torch.Generator(device).manual_seed(step_seed(self.cfg.train.seed, self.dist.rank, self.step))
@@ -201,26 +228,27 @@ class Trainer:
         cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
         return self.diffusion.training_loss(self.wrapped, batch["root"], cond, batch["valid"], generator,
                                             self.cfg.train.known_weight, self._collision_penalty(batch),
-                                            self.cfg.train.velocity_weight)
+                                            self.cfg.train.velocity_weight, self.collision_weight)
 
     def _collision_penalty(self, batch: dict) -> Callable[[torch.Tensor], torch.Tensor] | None:
-        """`collision_weight` x `floor_penetration` of a predicted x0 (normalised) of `batch`."""
+        """`floor_penetration` (m) of a predicted x0 (normalised) of `batch`; `training_loss`
+        weights it by `collision_weight`."""
         if self.collision_weight == 0:
             return None
         mean, std = self._root_stats
 
         def penalty(x0: torch.Tensor) -> torch.Tensor:
-            return self.collision_weight * floor_penetration(batch["floor_distance"], x0 * std + mean,
-                                                             batch["valid"], self.cfg.floor_crop)
+            return floor_penetration(batch["floor_distance"], x0 * std + mean, batch["valid"], self.cfg.floor_crop)
 
         return penalty
 
-    def _mean_over_ranks(self, value: float) -> float:
+    def _mean_over_ranks(self, values: np.ndarray) -> np.ndarray:
+        """The mean over ranks of each entry of `values`, in one all-reduce."""
         if self.dist.world == 1:
-            return value
-        tensor = torch.tensor([value], device=self.dist.device)
+            return values
+        tensor = torch.as_tensor(values, dtype=torch.float64, device=self.dist.device)
         dist.all_reduce(tensor)
-        return float(tensor) / self.dist.world
+        return tensor.cpu().numpy() / self.dist.world
 
     def save(self) -> None:
         """Write `last.pt` (and `step-XXXXXX.pt` at save intervals) on rank 0."""
@@ -242,11 +270,13 @@ class Trainer:
         """Train up to `cfg.train.steps`; returns the path of the last checkpoint."""
         tc = self.cfg.train
         self.model.train()
+        names = self.loss_columns[1:-1]  # the logged terms, total first
         losses, tic = [], time.perf_counter()
         for batch in self._loader():
             if self.step >= tc.steps:
                 break
-            loss = self._loss(batch)
+            terms = self._loss(batch)
+            loss = terms["total"]
             for group in self.optimizer.param_groups:
                 group["lr"] = learning_rate(tc, self.step)
             self.optimizer.zero_grad(set_to_none=True)
@@ -256,12 +286,14 @@ class Trainer:
             self.optimizer.step()
             self.ema.update_parameters(self.model)
             self.step += 1
-            losses.append(float(loss.detach()))
+            losses.append(torch.stack([terms[name].detach() for name in names]).tolist())
             if self.step % tc.log_every == 0 or self.step == tc.steps:
-                mean = self._mean_over_ranks(float(np.mean(losses)))
+                means = self._mean_over_ranks(np.mean(losses, axis=0))
                 rate = len(losses) * tc.batch_size * self.dist.world / (time.perf_counter() - tic)
                 if self.dist.is_main:
-                    _append_loss(self.out, {"step": self.step, "loss": f"{mean:.6f}", "samples_per_s": f"{rate:.1f}"})
+                    row = {"step": self.step, **{n: f"{m:.6f}" for n, m in zip(names, means)},
+                           "samples_per_s": f"{rate:.1f}"}
+                    _append_loss(self.out, self.loss_columns, row)
                 losses, tic = [], time.perf_counter()
             if self.step % tc.save_every == 0:
                 self.save()

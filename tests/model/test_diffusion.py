@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from model.diffusion import (TEXT_DROPPED, GaussianDiffusion, classifier_free, cosine_betas,
+from model.diffusion import (TEXT_DROPPED, GaussianDiffusion, classifier_free, cosine_betas, loss_terms,
                              objective_guidance, respaced_timesteps)
 
 
@@ -41,8 +41,8 @@ def test_training_loss_ignores_padding():
         out[:, 2:] = 100.0  # wrong only on padding
         return out
 
-    assert d.training_loss(model, x0, {}, valid) == 0.0
-    assert d.training_loss(model, x0, {}, torch.ones(2, 4, dtype=torch.bool)) > 1000
+    assert d.training_loss(model, x0, {}, valid)["total"] == 0.0
+    assert d.training_loss(model, x0, {}, torch.ones(2, 4, dtype=torch.bool))["total"] > 1000
 
 
 def _start_goal_known(batch: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -133,8 +133,11 @@ def test_known_weight_scales_the_loss_of_imposed_values():
     valid = torch.ones(1, 4, dtype=torch.bool)
     plain = diffusion.training_loss(zeros, x0, cond, valid)
     weighted = diffusion.training_loss(zeros, x0, cond, valid, known_weight=10.0)
-    assert float(plain) == pytest.approx(4.0 * 2 / 8)
-    assert float(weighted) == pytest.approx(10 * 4.0 * 2 / (6 + 10 * 2))
+    assert float(plain["total"]) == pytest.approx(4.0 * 2 / 8)
+    assert float(weighted["total"]) == pytest.approx(10 * 4.0 * 2 / (6 + 10 * 2))
+    # The split does not depend on the weight: the goal values are off by 2, the others exact.
+    for terms in (plain, weighted):
+        assert float(terms["x0_mse"]) == 0.0 and float(terms["known_mse"]) == pytest.approx(4.0)
 
 
 def test_x0_penalty_is_added_on_the_models_prediction():
@@ -148,10 +151,15 @@ def test_x0_penalty_is_added_on_the_models_prediction():
         seen.append(x0_hat)
         return 7.0 * x0_hat.mean()
 
-    plain = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid)
+    plain = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid)["total"]
     penalised = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, x0_penalty=penalty)
     assert torch.equal(seen[0], prediction)
-    assert float(penalised) == pytest.approx(float(plain) + 3.5)
+    assert float(penalised["total"]) == pytest.approx(float(plain) + 3.5)
+    assert float(penalised["collision"]) == pytest.approx(3.5)
+    weighted = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, x0_penalty=penalty,
+                                       penalty_weight=2.0)
+    assert float(weighted["collision"]) == pytest.approx(3.5)  # reported unweighted
+    assert float(weighted["total"]) == pytest.approx(float(plain) + 2.0 * 3.5)
 
 
 def test_velocity_loss_compares_frame_differences_of_valid_frames():
@@ -161,5 +169,73 @@ def test_velocity_loss_compares_frame_differences_of_valid_frames():
     prediction = torch.tensor([[[0.0], [1.0], [0.0], [50.0]]])  # jitters on valid frames, wild on padding
     plain = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid)
     with_velocity = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, velocity_weight=3.0)
-    assert float(plain) == pytest.approx(1 / 3)
-    assert float(with_velocity) == pytest.approx(1 / 3 + 3.0 * (1 + 1) / 2)
+    assert float(plain["total"]) == pytest.approx(1 / 3)
+    assert float(with_velocity["total"]) == pytest.approx(1 / 3 + 3.0 * (1 + 1) / 2)
+    assert float(with_velocity["velocity"]) == pytest.approx((1 + 1) / 2)  # reported unweighted
+
+
+def _random_loss_case(seed: int) -> tuple[torch.Tensor, dict, torch.Tensor, list]:
+    """Random clean motions, a start/goal known_mask, ragged valid frames, and a list that the
+    returned denoiser fills with its predictions."""
+    g = torch.Generator().manual_seed(seed)
+    x0 = torch.randn(3, 7, 5, generator=g)
+    valid = torch.arange(7)[None] < torch.tensor([[7], [5], [3]])
+    mask = torch.zeros_like(x0)
+    mask[:, 0] = 1
+    mask[torch.arange(3), valid.sum(1) - 1] = 1
+    return x0, {"known_mask": mask}, valid, []
+
+
+def test_training_loss_total_is_the_old_single_formula_bit_for_bit():
+    diffusion = GaussianDiffusion.cosine(50)
+    x0, cond, valid, seen = _random_loss_case(0)
+    scale = torch.tensor(1.3, requires_grad=True)
+
+    def model(xt, t, c):
+        seen.append(torch.tanh(xt) * scale + 0.1)
+        return seen[-1]
+
+    def penalty(x0_hat):
+        return (x0_hat[..., 0] ** 2).mean()
+
+    terms = diffusion.training_loss(model, x0, cond, valid, torch.Generator().manual_seed(1), known_weight=4.0,
+                                    x0_penalty=penalty, velocity_weight=0.5, penalty_weight=7.0)
+    x0_hat = seen[0]
+    # The loss before it was split into terms, verbatim (the trainer's penalty came pre-weighted).
+    weight = valid.to(x0.dtype)[..., None] * (1.0 + (4.0 - 1.0) * cond["known_mask"])
+    weight = weight.expand_as(x0)
+    old = ((x0_hat - x0) ** 2 * weight).sum() / weight.sum().clamp(min=1.0)
+    pairs = (valid[:, 1:] & valid[:, :-1]).to(x0.dtype)[..., None].expand_as(x0[:, 1:])
+    error = (x0_hat.diff(dim=1) - x0.diff(dim=1)) ** 2
+    old = old + 0.5 * (error * pairs).sum() / pairs.sum().clamp(min=1.0)
+    old = old + 7.0 * penalty(x0_hat)
+    assert torch.equal(terms["total"], old)
+    assert terms["total"].requires_grad and not any(v.requires_grad for k, v in terms.items() if k != "total")
+    # Each term on its own, by boolean selection.
+    frames = valid[..., None].expand_as(x0)
+    known = cond["known_mask"].bool() & frames
+    free = ~cond["known_mask"].bool() & frames
+    torch.testing.assert_close(terms["x0_mse"], ((x0_hat - x0)[free] ** 2).mean())
+    torch.testing.assert_close(terms["known_mse"], ((x0_hat - x0)[known] ** 2).mean())
+    torch.testing.assert_close(terms["mse"], (terms["x0_mse"] * free.sum() + 4.0 * terms["known_mse"] * known.sum())
+                               / (free.sum() + 4.0 * known.sum()))
+    both = (valid[:, 1:] & valid[:, :-1])[..., None].expand_as(error)
+    torch.testing.assert_close(terms["velocity"], error[both].mean())
+    torch.testing.assert_close(terms["collision"], penalty(x0_hat))
+    torch.testing.assert_close(terms["total"], terms["mse"] + 0.5 * terms["velocity"] + 7.0 * terms["collision"])
+
+
+def test_training_loss_keys_follow_the_settings():
+    diffusion = GaussianDiffusion.cosine(10)
+    x0, cond, valid, _ = _random_loss_case(2)
+    model = lambda x, t, c: 0.5 * x
+    penalty = lambda x0_hat: x0_hat.abs().mean()
+    for velocity_weight, x0_penalty in ((0.0, None), (2.0, None), (0.0, penalty), (2.0, penalty)):
+        terms = diffusion.training_loss(model, x0, cond, valid, velocity_weight=velocity_weight, x0_penalty=x0_penalty)
+        assert list(terms) == loss_terms(velocity_weight, x0_penalty is not None)
+        assert all(v.ndim == 0 for v in terms.values())
+    assert loss_terms() == ["mse", "x0_mse", "known_mse", "total"]
+    assert loss_terms(1.0, True) == ["mse", "x0_mse", "known_mse", "velocity", "collision", "total"]
+    # Without a known_mask every valid value is free.
+    terms = diffusion.training_loss(model, x0, {}, valid, torch.Generator().manual_seed(0))
+    assert float(terms["known_mse"]) == 0.0 and torch.equal(terms["x0_mse"], terms["total"])

@@ -14,7 +14,13 @@ from model.train import Trainer, learning_rate, train
 
 def _losses(run) -> list[tuple[int, str]]:
     with (run / "loss.csv").open() as f:
-        return [(int(r["step"]), r["loss"]) for r in csv.DictReader(f)]
+        return [(int(r["step"]), r["total"]) for r in csv.DictReader(f)]
+
+
+def _loss_table(run) -> tuple[list[str], list[dict]]:
+    with (run / "loss.csv").open() as f:
+        reader = csv.DictReader(f)
+        return reader.fieldnames, list(reader)
 
 
 def test_nav_base_writes_curve_checkpoints_and_config(nav_data, tmp_path, make_config):
@@ -24,6 +30,7 @@ def test_nav_base_writes_curve_checkpoints_and_config(nav_data, tmp_path, make_c
     run = tmp_path / "nav-base"
     assert last == run / "last.pt" and (run / "step-000003.pt").is_file()
     assert [s for s, _ in _losses(run)] == [1, 2, 3, 4]
+    assert _loss_table(run)[0] == ["step", "total", "mse", "x0_mse", "known_mse", "samples_per_s"]
     saved = load_checkpoint(last)
     assert saved["step"] == 4 and RunConfig.from_dict(saved["config"]) == cfg
     assert RunConfig.from_dict(json.loads((run / "config.json").read_text())) == cfg
@@ -80,6 +87,48 @@ def test_collision_weight_adds_the_floor_term_to_scene_stages_only(nav_data, tmp
         losses[weight] = float(_losses(tmp_path / f"scene-{weight}")[0][1])
     # An untrained network's pelvis strays off the floor, and the same step otherwise gives the same MSE.
     assert losses[1000.0] > losses[0.0] + 1e-3
+
+
+def test_loss_csv_logs_every_term_averaged_over_the_window(nav_data, tmp_path, make_config):
+    tables = {}
+    for log_every in (1, 2):
+        cfg = make_config("nav-scene", "single")
+        cfg.train.steps, cfg.train.log_every = 4, log_every
+        cfg.train.known_weight, cfg.train.velocity_weight, cfg.train.collision_weight = 3.0, 0.5, 10.0
+        train(cfg, nav_data, tmp_path / f"every-{log_every}")
+        tables[log_every] = _loss_table(tmp_path / f"every-{log_every}")
+    header, rows = tables[1]
+    assert header == ["step", "total", "mse", "x0_mse", "known_mse", "velocity", "collision", "samples_per_s"]
+    terms = header[1:-1]
+    for row in rows:
+        value = {name: float(row[name]) for name in terms}
+        assert value["total"] == pytest.approx(value["mse"] + 0.5 * value["velocity"] + 10.0 * value["collision"],
+                                               abs=2e-5)
+        assert value["known_mse"] > 0 and value["x0_mse"] > 0 and value["collision"] >= 0
+    # The same run logged every 2 steps: each row is the mean of the two single-step rows.
+    header, pairs = tables[2]
+    assert header == tables[1][0] and [int(r["step"]) for r in pairs] == [2, 4]
+    for i, row in enumerate(pairs):
+        for name in terms:
+            mean = (float(rows[2 * i][name]) + float(rows[2 * i + 1][name])) / 2
+            assert float(row[name]) == pytest.approx(mean, abs=2e-6), (row["step"], name)
+
+
+def test_resume_rewrites_an_old_loss_csv_and_refuses_a_foreign_one(nav_data, tmp_path, make_config):
+    cfg = make_config("nav-base")
+    cfg.train.steps = 2
+    run = tmp_path / "run"
+    train(cfg, nav_data, run)
+    (run / "loss.csv").write_text("step,loss,samples_per_s\n1,1.500000,10.0\n2,1.250000,11.0\n3,9.0,12.0\n")
+    train(cfg, nav_data, run, resume=True, steps=3)
+    header, rows = _loss_table(run)
+    assert header == ["step", "total", "mse", "x0_mse", "known_mse", "samples_per_s"]
+    assert [(r["step"], r["total"], r["mse"], r["samples_per_s"]) for r in rows[:2]] == [
+        ("1", "1.500000", "", "10.0"), ("2", "1.250000", "", "11.0")]
+    assert len(rows) == 3 and rows[2]["step"] == "3" and all(rows[2][name] for name in header)
+    (run / "loss.csv").write_text("step,loss,lr\n1,1.5,0.1\n")
+    with pytest.raises(ValueError, match="move the file away"):
+        Trainer(cfg, nav_data, run, resume=True, steps=4)
 
 
 def test_nav_scene_without_base_names_the_missing_file(nav_data, tmp_path, make_config):
