@@ -58,10 +58,6 @@ class Column:
     shape: tuple[Dim, ...] | None = None
 
     @property
-    def is_array(self) -> bool:
-        return self.shape is not None
-
-    @property
     def fixed_size(self) -> int | None:
         """Values per row when every dimension is an int, else None."""
         if self.shape is None or not all(isinstance(d, int) for d in self.shape):

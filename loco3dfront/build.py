@@ -9,7 +9,7 @@ their source motion) and by house (so by room): a clip is only placed into rooms
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -25,7 +25,6 @@ from loco3dfront.model_info import ModelInfo, ModelInfoError
 from loco3dfront.pairs import PairConfig, place_clip
 from loco3dfront.room_types import DEFAULT_ROOM_GROUPS
 from loco3dfront.selection import SelectionConfig, locomotion_reason
-from motion.errors import MotionInputError
 from motion.features import joints_to_features
 from motion.formats.humanml3d import SkipLog, iter_humanml3d
 from motion.mirror import MIRROR_PREFIX

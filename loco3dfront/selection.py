@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import re
-from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 DEFAULT_INCLUDE: tuple[str, ...] = (
     "walk", "run", "ran", "jog", "stroll", "stride", "strode", "pace", "march", "wander",
@@ -30,17 +29,6 @@ class SelectionConfig:
     exclude: tuple[str, ...] = DEFAULT_EXCLUDE
     min_frames: int = 40
     max_frames: int = 196
-
-
-@dataclass
-class SelectionReport:
-    """Counts of kept and dropped clips, by reason."""
-
-    kept: int = 0
-    dropped: Counter = field(default_factory=Counter)
-
-    def as_dict(self) -> dict:
-        return {"kept": self.kept, "dropped": dict(sorted(self.dropped.items()))}
 
 
 _TOKEN = re.compile(r"[a-z]+(?:-[a-z]+)*")

@@ -16,6 +16,8 @@ from typing import Protocol, runtime_checkable
 import torch
 import torch.nn.functional as F
 
+from contract.atomic import atomic_write
+
 
 @runtime_checkable
 class TextEncoder(Protocol):
@@ -137,10 +139,8 @@ class CachedTextEncoder:
         if self.cache_file is None:
             return
         texts = sorted(self.cache)
-        tmp = self.cache_file.with_suffix(".tmp")
-        torch.save({"dim": self.dim, "texts": texts,
-                    "embeddings": torch.stack([self.cache[t] for t in texts])}, tmp)
-        tmp.replace(self.cache_file)
+        payload = {"dim": self.dim, "texts": texts, "embeddings": torch.stack([self.cache[t] for t in texts])}
+        atomic_write(self.cache_file, lambda handle: torch.save(payload, handle))
 
 
 def build_text_encoder(spec: str, cache_file: Path | None = None) -> CachedTextEncoder:

@@ -15,32 +15,31 @@ class UsageError(Exception):
     """A user error in a command's arguments or inputs (exit status 2, one line)."""
 
 
-def input_dir(option: str, path: Path | str, *, contains: Iterable[str] = (), glob: str | None = None,
-              what: str = "") -> Path:
-    """`path` must be a folder holding each of `contains` and, with `glob`, at least one match."""
+def _existing(option: str, path: Path | str, kind: str, is_kind, what: str) -> Path:
     path = Path(path)
     label = f" ({what})" if what else ""
     if not path.exists():
-        raise UsageError(f"{option} {path}: no such folder{label}")
-    if not path.is_dir():
-        raise UsageError(f"{option} {path}: not a folder{label}")
+        raise UsageError(f"{option} {path}: no such {kind}{label}")
+    if not is_kind(path):
+        raise UsageError(f"{option} {path}: not a {kind}{label}")
+    return path
+
+
+def input_dir(option: str, path: Path | str, *, contains: Iterable[str] = (), glob: str | None = None,
+              what: str = "") -> Path:
+    """`path` must be a folder holding each of `contains` and, with `glob`, at least one match."""
+    path = _existing(option, path, "folder", Path.is_dir, what)
     missing = [name for name in contains if not (path / name).exists()]
     if missing:
         raise UsageError(f"{option} {path}: not a {what or 'valid'} folder, it lacks {', '.join(missing)}")
     if glob is not None and next(path.glob(glob), None) is None:
-        raise UsageError(f"{option} {path}: no {glob} files in it{label}")
+        raise UsageError(f"{option} {path}: no {glob} files in it" + (f" ({what})" if what else ""))
     return path
 
 
 def input_file(option: str, path: Path | str, what: str = "") -> Path:
     """`path` must be an existing file."""
-    path = Path(path)
-    label = f" ({what})" if what else ""
-    if not path.exists():
-        raise UsageError(f"{option} {path}: no such file{label}")
-    if not path.is_file():
-        raise UsageError(f"{option} {path}: not a file{label}")
-    return path
+    return _existing(option, path, "file", Path.is_file, what)
 
 
 def output_dir(option: str, path: Path | str) -> Path:

@@ -10,6 +10,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from contract.atomic import atomic_write_text
 from contract.dataset import dataset_dir
 from contract.tables import LOCO3DFRONT, SAMPAUG
 from pipelines.checks import UsageError, input_dir, input_file, output_dir, output_file, positive
@@ -173,7 +174,7 @@ def _schema(args: argparse.Namespace) -> int:
         print(text, end="")
         return 0
     output_file("--out", args.out, (".md",))
-    args.out.write_text(text)
+    atomic_write_text(args.out, text)
     return _print({"written": str(args.out)})
 
 

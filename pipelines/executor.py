@@ -18,7 +18,6 @@ outputs are byte-identical whichever runs it.
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import logging
@@ -165,19 +164,6 @@ class ExecutorConfig:
     start_method: Literal["spawn", "forkserver"] = "spawn"
     overwrite: bool = False
     progress: bool = True
-
-    @staticmethod
-    def add_arguments(parser: argparse.ArgumentParser) -> None:
-        """The command-line flags `from_args` reads."""
-        parser.add_argument("--workers", type=int, default=1)
-        parser.add_argument("--backend", choices=("local", "ray"), default="local")
-        parser.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
-        parser.add_argument("--overwrite", action="store_true", help="discard a build of another plan in --out")
-
-    @classmethod
-    def from_args(cls, args: Any) -> ExecutorConfig:
-        """From the command line's `--backend --workers --address --overwrite`."""
-        return cls(backend=args.backend, workers=args.workers, address=args.address, overwrite=args.overwrite)
 
     def __post_init__(self) -> None:
         if self.backend not in ("local", "ray"):

@@ -8,7 +8,6 @@ per-process cache (watertight mesh + SDF grid), so a worker pays for each chair 
 from __future__ import annotations
 
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 

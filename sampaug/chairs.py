@@ -11,8 +11,6 @@ never reads it, real 3D-FUTURE chairs have none) and merges entries into
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import uuid
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -20,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from contract.atomic import atomic_write_json
 from motion.seeding import item_rng
 
 MODEL_INFO = "model_info.json"
@@ -211,17 +210,6 @@ def build_chair(spec: ChairSpec) -> tuple[trimesh.Trimesh, ChairMetadata]:
     return mesh, metadata
 
 
-def _write_json_atomic(path: Path, payload: object) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            json.dump(payload, handle, indent=1)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _read_entries(path: Path) -> list[dict]:
     # Raw dicts rather than loco3dfront's ModelInfo: merging must keep foreign entries verbatim.
     if not path.exists():
@@ -242,7 +230,7 @@ def merge_model_info(path: Path, new_entries: list[dict]) -> None:
     """
     new_ids = {e["model_id"] for e in new_entries}
     kept = [e for e in _read_entries(path) if e["model_id"] not in new_ids]
-    _write_json_atomic(path, kept + new_entries)
+    atomic_write_json(path, kept + new_entries)
 
 
 def write_procedural_chairs(
@@ -265,16 +253,9 @@ def write_procedural_chairs(
         model_dir.mkdir(exist_ok=True)
         obj_path = model_dir / MESH_FILE
         mesh.export(obj_path, file_type="obj", include_normals=False, include_texture=False)
-        _write_json_atomic(model_dir / SIDECAR_FILE, asdict(metadata))
+        atomic_write_json(model_dir / SIDECAR_FILE, asdict(metadata))
         chairs.append(GeneratedChair(model_id, kind, metadata, obj_path))
         entries.append({"model_id": model_id, "style": None, "theme": None, "material": None,
                         "super-category": kind.super_category, "category": kind.category})
     merge_model_info(future_dir / MODEL_INFO, entries)
     return chairs
-
-
-def read_sidecar(model_dir: str | Path) -> ChairMetadata:
-    """The metadata sidecar of a procedural chair (tests only)."""
-    payload = json.loads((Path(model_dir) / SIDECAR_FILE).read_text())
-    payload["seat_rect"] = tuple(payload["seat_rect"])
-    return ChairMetadata(**payload)

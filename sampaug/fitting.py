@@ -15,7 +15,7 @@ accepted fits against the exact transformed mesh.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -423,10 +423,3 @@ def fit_chairs_unbatched(seated_points: np.ndarray, contact_masks: dict[str, np.
         totals = [float(_losses(batch, f[None, None], optimise, config)["total"]) for f in finals]
         results.append(_result(batch, 0, finals[int(np.argmin(totals))], everything, config))
     return results
-
-
-def result_record(result: FitResult) -> dict:
-    """A JSON-friendly dict of a fit result (for reject tables and manifests)."""
-    return {"model_id": result.model_id, "params": asdict(result.params),
-            "object_to_world": result.object_to_world.tolist(), "losses": result.losses,
-            "accepted": result.accepted, "reason": result.reason}

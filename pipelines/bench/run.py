@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import time
 from collections.abc import Callable
 from pathlib import Path
+
+from contract.atomic import atomic_write_json
 
 from pipelines.bench.targets import BenchTargets
 
@@ -82,5 +83,5 @@ def run_benchmarks(out: Path, only: list[str] | None = None, targets: BenchTarge
         start = time.perf_counter()
         result = BENCHMARKS[name](targets)
         results[name] = {**result, "bench_seconds": time.perf_counter() - start, "machine": machine}
-        (out / f"{name}.json").write_text(json.dumps(results[name], indent=1, sort_keys=True) + "\n")
+        atomic_write_json(out / f"{name}.json", results[name])
     return results

@@ -2,11 +2,9 @@
 
 import dataclasses
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
-import pyarrow.parquet as pq
 import pytest
 import shapely
 import trimesh

@@ -1,7 +1,6 @@
 from dataclasses import dataclass
 
 import numpy as np
-import pytest
 from scipy import ndimage
 from shapely.geometry import Point, box
 

@@ -4,9 +4,16 @@ import numpy as np
 import pytest
 import trimesh
 
-from sampaug.chairs import (KINDS, MODEL_INFO, build_chair, merge_model_info, read_sidecar,
+from sampaug.chairs import (KINDS, MODEL_INFO, SIDECAR_FILE, ChairMetadata, build_chair, merge_model_info,
                             sample_chair_spec, write_procedural_chairs)
 from sampaug.sdf import exact_signed_distance
+
+
+def read_sidecar(model_dir) -> ChairMetadata:
+    """The metadata sidecar a procedural chair is written with."""
+    payload = json.loads((model_dir / SIDECAR_FILE).read_text())
+    payload["seat_rect"] = tuple(payload["seat_rect"])
+    return ChairMetadata(**payload)
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,3 @@
-import json
 from dataclasses import replace
 
 import numpy as np
@@ -8,7 +7,7 @@ import torch
 from pipelines.bench.fitting import synthetic_seated_points
 from sampaug.chairs import KINDS, ChairSpec, build_chair, sample_chair_spec
 from sampaug.fitting import (FitConfig, FitParams, _world_sdf, contact_weights, fit_chairs, fit_chairs_unbatched,
-                             leaning_frames, result_record)
+                             leaning_frames)
 from sampaug.sdf import GridSDFBatch, compute_chair_sdf, exact_signed_distance
 from sampaug.verify import verify_fit
 
@@ -164,15 +163,6 @@ def test_bad_inputs_are_refused(dining):
         fit_chairs(seated.points, {"back": seated.masks["back"]}, [sdf])
     with pytest.raises(ValueError, match="no seat contact"):
         fit_chairs(seated.points, {}, [sdf])
-
-
-def test_result_record_is_json(dining):
-    _, _, sdf = dining
-    seated = synthetic_seated_points(3, seat_height=0.46)
-    result = fit_chairs(seated.points, seated.masks, [sdf], replace(FAST, iterations=3))[0]
-    record = json.loads(json.dumps(result_record(result)))
-    assert record["model_id"] == "dining" and len(record["object_to_world"]) == 4
-    assert record["losses"]["mean_contact_distance"] == pytest.approx(result.losses["mean_contact_distance"])
 
 
 def _seated_joints(frames, lean_deg):
