@@ -100,3 +100,15 @@ def test_torchrun_stages_read_the_resolved_config_file(data, tmp_path, monkeypat
     (tmp_path / "nav-scene" / "last.pt").touch()
     _train_stage(cfg, "nav-scene", data, tmp_path)
     assert "--resume" in launched[1]
+
+
+def test_two_workers_train_through_torchrun_with_the_config_file(data, tmp_path):
+    runs = tmp_path / "runs"
+    cfg = TrainPipelineConfig(nav_base=StageSettings(2, batch_size=4), nav_scene=StageSettings(2, batch_size=4),
+                              sample_steps=2, workers=2, threads=1, text_encoder="hash")
+    metrics = run_train_pipeline(data, runs, cfg)
+    for stage in STAGES:
+        launched = RunConfig.read_json(runs / stage / "launch_config.json")
+        assert launched == cfg.stage_config(stage) and launched.train.batch_size == 2
+        assert json.loads((runs / stage / "config.json").read_text())["train"]["steps"] == 2
+        assert metrics[stage]["pairs"] == 6
