@@ -12,8 +12,16 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from contract.atomic import sha256_file
-from contract.manifest import MANIFEST_FORMAT, MANIFEST_NAME, Manifest, NormStats, manifest_name, read_manifest_json
-from contract.parquet import DatasetError, SchemaVersionError, iter_table_batches, read_table_file
+from contract.errors import DatasetError, SchemaVersionError
+from contract.manifest import (
+    MANIFEST_FORMAT,
+    MANIFEST_NAME,
+    Manifest,
+    NormStats,
+    manifest_name,
+    read_manifest_json,
+)
+from contract.parquet import iter_table_batches, read_table_file
 from contract.schema import SCHEMA_VERSION, TableSchema, version_accepted
 from contract.tables import DATASETS, DatasetContract
 

@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from contract.atomic import atomic_write_json
+from contract.errors import DatasetError
 from contract.jsonable import to_jsonable
-from contract.parquet import DatasetError
 
 MANIFEST_FORMAT = 1
 MANIFEST_NAME = "manifest.json"

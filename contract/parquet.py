@@ -17,21 +17,19 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from contract.atomic import atomic_write_bytes, sha256_bytes
-from contract.schema import META_SCHEMA_VERSION, SCHEMA_VERSION, TableSchema, version_accepted
+from contract.errors import DatasetError, SchemaVersionError
+from contract.schema import (
+    META_SCHEMA_VERSION,
+    SCHEMA_VERSION,
+    TableSchema,
+    version_accepted,
+)
 
 ROW_GROUP_SIZE = 256
 COMPRESSION = "zstd"
 COMPRESSION_LEVEL = 3
 
 Rows = pa.Table | Mapping[str, Any] | list[Mapping[str, Any]] | None
-
-
-class DatasetError(ValueError):
-    """A dataset, manifest or shard that does not follow the contract (the message names the file)."""
-
-
-class SchemaVersionError(DatasetError):
-    """Data written with a contract version this reader does not accept."""
 
 
 def conform_table(data: Rows, table: TableSchema, where: str) -> pa.Table:

@@ -18,7 +18,7 @@ import torch
 from torch.utils.data import Dataset, Sampler
 
 from contract.dataset import BuiltDataset, open_dataset
-from contract.parquet import DatasetError
+from contract.errors import DatasetError
 from contract.tables import LOCO3DFRONT
 from model.config import FloorCropConfig
 from model.floormap import RoomMap, crop_floor_map, outside_distance

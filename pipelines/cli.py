@@ -14,7 +14,7 @@ import sys
 import typing
 from collections.abc import Sequence
 
-from contract.parquet import DatasetError
+from contract.errors import DatasetError
 from pipelines.checks import UsageError
 
 USER_ERRORS: tuple[type[BaseException], ...] = (UsageError, DatasetError)

@@ -13,7 +13,14 @@ from pathlib import Path
 from contract.atomic import atomic_write_text
 from contract.dataset import dataset_dir
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from pipelines.checks import UsageError, input_dir, input_file, output_dir, output_file, positive
+from pipelines.checks import (
+    UsageError,
+    input_dir,
+    input_file,
+    output_dir,
+    output_file,
+    positive,
+)
 from pipelines.executor import ExecutorConfig
 from pipelines.options import add_options, values_from
 

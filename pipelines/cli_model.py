@@ -88,8 +88,8 @@ def stage_config(args: argparse.Namespace):
 
 
 def _train_stage(args: argparse.Namespace) -> int:
-    from model.train import default_base_checkpoint, train  # noqa: PLC0415
     from model.nav import needs_base_checkpoint  # noqa: PLC0415
+    from model.train import default_base_checkpoint, train  # noqa: PLC0415
 
     dataset = args.dataset if args.dataset is not None else dataset_dir(args.data, LOCO3DFRONT)
     if args.dataset is not None:
@@ -151,7 +151,13 @@ def _bench(args: argparse.Namespace) -> int:
 
 def add_commands(commands: argparse._SubParsersAction) -> None:
     """Register the model commands on `python -m pipelines`."""
-    from model.config import PRESETS, SCENE_BRANCHES, STAGES, DenoiserConfig, TrainConfig  # noqa: PLC0415
+    from model.config import (  # noqa: PLC0415
+        PRESETS,
+        SCENE_BRANCHES,
+        STAGES,
+        DenoiserConfig,
+        TrainConfig,
+    )
     from model.sample import SampleConfig  # noqa: PLC0415
     from pipelines.bench import BENCHMARKS  # noqa: PLC0415
     from pipelines.train import StageSettings, TrainPipelineConfig  # noqa: PLC0415

@@ -6,14 +6,14 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from contract.atomic import atomic_write_json, atomic_write_text
+from contract.jsonable import canonical_json, to_jsonable
 from loco3dfront.build import LocoBuildConfig
 from loco3dfront.pairs import PairConfig
 from loco3dfront.procedural import ProceduralConfig, generate_dataset
 from motion.synth.dataset import SynthConfig, write_synthetic_dataset
 from pipelines.executor import ExecutorConfig
 from pipelines.loco3dfront_build import timed_build
-from contract.atomic import atomic_write_json, atomic_write_text
-from contract.jsonable import canonical_json, to_jsonable
 from pipelines.sampaug_build import timed_build as timed_sampaug_build
 from sampaug.build import SampAugBuildConfig
 from sampaug.chairs import write_procedural_chairs

@@ -34,12 +34,27 @@ import pyarrow as pa
 
 from contract.atomic import atomic_write_json, remove_stale_tmp
 from contract.jsonable import canonical_json, config_hash, to_jsonable
-from contract.manifest import MANIFEST_NAME, Manifest, NormStats, ShardFile, manifest_name, shard_relpath, shard_stem, write_manifest
+from contract.manifest import (
+    MANIFEST_NAME,
+    Manifest,
+    NormStats,
+    ShardFile,
+    manifest_name,
+    shard_relpath,
+    shard_stem,
+    write_manifest,
+)
 from contract.parquet import conform_table, write_table_file
 from contract.schema import SCHEMA_VERSION, TableSchema
 from contract.tables import StatsColumn
 from motion.skeleton import JOINT_NAMES
-from pipelines.markers import ShardMarker, TableFile, marker_dir, read_valid_marker, write_marker
+from pipelines.markers import (
+    ShardMarker,
+    TableFile,
+    marker_dir,
+    read_valid_marker,
+    write_marker,
+)
 from pipelines.progress import ShardProgress
 from pipelines.stats import RunningStats, column_samples, merge_all
 

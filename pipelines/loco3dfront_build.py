@@ -9,7 +9,13 @@ from contract.jsonable import to_jsonable
 from contract.manifest import Manifest
 from contract.tables import DATASETS, LOCO3DFRONT, PAIRS, REJECTS, ROOM_REJECTS, ROOMS
 from loco3dfront import build as loco
-from pipelines.executor import DatasetSpec, ExecutorConfig, merge_stage_manifests, plan_shards, run_build
+from pipelines.executor import (
+    DatasetSpec,
+    ExecutorConfig,
+    merge_stage_manifests,
+    plan_shards,
+    run_build,
+)
 from pipelines.summary import timed_summary
 
 ROOMS_SPEC = dict(tables={"rooms": ROOMS, "room_rejects": ROOM_REJECTS}, rejects_table="room_rejects")

@@ -7,8 +7,21 @@ from pathlib import Path
 from contract.atomic import atomic_write_json
 from contract.jsonable import to_jsonable
 from contract.manifest import Manifest
-from contract.tables import CHAIR_REJECTS, CHAIRS, DATASETS, INTERACTIONS, SAMPAUG, SAMPAUG_REJECTS
-from pipelines.executor import DatasetSpec, ExecutorConfig, merge_stage_manifests, plan_shards, run_build
+from contract.tables import (
+    CHAIR_REJECTS,
+    CHAIRS,
+    DATASETS,
+    INTERACTIONS,
+    SAMPAUG,
+    SAMPAUG_REJECTS,
+)
+from pipelines.executor import (
+    DatasetSpec,
+    ExecutorConfig,
+    merge_stage_manifests,
+    plan_shards,
+    run_build,
+)
 from pipelines.summary import timed_summary
 from sampaug import build as aug
 

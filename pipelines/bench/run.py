@@ -9,7 +9,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 from contract.atomic import atomic_write_json
-
 from pipelines.bench.targets import BenchTargets
 
 # Each benchmark's module is imported when it runs: `--only motion` loads no torch, and the

@@ -2,7 +2,13 @@ import json
 
 import pytest
 
-from contract.atomic import atomic_write, atomic_write_json, remove_stale_tmp, sha256_bytes, sha256_file
+from contract.atomic import (
+    atomic_write,
+    atomic_write_json,
+    remove_stale_tmp,
+    sha256_bytes,
+    sha256_file,
+)
 
 
 def test_atomic_write_replaces_the_file_and_leaves_no_temporary(tmp_path):

@@ -7,7 +7,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from contract.dataset import dataset_dir, open_dataset
-from contract.parquet import DatasetError, SchemaVersionError
+from contract.errors import DatasetError, SchemaVersionError
 from pipelines.executor import ExecutorConfig, run_build
 from tests.pipelines import fake_dataset
 

@@ -5,9 +5,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from contract.errors import DatasetError, SchemaVersionError
 from contract.parquet import (
-    DatasetError,
-    SchemaVersionError,
     conform_table,
     parquet_bytes,
     read_table_file,

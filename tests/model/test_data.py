@@ -4,11 +4,11 @@ import pyarrow.parquet as pq
 import pytest
 import torch
 
+from contract.dataset import open_dataset
+from contract.errors import DatasetError
 from model.config import FloorCropConfig
 from model.data import NavPairDataset, StepBatchSampler, caption_index, collate
 from model.floormap import outside_distance
-from contract.dataset import open_dataset
-from contract.parquet import DatasetError
 from model.synthetic import SyntheticConfig, write_synthetic_dataset
 
 

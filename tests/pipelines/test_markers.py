@@ -4,7 +4,13 @@ import pyarrow as pa
 from contract.manifest import shard_relpath
 from contract.parquet import write_table_file
 from contract.schema import Column, TableSchema
-from pipelines.markers import ShardMarker, TableFile, marker_path, read_valid_marker, write_marker
+from pipelines.markers import (
+    ShardMarker,
+    TableFile,
+    marker_path,
+    read_valid_marker,
+    write_marker,
+)
 from pipelines.stats import RunningStats
 
 TABLE = TableSchema("d", "pairs", "items", (Column("item_id", pa.string(), "id"),))

@@ -3,11 +3,18 @@ import json
 import pytest
 import torch
 
+from model.config import RunConfig
 from model.synthetic import write_synthetic_dataset
 from pipelines.cli import main
-from model.config import RunConfig
-from pipelines.train import (LEDGER, STAGES, StageSettings, TrainPipelineConfig, _train_stage, run_train_pipeline,
-                             samples_path)
+from pipelines.train import (
+    LEDGER,
+    STAGES,
+    StageSettings,
+    TrainPipelineConfig,
+    _train_stage,
+    run_train_pipeline,
+    samples_path,
+)
 
 
 def _tiny(steps: int = 2) -> TrainPipelineConfig:
