@@ -27,6 +27,7 @@ from torch import nn
 from torch.nn.parallel import DistributedDataParallel
 from torch.optim.swa_utils import AveragedModel
 from torch.utils.data import DataLoader
+from tqdm import tqdm
 
 from model.checkpoint import load_checkpoint, save_checkpoint
 from model.config import RunConfig, TrainConfig
@@ -266,12 +267,16 @@ class Trainer:
         if self.step % self.cfg.train.save_every == 0:
             save_checkpoint(self.out / f"step-{self.step:06d}.pt", payload)
 
-    def run(self) -> Path:
-        """Train up to `cfg.train.steps`; returns the path of the last checkpoint."""
+    def run(self, progress: bool = True) -> Path:
+        """Train up to `cfg.train.steps`; returns the path of the last checkpoint. Rank 0 shows a
+        progress bar (step, time left) with the last logged loss and samples/s unless
+        `progress` is False."""
         tc = self.cfg.train
         self.model.train()
         names = self.loss_columns[1:-1]  # the logged terms, total first
         losses, tic = [], time.perf_counter()
+        bar = tqdm(total=tc.steps, initial=min(self.step, tc.steps), desc=self.cfg.stage, unit="step",
+                   disable=not (progress and self.dist.is_main), mininterval=2.0)
         for batch in self._loader():
             if self.step >= tc.steps:
                 break
@@ -286,6 +291,7 @@ class Trainer:
             self.optimizer.step()
             self.ema.update_parameters(self.model)
             self.step += 1
+            bar.update(1)
             losses.append(torch.stack([terms[name].detach() for name in names]).tolist())
             if self.step % tc.log_every == 0 or self.step == tc.steps:
                 means = self._mean_over_ranks(np.mean(losses, axis=0))
@@ -294,10 +300,12 @@ class Trainer:
                     row = {"step": self.step, **{n: f"{m:.6f}" for n, m in zip(names, means)},
                            "samples_per_s": f"{rate:.1f}"}
                     _append_loss(self.out, self.loss_columns, row)
+                    bar.set_postfix_str(f"loss {means[0]:.4f}, {rate:.1f} samples/s", refresh=False)
                 losses, tic = [], time.perf_counter()
             if self.step % tc.save_every == 0:
                 self.save()
                 tic = time.perf_counter()  # keep checkpoint writing out of the throughput
+        bar.close()
         if self.step % tc.save_every != 0:
             self.save()
         if self.dist.world > 1:

@@ -193,3 +193,14 @@ def test_cosine_schedule_warms_up_then_anneals_to_zero():
     assert learning_rate(TrainConfig(lr=3e-4), 50) == 3e-4
     with pytest.raises(ValueError, match="lr_schedule"):
         learning_rate(TrainConfig(lr_schedule="linear"), 0)
+
+
+def test_training_shows_step_loss_rate_and_time_left(nav_data, tmp_path, make_config, capsys):
+    cfg = make_config("nav-base")
+    cfg.train.steps = 3
+    train(cfg, nav_data, tmp_path / "shown")
+    shown = capsys.readouterr().err.replace("\r", "\n").splitlines()
+    last = [line for line in shown if line.startswith("nav-base:")][-1]
+    assert "3/3" in last and "samples/s" in last and "loss" in last and "<00:00" in last
+    Trainer(cfg, nav_data, tmp_path / "quiet").run(progress=False)
+    assert "nav-base:" not in capsys.readouterr().err
