@@ -47,9 +47,10 @@ def _train(args: argparse.Namespace) -> int:
     cfg = TrainPipelineConfig(**values_from(args, TrainPipelineConfig), **stages)
     positive("--workers", cfg.workers)
     positive("--threads", cfg.threads)
-    for settings in stages.values():
-        positive("--*-steps", settings.steps)
-        positive("--*-batch-size", settings.batch_size)
+    for name, settings in stages.items():
+        flag = "--" + name.replace("_", "-")
+        positive(f"{flag}-steps", settings.steps)
+        positive(f"{flag}-batch-size", settings.batch_size)
     _split(dataset, cfg.split)
     return _print(run_train_pipeline(dataset, args.runs, cfg))
 

@@ -107,5 +107,7 @@ def test_train_and_bench_user_errors(data, tmp_path, capsys):
                       "--split dev")
     assert_user_error(capsys, ["train", "--data", data, "--runs", tmp_path / "runs", "--workers", 0],
                       "--workers 0: must be > 0")
+    assert_user_error(capsys, ["train", "--data", data, "--runs", tmp_path / "runs", "--nav-scene-steps", 0],
+                      "--nav-scene-steps 0: must be > 0")
     assert_user_error(capsys, ["bench", "--only", "nope"], "--only", "invalid choice: 'nope'")
     assert_user_error(capsys, ["train-stage", "--stage", "nav-fly", "--out", tmp_path], "--stage", "nav-fly")
