@@ -182,3 +182,10 @@ def test_a_build_with_no_rows_fails_with_the_reasons_counted(tmp_path, capsys):
     assert "selection_dropped" in line or "rejects" in line
     status, out, _ = run(capsys, *argv, "--allow-empty")
     assert status == 0 and sum(json.loads(out)["pairs"].values()) == 0
+
+
+def test_inspect_without_a_build_says_what_to_do(tmp_path, capsys):
+    assert_user_error(capsys, ["inspect", "pair", "x", "--data", tmp_path, "--out", tmp_path / "p.png"],
+                      "loco3dfront: no manifest.json; run `make datasets`")
+    assert_user_error(capsys, ["inspect", "sample", "x", "--data", tmp_path, "--out", tmp_path / "p.gif"],
+                      "--out", "expected a .png file")
