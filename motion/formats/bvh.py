@@ -1,10 +1,12 @@
 """BVH motion files: read any humanoid BVH as 22 SMPL joints; write the SMPL skeleton.
 
 Reading: the HIERARCHY is parsed in full (any channel order per joint, translation channels on
-any joint, End Sites), global positions come from vectorised forward kinematics, joints are
-mapped onto the 22 SMPL joints by name (`motion.formats.bvh_skeletons`), then scaled to metres,
-turned y-up and resampled. A joint's translation channels replace its OFFSET on those axes
-(so the root's channels are its absolute position, as Blender and most tools read them).
+any joint, End Sites, joint names with spaces such as 3ds Max's ``Bip01 L Thigh``), global
+positions come from vectorised forward kinematics, joints are mapped onto the 22 SMPL joints by
+a name table (`motion.formats.bvh_skeletons`) or, where none covers the file, by the topology
+of its chains (`motion.formats.bvh_mapping`), then scaled to metres, turned y-up and
+resampled. A joint's translation channels replace its OFFSET on those axes (so the root's
+channels are its absolute position, as Blender and most tools read them).
 
 Writing: the 22-joint SMPL skeleton in HumanML3D order, OFFSETs and root positions in
 CENTIMETRES, rotations as intrinsic ``Zrotation Yrotation Xrotation`` Euler angles in degrees
@@ -15,7 +17,7 @@ from __future__ import annotations
 
 import io
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
@@ -23,7 +25,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from motion.errors import MotionInputError
-from motion.formats.bvh_skeletons import map_to_smpl, match_skeleton
+from motion.formats.bvh_mapping import SourceSkeleton, map_by_topology
+from motion.formats.bvh_skeletons import SkeletonMatch, map_to_smpl, match_skeleton
 from motion.resample import resample_positions
 from motion.skeleton import JOINT_NAMES, NUM_JOINTS, PARENTS, RAW_OFFSETS
 from motion.skeleton import bone_lengths, target_offsets, target_skeleton_positions
@@ -36,6 +39,8 @@ UNIT_SCALES: dict[str, float] = {
     "cmu": 0.0254 / 0.45,
 }
 UP_AXES = ("y", "z")
+# "auto": a name table, else the topology; "names": name tables only; "topology": always it.
+MAPPINGS = ("auto", "names", "topology")
 MIN_FRAMES = 2
 WRITE_UNITS = "cm"
 WRITE_EULER_ORDER = "ZYX"
@@ -47,6 +52,10 @@ _MOTION = re.compile(r"^[ \t]*MOTION[ \t]*$", re.MULTILINE)
 _FRAMES = re.compile(r"^\s*Frames:\s*(\S+)\s*$")
 _FRAME_TIME = re.compile(r"^\s*Frame\s+Time:\s*(\S+)\s*$")
 _ANTIPARALLEL_EPS = 1e-9
+# ROOT/JOINT lines: the name is the rest of the line (up to a "{"), spaces included.
+_JOINT_LINE = re.compile(r"^([ \t]*(?:ROOT|JOINT)[ \t]+)([^{\n]*?)[ \t]*(?=\{|$)",
+                         re.IGNORECASE | re.MULTILINE)
+_NAME_SPACE = "\ue000"  # stands for a space inside a name while the text is split into words
 
 
 @dataclass(frozen=True)
@@ -60,8 +69,14 @@ class BVHMotion:
         source_joint_names: the file's joint names in hierarchy order (End Sites excluded).
         units: the file's length unit, a key of `UNIT_SCALES`.
         up_axis: the file's up axis, "y" or "z".
-        convention: the joint-name table that matched (`bvh_skeletons.NAME_TABLES`).
+        convention: the joint-name table that matched (`bvh_skeletons.NAME_TABLES`), or
+            ``"topology"`` where the chains were mapped (`bvh_mapping`).
         path: the file.
+        joint_map: SMPL joint -> the source joint (or ``"<joint> End Site"``) it was read from;
+            interpolated joints are absent.
+        interpolated: SMPL joints the file lacks: interpolated along their chain (spine1..3,
+            neck, collars) or, for a toe, estimated from the ankle.
+        sides: how left and right were told apart (`SkeletonMatch.sides`).
     """
 
     joints: np.ndarray
@@ -72,6 +87,9 @@ class BVHMotion:
     up_axis: str
     convention: str
     path: Path
+    joint_map: dict[str, str] = field(default_factory=dict)
+    interpolated: tuple[str, ...] = ()
+    sides: str = "names"
 
 
 @dataclass(frozen=True)
@@ -80,6 +98,7 @@ class _Hierarchy:
     parents: list[int]
     offsets: np.ndarray  # (J, 3)
     channels: list[list[tuple[str, str]]]  # per joint: (axis, "position"|"rotation") in order
+    end_sites: list[tuple[int, np.ndarray]]  # (joint, OFFSET) of each End Site
 
 
 @dataclass(frozen=True)
@@ -148,27 +167,35 @@ def _parse_joint(tokens: _Tokens, name: str, parent: int, out: dict[str, list]) 
                     raise tokens.fail(f"unknown channel '{channel}' of {name}")
                 out["channels"][index].append((match.group(1).upper(), match.group(2).lower()))
         elif key == "JOINT":
-            _parse_joint(tokens, tokens.next("a joint name"), index, out)
+            _parse_joint(tokens, _joint_name(tokens), index, out)
         elif key == "END":
             tokens.expect("Site")
             tokens.expect("{")
             tokens.expect("OFFSET")
-            for _ in range(3):
-                tokens.number(f"End Site OFFSET under {name}")
+            offset = np.array([tokens.number(f"End Site OFFSET under {name}") for _ in range(3)])
+            out["end_sites"].append((index, offset))
             tokens.expect("}")
         else:
             raise tokens.fail(f"unexpected '{word}' in joint {name}")
 
 
+def _joint_name(tokens: _Tokens) -> str:
+    return tokens.next("a joint name").replace(_NAME_SPACE, " ")
+
+
 def _parse_hierarchy(text: str, path: Path) -> _Hierarchy:
+    text = _JOINT_LINE.sub(
+        lambda m: m.group(1) + re.sub(r"[ \t]+", _NAME_SPACE, m.group(2)), text)
     tokens = _Tokens(text, path)
     tokens.expect("HIERARCHY")
     tokens.expect("ROOT")
-    out: dict[str, list] = {"names": [], "parents": [], "offsets": [], "channels": []}
-    _parse_joint(tokens, tokens.next("the root name"), -1, out)
+    out: dict[str, list] = {"names": [], "parents": [], "offsets": [], "channels": [],
+                            "end_sites": []}
+    _parse_joint(tokens, _joint_name(tokens), -1, out)
     if tokens.pos != len(tokens.items):
         raise tokens.fail(f"unexpected '{tokens.items[tokens.pos]}' after the root joint")
-    return _Hierarchy(out["names"], out["parents"], np.array(out["offsets"]), out["channels"])
+    return _Hierarchy(out["names"], out["parents"], np.array(out["offsets"]), out["channels"],
+                      out["end_sites"])
 
 
 def _parse_motion(
@@ -260,8 +287,10 @@ def _euler_matrices(axes: list[str], angles_deg: list[np.ndarray], num_frames: i
     return result
 
 
-def _forward_kinematics(hierarchy: _Hierarchy, values: np.ndarray) -> np.ndarray:
-    """Global joint positions (F, J, 3) in file units and axes."""
+def _forward_kinematics(hierarchy: _Hierarchy, values: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Global positions (F, J + E, 3) of the joints then the End Sites, in file units and
+    axes, and the joints' global rotations (F, J, 3, 3)."""
     num_frames = values.shape[0]
     num_joints = len(hierarchy.names)
     positions = np.empty((num_frames, num_joints, 3))
@@ -287,16 +316,36 @@ def _forward_kinematics(hierarchy: _Hierarchy, values: np.ndarray) -> np.ndarray
             positions[:, j] = positions[:, parent] + np.einsum(
                 "fab,fb->fa", rotations[:, parent], translation
             )
-    return positions
+    if hierarchy.end_sites:
+        ends = [positions[:, j] + rotations[:, j] @ offset for j, offset in hierarchy.end_sites]
+        positions = np.concatenate([positions, np.stack(ends, axis=1)], axis=1)
+    return positions, rotations
 
 
-def _rest_positions(hierarchy: _Hierarchy) -> np.ndarray:
-    """Joint positions (1, J, 3) of the rest pose (OFFSETs only)."""
-    rest = np.zeros((1, len(hierarchy.names), 3))
-    for j, parent in enumerate(hierarchy.parents):
+def _source_skeleton(hierarchy: _Hierarchy) -> SourceSkeleton:
+    """The joints then the End Sites, with their rest-pose positions (OFFSETs only)."""
+    names = list(hierarchy.names) + [f"{hierarchy.names[j]} End Site"
+                                     for j, _ in hierarchy.end_sites]
+    parents = list(hierarchy.parents) + [j for j, _ in hierarchy.end_sites]
+    offsets = np.concatenate([hierarchy.offsets, np.reshape(
+        [offset for _, offset in hierarchy.end_sites], (-1, 3))])
+    rest = np.zeros((len(names), 3))
+    for j, parent in enumerate(parents):
         if parent >= 0:
-            rest[0, j] = rest[0, parent] + hierarchy.offsets[j]
-    return rest
+            rest[j] = rest[parent] + offsets[j]
+    return SourceSkeleton(tuple(names), np.array(parents), rest, len(hierarchy.names))
+
+
+def _match(skeleton: SourceSkeleton, positions: np.ndarray, mapping: str,
+           path: Path) -> SkeletonMatch:
+    if mapping == "topology":
+        return map_by_topology(skeleton, positions, path)
+    try:
+        return match_skeleton(list(skeleton.names[: skeleton.num_joints]), path)
+    except MotionInputError:
+        if mapping == "names":
+            raise
+    return map_by_topology(skeleton, positions, path)
 
 
 def _size(smpl_joints: np.ndarray) -> float:
@@ -344,6 +393,7 @@ def read_bvh(
     *,
     units: str | None = None,
     up_axis: str | None = None,
+    mapping: str = "auto",
 ) -> BVHMotion:
     """Read a humanoid BVH file as 22 SMPL joints in metres, y up, at ``target_fps``.
 
@@ -352,27 +402,34 @@ def read_bvh(
         target_fps: frame rate of the returned joints (linear resampling of positions).
         units: override the detected length unit (a key of `UNIT_SCALES`).
         up_axis: override the detected up axis ("y" or "z").
+        mapping: how joints are found (`MAPPINGS`): "auto" (a name table, else the topology),
+            "names" (name tables only) or "topology" (the chains, whatever the names).
 
     Raises:
         MotionInputError: unreadable or malformed file, truncated or non-finite motion, fewer
-            than `MIN_FRAMES` frames, unknown skeleton, undeterminable up axis.
+            than `MIN_FRAMES` frames, a skeleton without two legs, two arms or a head (kind
+            "unknown_skeleton"; the message says which), undeterminable up axis.
     """
     path = Path(path)
     if units is not None and units not in UNIT_SCALES:
         raise ValueError(f"units must be one of {sorted(UNIT_SCALES)}, got {units!r}")
     if up_axis is not None and up_axis not in UP_AXES:
         raise ValueError(f"up_axis must be one of {UP_AXES}, got {up_axis!r}")
+    if mapping not in MAPPINGS:
+        raise ValueError(f"mapping must be one of {MAPPINGS}, got {mapping!r}")
     parsed = _parse_file(path)
     hierarchy = parsed.hierarchy
     if parsed.values.shape[0] < MIN_FRAMES:
         raise MotionInputError(
             path, f"{parsed.values.shape[0]} frames; need at least {MIN_FRAMES}", kind="too_short"
         )
-    match = match_skeleton(hierarchy.names, path)
-    smpl = map_to_smpl(_forward_kinematics(hierarchy, parsed.values), match)
+    skeleton = _source_skeleton(hierarchy)
+    positions, rotations = _forward_kinematics(hierarchy, parsed.values)
+    match = _match(skeleton, positions, mapping, path)
+    smpl = map_to_smpl(positions, match, rotations)
     if units is None:
         try:
-            units = detect_units(map_to_smpl(_rest_positions(hierarchy), match))
+            units = detect_units(map_to_smpl(skeleton.rest[None], match))
         except ValueError as error:
             raise MotionInputError(path, str(error), kind="bad_hierarchy") from None
     if up_axis is None:
@@ -391,6 +448,10 @@ def read_bvh(
         up_axis=up_axis,
         convention=match.convention,
         path=path,
+        joint_map={JOINT_NAMES[j]: skeleton.names[i]
+                   for j, i in enumerate(match.source_index) if i >= 0},
+        interpolated=match.interpolated,
+        sides=match.sides,
     )
 
 

@@ -4,8 +4,10 @@ Each table gives, for the pelvis, the spine and the LEFT side, the source joint 
 play that SMPL joint's role (alternatives in a tuple); the right side is derived by swapping
 Left/Right. ``None`` marks a joint that skeleton lacks: it is interpolated along its chain
 (see `map_to_smpl`). Names are compared after `normalize_joint_name` (case, namespace prefix
-such as ``mixamorig:``, separators), so ``LeftUpLeg``, ``leftupleg`` and ``mixamorig:LeftUpLeg``
-are one name.
+such as ``mixamorig:``, rig prefixes such as MotionBuilder's ``Character1_`` and 3ds Max's
+``Bip01 ``, separators), so ``LeftUpLeg``, ``leftupleg``, ``mixamorig:LeftUpLeg`` and
+``Character1_LeftUpLeg`` are one name. Skeletons no table covers are mapped by their topology
+(`motion.formats.bvh_mapping`) into the same `SkeletonMatch`.
 
 Sources of the names:
   * ``smpl``: our own names, which are also the SMPL-X armature names of SAMP's motion capture
@@ -83,15 +85,24 @@ CHAIN_CHILD: dict[str, str] = {
     "left_collar": "left_shoulder", "right_collar": "right_shoulder",
 }
 
-_NAMESPACE = re.compile(r"^.*:")
-_SMPL_FBX_PREFIX = re.compile(r"^[mf]_avg_")
+_NAMESPACE = re.compile(r"^.*[:|]")
+# Rig prefixes in front of every bone name: SMPL's FBX (m_avg_), MotionBuilder / HumanIK
+# (Character1_), 3ds Max Biped (Bip01 , Bip001_), Character Creator (CC_Base_), Rigify (DEF-).
+_RIG_PREFIX = re.compile(
+    r"^(?:[mf]_avg_|character\d*_|bip\d+(?:[\s_]+|$)|cc_base_|def-)", re.IGNORECASE
+)
 _NON_ALNUM = re.compile(r"[^a-z0-9]")
 
 
+def strip_rig_prefix(name: str) -> str:
+    """A joint name without its namespace (``mixamorig:``) and rig prefix (``Character1_``,
+    ``Bip01 ``, ``m_avg_``), case kept."""
+    return _RIG_PREFIX.sub("", _NAMESPACE.sub("", name.strip()))
+
+
 def normalize_joint_name(name: str) -> str:
-    """Case-, namespace- and separator-insensitive key of a joint name."""
-    name = _SMPL_FBX_PREFIX.sub("", _NAMESPACE.sub("", name.strip()).lower())
-    return _NON_ALNUM.sub("", name)
+    """Case-, namespace-, rig-prefix- and separator-insensitive key of a joint name."""
+    return _NON_ALNUM.sub("", strip_rig_prefix(name).lower())
 
 
 def _mirror_name(name: str) -> str:
@@ -121,13 +132,26 @@ class SkeletonMatch:
     """How a source skeleton maps onto the 22 SMPL joints.
 
     Attributes:
-        convention: the name table that matched.
-        source_index: (22,) index of the source joint for each SMPL joint; -1 where the joint
-            is interpolated along its chain.
+        convention: the name table that matched, or ``"topology"``
+            (`motion.formats.bvh_mapping`).
+        source_index: (22,) index of the source point for each SMPL joint (the file's joints in
+            hierarchy order, then its End Sites); -1 where the joint is interpolated along its
+            chain or estimated (``estimated``).
+        estimated: toes the source lacks, as ``(smpl joint, source ankle, rest vector)``: the
+            toe is the ankle plus the ankle's global rotation applied to the rest vector.
+        sides: how left and right were told apart: ``"names"``, ``"geometry"`` (the rest pose
+            and motion: left is up x forward) or ``"file order"`` (first chain left).
     """
 
     convention: str
     source_index: np.ndarray
+    estimated: tuple[tuple[int, int, tuple[float, float, float]], ...] = ()
+    sides: str = "names"
+
+    @property
+    def interpolated(self) -> tuple[str, ...]:
+        """SMPL joints the source lacks (interpolated along their chain or estimated)."""
+        return tuple(JOINT_NAMES[j] for j in np.flatnonzero(self.source_index < 0))
 
 
 def _resolve(
@@ -182,7 +206,7 @@ def match_skeleton(source_names: list[str], path: str | Path) -> SkeletonMatch:
 
 
 @lru_cache(maxsize=1)
-def _target_depths() -> np.ndarray:
+def target_depths() -> np.ndarray:
     """Arc length from the pelvis to each joint on the HumanML3D target skeleton."""
     lengths = bone_lengths(target_skeleton_positions())
     depth = np.zeros(NUM_JOINTS)
@@ -191,25 +215,37 @@ def _target_depths() -> np.ndarray:
     return depth
 
 
-def map_to_smpl(positions: np.ndarray, match: SkeletonMatch) -> np.ndarray:
-    """Source joint positions (T, J, 3) -> SMPL joint positions (T, 22, 3).
+def map_to_smpl(
+    positions: np.ndarray, match: SkeletonMatch, rotations: np.ndarray | None = None
+) -> np.ndarray:
+    """Source positions (T, N, 3) -> SMPL joint positions (T, 22, 3).
 
-    A joint the source lacks is placed on the segment from its nearest present ancestor to its
-    nearest present descendant along `CHAIN_CHILD`, at the fraction of arc length it has on
-    the HumanML3D target skeleton (e.g. CMU's spine2 lands between Spine and Spine1 where
-    HumanML3D's spine2 sits between its spine1 and spine3).
+    A joint the source lacks is placed on the segment from its nearest ancestor (present or
+    already placed: parents come first) to its nearest present descendant along
+    `CHAIN_CHILD`, at the fraction of arc length it has on the HumanML3D target skeleton (e.g.
+    CMU's spine2 lands between Spine and Spine1 where HumanML3D's spine2 sits between its spine1
+    and spine3; a missing collar between spine3 and the shoulder). An estimated toe follows its
+    ankle's global rotation (``rotations``: (T, J, 3, 3) of the source joints; None is the rest
+    pose).
     """
     present = match.source_index >= 0
+    placed = present.copy()
     out = np.empty((positions.shape[0], NUM_JOINTS, 3))
     out[:, present] = positions[:, match.source_index[present]]
-    depth = _target_depths()
-    for j in np.flatnonzero(~present):
+    for j, ankle, vector in match.estimated:
+        turned = (np.asarray(vector) if rotations is None
+                  else np.einsum("tab,b->ta", rotations[:, ankle], vector))
+        out[:, j] = positions[:, ankle] + turned
+        placed[j] = True
+    depth = target_depths()
+    for j in np.flatnonzero(~placed):
         ancestor = int(PARENTS[j])
-        while not present[ancestor]:
+        while not placed[ancestor]:
             ancestor = int(PARENTS[ancestor])
         descendant = JOINT_INDEX[CHAIN_CHILD[JOINT_NAMES[j]]]
         while not present[descendant]:
             descendant = JOINT_INDEX[CHAIN_CHILD[JOINT_NAMES[descendant]]]
         fraction = (depth[j] - depth[ancestor]) / (depth[descendant] - depth[ancestor])
         out[:, j] = out[:, ancestor] + fraction * (out[:, descendant] - out[:, ancestor])
+        placed[j] = True
     return out

@@ -1,4 +1,7 @@
-"""BVH reading (two hand-written naming conventions), writing, round trips and bad input."""
+"""BVH reading (two hand-written naming conventions), writing, round trips and bad input.
+
+Files as people have them (renamed, reduced, extended, rescaled): test_bvh_variants.py.
+"""
 
 from pathlib import Path
 
@@ -162,7 +165,6 @@ def _last_line(text: str) -> str:
     ("0.0 0.95 0.06", "0.0 inf 0.06", "non_finite", "NaN or infinite"),
     ("0.0 0.95 0.03 0.0", "0.0 0.95 0.03", "bad_motion", "line 136: 68 values, expected 69"),
     ("MOTION", "NOTION", "bad_motion", "no MOTION section"),
-    ("mixamorig:LeftUpLeg", "mixamorig:LeftThigh", "unknown_skeleton", "left_hip (LeftUpLeg)"),
     ("Frame Time: 0.0333333333", "Frame Time: 0", "bad_motion", "Frame Time must be positive"),
     ("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Xrotation Wrotation",
      "bad_hierarchy", "unknown channel 'Wrotation'"),
@@ -174,6 +176,16 @@ def test_bad_input_raises_naming_file(tmp_path, old, new, kind, words):
         read_bvh(path)
     assert info.value.kind == kind and info.value.path == str(path)
     assert words in str(info.value) and str(info.value).startswith(f"{path}: ")
+
+
+def test_a_name_no_table_knows_is_mapped_by_topology(tmp_path):
+    # No table names LeftThigh: the chains map it, onto the same joints the mixamo table gives.
+    motion = read_bvh(_corrupt(tmp_path, "mixamorig:LeftUpLeg", "mixamorig:LeftThigh"))
+    assert motion.convention == "topology" and motion.joint_map["left_hip"] == "mixamorig:LeftThigh"
+    np.testing.assert_allclose(motion.joints, read_bvh(FIXTURES / "mixamo_m_yup.bvh").joints)
+    with pytest.raises(MotionInputError, match=r"left_hip \(LeftUpLeg\)") as info:
+        read_bvh(_corrupt(tmp_path, "mixamorig:LeftUpLeg", "mixamorig:LeftThigh"), mapping="names")
+    assert info.value.kind == "unknown_skeleton"
 
 
 def test_too_few_frames_and_broken_braces(tmp_path):
