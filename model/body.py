@@ -32,3 +32,45 @@ def interaction_to_joints(vector: torch.Tensor) -> torch.Tensor:
     x, y, z = ric[..., 0], ric[..., 1], ric[..., 2]
     joints = torch.stack([cos * x + sin * z + pelvis[..., 0:1], y, cos * z - sin * x + pelvis[..., 2:3]], dim=-1)
     return torch.cat([pelvis[..., None, :], joints], dim=-2)
+
+
+# What a training sample is conditioned on (paper §3.3-3.4): one base serves the interaction
+# (start pose + goal pelvis), lifting (a dense root trajectory), a start pose alone, or text only.
+MASK_KINDS = ("interaction", "lifting", "start", "none")
+# The dense root of lifting: the 5 absolute root values and the 263-d root channels derived from
+# them (rotation velocity, xz linear velocity, pelvis height), so that the two agree.
+LIFTING_DIMS = ROOT_DIM + 4
+
+
+def known_masks(kinds: torch.Tensor, lengths: torch.Tensor, num_frames: int) -> torch.Tensor:
+    """(B, N, 268) masks of the known values for each sample's kind (indices into `MASK_KINDS`):
+    interaction: every value of frame 0 and the pelvis root of the last valid frame; lifting: the
+    root channels of every valid frame; start: every value of frame 0; none: nothing."""
+    batch = len(kinds)
+    mask = torch.zeros(batch, num_frames, INTERACTION_DIM, device=kinds.device)
+    rows = torch.arange(batch, device=kinds.device)
+    valid = torch.arange(num_frames, device=kinds.device)[None] < lengths.to(kinds.device)[:, None]
+    first = (kinds == MASK_KINDS.index("interaction")) | (kinds == MASK_KINDS.index("start"))
+    mask[first, 0] = 1.0
+    goal = rows[kinds == MASK_KINDS.index("interaction")]
+    mask[goal, lengths.to(kinds.device)[goal] - 1, :ROOT_DIM] = 1.0
+    lifting = kinds == MASK_KINDS.index("lifting")
+    mask[..., :LIFTING_DIMS] += (lifting[:, None] & valid)[..., None].float()
+    return mask.clamp(max=1.0)
+
+
+def draw_kinds(batch: int, weights: tuple[float, ...], generator: torch.Generator | None = None,
+               device: torch.device | str = "cpu") -> torch.Tensor:
+    """(B,) mask kinds drawn with `weights` (one per `MASK_KINDS`)."""
+    if len(weights) != len(MASK_KINDS) or min(weights) < 0 or sum(weights) <= 0:
+        raise ValueError(f"mask weights must be {len(MASK_KINDS)} non-negative numbers ({MASK_KINDS}), got {weights}")
+    probabilities = torch.tensor(weights, dtype=torch.float64, device=device)
+    return torch.multinomial(probabilities, batch, replacement=True, generator=generator)
+
+
+def body_condition(batch: dict, text: torch.Tensor, kinds: torch.Tensor) -> dict:
+    """Condition dict of a collated body batch (`model.body_data.body_collate`): the known
+    values are the batch's own motions under the masks of `kinds`."""
+    motion = batch["motion"]
+    mask = known_masks(kinds, batch["length"], motion.shape[1]).to(motion.dtype)
+    return {"text": text, "known": motion * mask, "known_mask": mask, "valid": batch["valid"]}

@@ -12,7 +12,7 @@ from torch import nn
 
 from contract.atomic import atomic_write
 from model.config import RunConfig
-from model.nav import build_nav_model
+from model.stages import build_model
 
 FORMAT_VERSION = 1
 
@@ -51,8 +51,8 @@ class TrainedModel:
 
     model: nn.Module
     config: RunConfig
-    root_mean: torch.Tensor
-    root_std: torch.Tensor
+    mean: torch.Tensor
+    std: torch.Tensor
     step: int
 
 
@@ -60,6 +60,6 @@ def model_from_checkpoint(path: Path, ema: bool = True) -> TrainedModel:
     """Rebuild the model from the checkpoint's config and load its (EMA) weights, in eval mode."""
     data = load_checkpoint(path)
     cfg = RunConfig.from_dict(data["config"])
-    model = build_nav_model(cfg, data["root_mean"], data["root_std"])
+    model = build_model(cfg, data["x0_mean"], data["x0_std"])
     model.load_state_dict(data["ema" if ema else "model"])
-    return TrainedModel(model.eval(), cfg, data["root_mean"], data["root_std"], int(data["step"]))
+    return TrainedModel(model.eval(), cfg, data["x0_mean"], data["x0_std"], int(data["step"]))

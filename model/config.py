@@ -13,7 +13,7 @@ from typing import Any, Literal
 from contract.atomic import atomic_write_json
 
 SceneBranch = Literal["none", "controlnet", "single"]
-Stage = Literal["nav-base", "nav-scene"]
+Stage = Literal["nav-base", "nav-scene", "body-base"]
 
 
 @dataclass
@@ -130,6 +130,8 @@ class TrainConfig:
             the predicted pelvis off the walkable floor; `model.scene.floor_penetration`) added
             to the loss of stages that read floor maps (the paper applies J_c only as test-time
             guidance; 0 trains on the MSE alone). Ignored by nav-base.
+        mask_weights: body stages: how often each conditioning of `model.body.MASK_KINDS` is
+            drawn for a training sample (interaction, lifting, start, none).
     """
 
     steps: int = 420_000
@@ -148,6 +150,7 @@ class TrainConfig:
     known_weight: float = 1.0
     velocity_weight: float = 0.0
     collision_weight: float = 0.0
+    mask_weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
 
 
 @dataclass
@@ -193,7 +196,8 @@ def _from_dict(cls: type, data: dict[str, Any]) -> Any:
     kwargs = {}
     for name, value in data.items():
         sub = _NESTED.get((cls, name))
-        kwargs[name] = _from_dict(sub, value) if sub is not None else value
+        # JSON has no tuples: lists come back as the tuples the configs hold.
+        kwargs[name] = _from_dict(sub, value) if sub is not None else tuple(value) if isinstance(value, list) else value
     return cls(**kwargs)
 
 
@@ -228,6 +232,17 @@ def _small() -> RunConfig:
 PRESETS: dict[str, Callable[[], RunConfig]] = {"small": _small, "paper": _paper}
 STAGES: tuple[str, ...] = typing.get_args(Stage)
 SCENE_BRANCHES: tuple[str, ...] = typing.get_args(SceneBranch)
+
+
+def with_stage(cfg: RunConfig, stage: str) -> RunConfig:
+    """`cfg` set up for `stage`: its name, the frame size it models (5-d root for navigation,
+    268-d interaction vector for the full body) and, for nav-scene, the ControlNet branch."""
+    if stage not in STAGES:
+        raise ValueError(f"unknown stage {stage!r} (expected one of {STAGES})")
+    cfg.stage = stage
+    cfg.scene.branch = "controlnet" if stage == "nav-scene" else "none"
+    cfg.denoiser.feature_dim = 268 if stage.startswith("body-") else 5
+    return cfg
 
 
 def preset(name: str) -> RunConfig:

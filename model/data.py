@@ -38,6 +38,15 @@ def caption_index(seed: int, sample_id: str, epoch: int, num_texts: int) -> int:
     return int(item_rng(seed, f"{sample_id}#epoch{epoch}").integers(num_texts))
 
 
+def item_caption(key: int | tuple[int, int | None], sample_ids: list[str], texts: list[list[str]],
+                 seed: int) -> tuple[int, str]:
+    """(index, caption) of a dataset key `index` or `(index, epoch)`: the first caption without
+    an epoch, else `caption_index`'s."""
+    index, epoch = key if isinstance(key, tuple) else (key, None)
+    options = texts[index]
+    return index, options[0] if epoch is None else options[caption_index(seed, sample_ids[index], epoch, len(options))]
+
+
 @dataclass
 class _Pairs:
     sample_ids: list[str]
@@ -191,10 +200,8 @@ class NavPairDataset(Dataset):
         return self._distances[index].float()
 
     def __getitem__(self, key: int | tuple[int, int | None]) -> dict:
-        index, epoch = key if isinstance(key, tuple) else (key, None)
         p = self.pairs
-        texts = p.texts[index]
-        text = texts[0] if epoch is None else texts[caption_index(self.seed, p.sample_ids[index], epoch, len(texts))]
+        index, text = item_caption(key, p.sample_ids, p.texts, self.seed)
         root = torch.from_numpy(p.roots[p.offsets[index]: p.offsets[index + 1]])
         item = {
             "sample_id": p.sample_ids[index],
@@ -210,18 +217,25 @@ class NavPairDataset(Dataset):
         return item
 
 
+def pad_frames(sequences: list[torch.Tensor], pad_to: int | None = None) -> dict:
+    """(N_i, D) sequences zero-padded to the longest (or `pad_to` frames): `padded` (B, N, D),
+    `valid` (B, N) bool and `length` (B,)."""
+    lengths = torch.tensor([s.shape[0] for s in sequences])
+    padded = torch.nn.utils.rnn.pad_sequence(sequences, batch_first=True)
+    if pad_to is not None and pad_to > padded.shape[1]:
+        padded = torch.nn.functional.pad(padded, (0, 0, 0, pad_to - padded.shape[1]))
+    return {"padded": padded, "valid": torch.arange(padded.shape[1])[None] < lengths[:, None], "length": lengths}
+
+
 def collate(items: list[dict], pad_to: int | None = None) -> dict:
     """Pad to the longest item (or `pad_to` frames): `root` (B, N, 5), `valid` (B, N) bool,
     `length` (B,), `start`, `goal` (B, 5), `texts`, `sample_ids`, and `floor_map` and
     `floor_distance` (B, 1, S, S) when present."""
-    lengths = torch.tensor([it["root"].shape[0] for it in items])
-    root = torch.nn.utils.rnn.pad_sequence([it["root"] for it in items], batch_first=True)
-    if pad_to is not None and pad_to > root.shape[1]:
-        root = torch.nn.functional.pad(root, (0, 0, 0, pad_to - root.shape[1]))
+    frames = pad_frames([it["root"] for it in items], pad_to)
     batch = {
-        "root": root,
-        "valid": torch.arange(root.shape[1])[None] < lengths[:, None],
-        "length": lengths,
+        "root": frames["padded"],
+        "valid": frames["valid"],
+        "length": frames["length"],
         "start": torch.stack([it["start"] for it in items]),
         "goal": torch.stack([it["goal"] for it in items]),
         "texts": [it["text"] for it in items],

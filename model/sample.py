@@ -66,7 +66,7 @@ def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: Sam
         outputs = diffusion.sample_with_prediction(
             denoiser, tuple(batch["root"].shape), cond, known=cond["known"], known_mask=cond["known_mask"],
             generator=_generators(cfg.seed, batch["sample_ids"]), device=cfg.device)
-        root, predicted = ((x.cpu() * trained.root_std + trained.root_mean).numpy().astype(np.float32)
+        root, predicted = ((x.cpu() * trained.std + trained.mean).numpy().astype(np.float32)
                            for x in outputs)
         for i, length in enumerate(batch["length"].tolist()):
             rows["sample_id"].append(batch["sample_ids"][i])
@@ -83,7 +83,7 @@ def sample_to_parquet(checkpoint: Path, data: Path, out: Path, cfg: SampleConfig
     trained = model_from_checkpoint(checkpoint)
     run = trained.config
     dataset = NavPairDataset(data, cfg.split, run.floor_crop if uses_floor_map(run) else None,
-                             run.denoiser.max_frames, cfg.seed, (trained.root_mean, trained.root_std))
+                             run.denoiser.max_frames, cfg.seed, (trained.mean, trained.std))
     with torch.no_grad():
         table = sample_trajectories(trained, dataset, cfg, text or build_text_encoder(run.text_encoder))
     write_table_file(Path(out), table, NAV_SAMPLES)

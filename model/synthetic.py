@@ -1,5 +1,5 @@
-"""A tiny procedural dataset in the Loco-3D-FRONT contract, for tests, benchmarks and smoke runs
-without the real build.
+"""Tiny procedural datasets in the Loco-3D-FRONT and SAMP augmentation contracts, for tests,
+benchmarks and smoke runs without the real builds.
 
 Rooms are rectangles with one box obstacle; motions are constant-speed arcs from the canonical
 origin facing +Z, placed in a room by a random rigid transform. Features are zeros and joints are
@@ -19,11 +19,14 @@ from contract.jsonable import config_hash
 from contract.manifest import Manifest, NormStats, ShardFile, shard_relpath, write_manifest
 from contract.parquet import write_table_file
 from contract.schema import SCHEMA_VERSION, TableSchema
-from contract.tables import DATASETS, LOCO3DFRONT, PAIRS, REJECTS, ROOMS
-from motion.features import FEATURE_DIM
+from contract.tables import (CHAIR_REJECTS, CHAIRS, DATASETS, INTERACTIONS, LOCO3DFRONT, PAIRS, REJECTS, ROOMS, SAMPAUG,
+                             SAMPAUG_REJECTS)
+from motion.features import FEATURE_DIM, features_to_joints, joints_to_features
 from motion.geometry import rigid_transform, transform_points
+from motion.root import features_to_root, interaction_vector
 from motion.seeding import item_rng
 from motion.skeleton import JOINT_NAMES, target_skeleton_positions
+from motion.synth.locomotion import synthesize_locomotion
 
 
 @dataclass
@@ -118,6 +121,21 @@ def _write(root: Path, table: TableSchema, split: str, index: int, count: int, r
     return ShardFile(relpath, split, index, count, num_rows, digest)
 
 
+def _write_manifest(root: Path, dataset: str, tables: dict[str, list[ShardFile]], stats: dict[str, NormStats],
+                    cfg: object, extra: dict) -> None:
+    contract = DATASETS[dataset]
+    write_manifest(root, Manifest(
+        dataset=dataset, schema_version=SCHEMA_VERSION, fps=20.0, joint_names=JOINT_NAMES, tables=tables,
+        field_docs={t.name: t.docs for t in contract.tables}, stats=stats, rejects={}, counts={}, config=cfg,
+        config_hash=config_hash(cfg), plan_hash=config_hash([dataset, "synthetic", cfg]), extra={"synthetic": True, **extra},
+    ))
+
+
+def _norm_stats(frames: list[np.ndarray]) -> NormStats:
+    stacked = np.concatenate(frames).astype(np.float64)
+    return NormStats(len(stacked), stacked.mean(0), stacked.std(0) + 1e-3)
+
+
 def write_synthetic_dataset(root: Path, cfg: SyntheticConfig = SyntheticConfig()) -> Path:
     """Write `pairs`, `rooms`, `rejects` shards and `manifest.json` under `root`; returns root."""
     root = Path(root)
@@ -132,17 +150,59 @@ def write_synthetic_dataset(root: Path, cfg: SyntheticConfig = SyntheticConfig()
             tables["pairs"].append(_write(root, PAIRS, split, k, len(chunks), [rows[i] for i in chunk]))
             tables["rejects"].append(_write(root, REJECTS, split, k, len(chunks), []))
     tables["rooms"].append(_write(root, ROOMS, "train", 0, 1, [_room_row(i, cfg) for i in range(cfg.num_rooms)]))
-    stacked = np.concatenate(train_roots).astype(np.float64)
-    stats = {
-        "root": NormStats(len(stacked), stacked.mean(0), stacked.std(0) + 1e-3),
-        "features": NormStats(len(stacked), np.zeros(FEATURE_DIM), np.ones(FEATURE_DIM)),
+    root_stats = _norm_stats(train_roots)
+    stats = {"root": root_stats,
+             "features": NormStats(root_stats.count, np.zeros(FEATURE_DIM), np.ones(FEATURE_DIM))}
+    _write_manifest(root, LOCO3DFRONT, tables, stats, cfg, {})
+    return root
+
+
+def _interaction_row(split: str, index: int, cfg: SyntheticConfig, basis_size: int) -> dict:
+    """A walking segment (synthesized, so its features are real) standing in for a sitting one,
+    with a box chair ahead of its last frame."""
+    sample_id = f"{split}-seg{index:04d}"
+    rng = item_rng(cfg.seed, sample_id)
+    joints = synthesize_locomotion(f"{index:06d}", cfg.seed + {"train": 0, "val": 1, "test": 2}[split]).joints
+    features = joints_to_features(joints)[: cfg.max_frames]
+    interaction = interaction_vector(features)
+    root = features_to_root(features)
+    frames = len(features)
+    c2w = rigid_transform(rng.uniform(-np.pi, np.pi), (0.0, 0.0, 0.0))
+    chair = rigid_transform(0.0, (float(root[-1, 0]), 0.0, float(root[-1, 2]) + 0.4))
+    return {
+        "sample_id": sample_id, "segment_id": sample_id, "take_id": f"take{index % 3}", "segment_type": "walk_then_sit",
+        "mirrored": False, "split": split, "texts": ["a person walks to the chair and sits down"], "fps": 20.0,
+        "num_frames": frames, "take_start_frame": 0, "take_end_frame": frames + 1,
+        "seated_frames": np.arange(frames - 5, frames, dtype=np.int32),
+        "joints_world": transform_points(c2w, features_to_joints(features).astype(np.float64)).astype(np.float32),
+        "features": features, "root": root, "interaction": interaction, "canonical_to_world": c2w,
+        "model_id": f"chair{index % 4}", "object_category": "Dining Chair", "object_to_world": c2w @ chair,
+        "bps_object": rng.uniform(0.0, 1.0, basis_size).astype(np.float32), "bps_center": chair[:3, 3],
+        "start_interaction": interaction[0], "start_root": root[0], "goal_root": root[-1],
+        "fit_yaw": 0.0, "fit_scale": 1.0, "fit_height_scale": 1.0, "fit_losses": "{}",
+        "verify_contact_distance": 0.0, "verify_penetrating_fraction": 0.0, "verify_max_depth": 0.0,
+        "verify_seat_hit_fraction": 1.0, "recovery_residual": 0.0,
     }
-    contract = DATASETS[LOCO3DFRONT]
-    manifest = Manifest(
-        dataset=LOCO3DFRONT, schema_version=SCHEMA_VERSION, fps=20.0, joint_names=JOINT_NAMES,
-        tables=tables, field_docs={t.name: t.docs for t in contract.tables}, stats=stats, rejects={}, counts={},
-        config=cfg, config_hash=config_hash(cfg), plan_hash=config_hash(["synthetic", cfg]),
-        extra={"synthetic": True},
-    )
-    write_manifest(root, manifest)
+
+
+def write_synthetic_interactions(root: Path, cfg: SyntheticConfig = SyntheticConfig(), basis_size: int = 64) -> Path:
+    """Write a toy SAMP augmentation (`interactions`, `chairs` and both rejects tables, and
+    `manifest.json` with its BPS basis) under `root`, `cfg.pairs_per_split` segments per split;
+    returns root."""
+    root = Path(root)
+    tables: dict[str, list[ShardFile]] = {"interactions": [], "rejects": [], "chairs": [], "chair_rejects": []}
+    train_rows = []
+    for split, count in zip(("train", "val", "test"), cfg.pairs_per_split):
+        rows = [_interaction_row(split, i, cfg, basis_size) for i in range(count)]
+        train_rows += rows if split == "train" else []
+        tables["interactions"].append(_write(root, INTERACTIONS, split, 0, 1, rows))
+        tables["rejects"].append(_write(root, SAMPAUG_REJECTS, split, 0, 1, []))
+        chairs = [{"model_id": f"chair{k}", "split": split, "category": "Dining Chair", "super_category": "Chair",
+                   "repair": "none", "num_faces": 12, "volume_m3": 0.1, "bounds": np.array([[-0.2, 0, -0.2], [0.2, 0.9, 0.2]])}
+                  for k in range(4)]
+        tables["chairs"].append(_write(root, CHAIRS, split, 0, 1, chairs))
+        tables["chair_rejects"].append(_write(root, CHAIR_REJECTS, split, 0, 1, []))
+    stats = {name: _norm_stats([row[name] for row in train_rows]) for name in ("features", "interaction")}
+    basis = item_rng(cfg.seed, "basis").uniform(-1.0, 1.0, (basis_size, 3))
+    _write_manifest(root, SAMPAUG, tables, stats, cfg, {"bps": {"basis": basis.round(7).tolist(), "radius": 1.0}})
     return root

@@ -1,4 +1,4 @@
-"""Training loop of the navigation stages: AdamW, EMA weights, checkpoints, loss CSV, DDP.
+"""Training loop of every stage (`model.stages`): AdamW, EMA weights, checkpoints, loss CSV, DDP.
 
 Randomness (noise, timesteps, text dropout, network dropout) is re-seeded at every step from
 (seed, rank, step) and the data order is a function of the step, so a resumed run continues
@@ -18,7 +18,6 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import torch
@@ -31,10 +30,10 @@ from tqdm import tqdm
 
 from model.checkpoint import load_checkpoint, save_checkpoint
 from model.config import RunConfig, TrainConfig
-from model.data import NavPairDataset, StepBatchSampler, collate
+from model.data import StepBatchSampler
 from model.diffusion import TEXT_DROPPED, GaussianDiffusion, loss_terms
-from model.nav import build_nav_model, nav_condition, needs_base_checkpoint, uses_floor_map
-from model.scene import floor_penetration
+from model.nav import needs_base_checkpoint
+from model.stages import build_model, check_stage, stage_data
 from model.text import CachedTextEncoder, TextEncoder, build_text_encoder
 
 LEGACY_LOSS_COLUMNS = ["step", "loss", "samples_per_s"]  # loss.csv before the loss was split into terms
@@ -150,7 +149,7 @@ def _append_loss(out: Path, columns: list[str], row: dict) -> None:
 
 
 class Trainer:
-    """One training run of `cfg` on the shards under `data`, writing into `out`.
+    """One training run of `cfg` on the datasets under the data root `data`, writing into `out`.
 
     Args:
         resume: continue from `out/last.pt` with its saved config (`cfg` is then ignored).
@@ -181,15 +180,13 @@ class Trainer:
         elif cfg.denoiser.text_dim != self.text.dim:
             raise ValueError(f"text encoder gives {self.text.dim}-d embeddings, the model expects "
                              f"{cfg.denoiser.text_dim} ({cfg.text_encoder})")
+        check_stage(cfg)
         self.cfg = cfg
         tc = cfg.train
-        scene = uses_floor_map(cfg)
-        self.collision_weight = tc.collision_weight if scene else 0.0
-        self.dataset = NavPairDataset(data, "train", cfg.floor_crop if scene else None, cfg.denoiser.max_frames,
-                                      tc.seed, floor_distance=self.collision_weight > 0)
+        self.data = stage_data(cfg, data, self.dist.device)
+        self.collision_weight = self.data.penalty_weight
         torch.manual_seed(tc.seed)
-        model = build_nav_model(cfg, self.dataset.mean, self.dataset.std, base_state).to(self.dist.device)
-        self._root_stats = (self.dataset.mean.to(self.dist.device), self.dataset.std.to(self.dist.device))
+        model = build_model(cfg, self.data.mean, self.data.std, base_state).to(self.dist.device)
         self.ema = AveragedModel(model, avg_fn=ema_update(tc.ema_decay), use_buffers=True)
         self.trainable = [p for p in model.parameters() if p.requires_grad]
         self.optimizer = torch.optim.AdamW(self.trainable, lr=tc.lr, weight_decay=tc.weight_decay)
@@ -215,33 +212,22 @@ class Trainer:
 
     def _loader(self) -> DataLoader:
         tc = self.cfg.train
-        sampler = StepBatchSampler(len(self.dataset), tc.batch_size, tc.seed, self.step,
-                                   self.dist.rank, self.dist.world, self.dataset.pairs.lengths, tc.bucket_batches)
-        return DataLoader(self.dataset, batch_sampler=sampler, collate_fn=collate, num_workers=tc.num_workers)
+        sampler = StepBatchSampler(len(self.data.dataset), tc.batch_size, tc.seed, self.step,
+                                   self.dist.rank, self.dist.world, self.data.lengths, tc.bucket_batches)
+        return DataLoader(self.data.dataset, batch_sampler=sampler, collate_fn=self.data.collate,
+                          num_workers=tc.num_workers)
 
     def _loss(self, batch: dict) -> dict[str, torch.Tensor]:
         device = self.dist.device
         batch = {k: v.to(device) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
         generator = torch.Generator(device).manual_seed(step_seed(self.cfg.train.seed, self.dist.rank, self.step))
         torch.manual_seed(step_seed(self.cfg.train.seed + 1, self.dist.rank, self.step))
-        cond = nav_condition(batch, self.text.encode(batch["texts"]).to(device))
         drop = torch.rand(len(batch["texts"]), generator=generator, device=device)
+        cond = self.data.condition(batch, self.text.encode(batch["texts"]).to(device), generator)
         cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
-        return self.diffusion.training_loss(self.wrapped, batch["root"], cond, batch["valid"], generator,
-                                            self.cfg.train.known_weight, self._collision_penalty(batch),
+        return self.diffusion.training_loss(self.wrapped, batch[self.data.x0_key], cond, batch["valid"], generator,
+                                            self.cfg.train.known_weight, self.data.penalty(batch),
                                             self.cfg.train.velocity_weight, self.collision_weight)
-
-    def _collision_penalty(self, batch: dict) -> Callable[[torch.Tensor], torch.Tensor] | None:
-        """`floor_penetration` (m) of a predicted x0 (normalised) of `batch`; `training_loss`
-        weights it by `collision_weight`."""
-        if self.collision_weight == 0:
-            return None
-        mean, std = self._root_stats
-
-        def penalty(x0: torch.Tensor) -> torch.Tensor:
-            return floor_penetration(batch["floor_distance"], x0 * std + mean, batch["valid"], self.cfg.floor_crop)
-
-        return penalty
 
     def _mean_over_ranks(self, values: np.ndarray) -> np.ndarray:
         """The mean over ranks of each entry of `values`, in one all-reduce."""
@@ -259,7 +245,7 @@ class Trainer:
             "config": self.cfg.to_dict(), "step": self.step, "model": self.model.state_dict(),
             "ema": self.ema.module.state_dict(), "ema_count": int(self.ema.n_averaged),
             "optimizer": self.optimizer.state_dict(),
-            "root_mean": self.dataset.mean, "root_std": self.dataset.std,
+            "x0_mean": self.data.mean, "x0_std": self.data.std,
         }
         save_checkpoint(self.out / "last.pt", payload)
         if isinstance(self.text, CachedTextEncoder):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 from pathlib import Path
 
 from contract.dataset import dataset_dir, open_dataset
@@ -52,12 +53,12 @@ def _train(args: argparse.Namespace) -> int:
         positive(f"{flag}-steps", settings.steps)
         positive(f"{flag}-batch-size", settings.batch_size)
     _split(dataset, cfg.split)
-    return _print(run_train_pipeline(dataset, args.runs, cfg))
+    return _print(run_train_pipeline(args.data, args.runs, cfg))
 
 
 def stage_config(args: argparse.Namespace):
     """The run config of `train-stage`: the config file or the preset, with the overrides."""
-    from model.config import DenoiserConfig, RunConfig, TrainConfig, preset  # noqa: PLC0415
+    from model.config import DenoiserConfig, RunConfig, TrainConfig, preset, with_stage  # noqa: PLC0415
 
     if args.config_file is not None:
         if args.preset is not None:
@@ -69,14 +70,10 @@ def stage_config(args: argparse.Namespace):
             raise UsageError(f"--config-file {error}") from None
     else:
         cfg = preset(args.preset or "paper")
-    if args.stage is not None:
-        cfg.stage = args.stage
-    if args.scene_branch is not None:
+    if args.stage is not None or args.config_file is None:
+        cfg = with_stage(cfg, args.stage or cfg.stage)
+    if args.scene_branch is not None and cfg.stage == "nav-scene":
         cfg.scene.branch = args.scene_branch
-    elif args.config_file is None:
-        cfg.scene.branch = "controlnet" if cfg.stage == "nav-scene" else "none"
-    if cfg.stage != "nav-scene":
-        cfg.scene.branch = "none"
     if args.one_stage is not None:
         cfg.scene.one_stage = args.one_stage
     if args.text_encoder is not None:
@@ -92,10 +89,11 @@ def _train_stage(args: argparse.Namespace) -> int:
     from model.nav import needs_base_checkpoint  # noqa: PLC0415
     from model.train import default_base_checkpoint, train  # noqa: PLC0415
 
-    dataset = args.dataset if args.dataset is not None else dataset_dir(args.data, LOCO3DFRONT)
-    if args.dataset is not None:
-        open_dataset(dataset, LOCO3DFRONT)
+    from model.stages import stage_datasets  # noqa: PLC0415
+
     cfg = stage_config(args)
+    for name in stage_datasets(cfg.stage):
+        dataset_dir(args.data, name)
     output_dir("--out", args.out)
     if args.resume:
         _checkpoint("--resume", args.out / "last.pt", (cfg.stage,))
@@ -105,14 +103,16 @@ def _train_stage(args: argparse.Namespace) -> int:
         _checkpoint("--base", args.base or default_base_checkpoint(args.out), ("nav-base",))
     positive("--steps", cfg.train.steps)
     positive("--batch-size", cfg.train.batch_size)
-    return _print(str(train(cfg, dataset, args.out, resume=args.resume, base=args.base)))
+    last = train(cfg, args.data, args.out, resume=args.resume, base=args.base)
+    # Under torchrun every rank runs this command; one prints.
+    return _print(str(last)) if int(os.environ.get("RANK", "0")) == 0 else 0
 
 
 def _sample(args: argparse.Namespace) -> int:
-    from model.config import STAGES  # noqa: PLC0415
     from model.sample import SampleConfig, sample_to_parquet  # noqa: PLC0415
+    from model.stages import NAV_STAGES  # noqa: PLC0415
 
-    _checkpoint("--checkpoint", args.checkpoint, STAGES)
+    _checkpoint("--checkpoint", args.checkpoint, NAV_STAGES)
     dataset = dataset_dir(args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
     cfg = SampleConfig(**values_from(args, SampleConfig))
@@ -177,9 +177,8 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
             action.choices = sorted(PRESETS)
 
     stage = commands.add_parser("train-stage", help="train one stage into a run folder (what torchrun runs)")
-    source = stage.add_mutually_exclusive_group()
-    source.add_argument("--data", type=Path, default=Path("data"), help=data_help)
-    source.add_argument("--dataset", type=Path, default=None, help="a Loco-3D-FRONT folder instead of DATA/loco3dfront")
+    stage.add_argument("--data", type=Path, default=Path("data"),
+                       help="data root holding the stage's datasets (default: %(default)s)")
     stage.add_argument("--out", type=Path, required=True, help="run folder (e.g. runs/nav-base)")
     stage.add_argument("--stage", choices=STAGES, default=None, help="(default: the config's)")
     stage.add_argument("--preset", choices=sorted(PRESETS), default=None, help="model preset (default: 'paper')")

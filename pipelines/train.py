@@ -23,7 +23,9 @@ from typing import Callable
 import torch
 
 from contract.atomic import atomic_write_json
-from model.config import RunConfig, preset
+from contract.dataset import dataset_dir
+from contract.tables import LOCO3DFRONT
+from model.config import RunConfig, preset, with_stage
 from model.evaluate import SplitEvaluator, summarise
 from model.sample import SampleConfig, sample_to_parquet
 from model.train import train
@@ -81,9 +83,7 @@ class TrainPipelineConfig:
         """The resolved run config of `stage` as each training process runs it (its share of
         the batch)."""
         settings = self.nav_base if stage == "nav-base" else self.nav_scene
-        cfg = preset(self.preset)
-        cfg.stage = stage
-        cfg.scene.branch = "controlnet" if stage == "nav-scene" else "none"
+        cfg = with_stage(preset(self.preset), stage)
         cfg.train.seed = self.seed
         if settings.steps is not None:
             cfg.train.steps = settings.steps
@@ -130,7 +130,7 @@ class _Ledger:
 LAUNCH_CONFIG = "launch_config.json"
 
 
-def _train_stage(cfg: TrainPipelineConfig, stage: str, dataset: Path, runs: Path) -> None:
+def _train_stage(cfg: TrainPipelineConfig, stage: str, data: Path, runs: Path) -> None:
     """Train (or resume) one stage into RUNS/<stage>: in this process, or in `cfg.workers`
     torchrun processes that read the resolved config from RUNS/<stage>/launch_config.json."""
     out = runs / stage
@@ -138,13 +138,13 @@ def _train_stage(cfg: TrainPipelineConfig, stage: str, dataset: Path, runs: Path
     base = runs / "nav-base" / "last.pt" if stage == "nav-scene" else None
     resume = (out / "last.pt").is_file()
     if cfg.workers == 1:
-        train(run_config, dataset, out, resume=resume, base=base)
+        train(run_config, data, out, resume=resume, base=base)
         return
     out.mkdir(parents=True, exist_ok=True)
     run_config.write_json(out / LAUNCH_CONFIG)
     command = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", str(cfg.workers),
                "-m", "pipelines", "train-stage", "--config-file", str(out / LAUNCH_CONFIG),
-               "--dataset", str(dataset), "--out", str(out)]
+               "--data", str(data), "--out", str(out)]
     if base is not None:
         command += ["--base", str(base)]
     if resume:
@@ -175,17 +175,18 @@ def samples_path(runs: Path, stage: str, split: str) -> Path:
     return runs / stage / f"{split}_samples.parquet"
 
 
-def run_train_pipeline(dataset: Path, runs: Path, cfg: TrainPipelineConfig = TrainPipelineConfig()) -> dict:
-    """Train both stages on the Loco-3D-FRONT folder `dataset`, sample `cfg.split` with each,
-    score samples and ground truth; writes and returns `RUNS/metrics.json`'s content."""
-    dataset, runs = Path(dataset), Path(runs)
+def run_train_pipeline(data: Path, runs: Path, cfg: TrainPipelineConfig = TrainPipelineConfig()) -> dict:
+    """Train both stages on `DATA/loco3dfront` (`data` the data root), sample `cfg.split` with
+    each, score samples and ground truth; writes and returns `RUNS/metrics.json`'s content."""
+    data, runs = Path(data), Path(runs)
+    dataset = dataset_dir(data, LOCO3DFRONT)
     runs.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.threads)
     settings = dataclasses.asdict(cfg)
     ledger = _Ledger(runs, settings)
     seconds = {}
     for stage in STAGES:
-        seconds[f"train {stage}"] = ledger.run(f"train {stage}", lambda s=stage: _train_stage(cfg, s, dataset, runs))
+        seconds[f"train {stage}"] = ledger.run(f"train {stage}", lambda s=stage: _train_stage(cfg, s, data, runs))
     seconds["sample"] = ledger.run("sample", lambda: _sample_stages(cfg, dataset, runs))
     start = time.perf_counter()
     evaluator = SplitEvaluator(dataset, cfg.split)

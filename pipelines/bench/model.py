@@ -12,6 +12,8 @@ from pathlib import Path
 import torch
 from torch.utils.data import DataLoader
 
+from contract.dataset import dataset_dir
+from contract.tables import LOCO3DFRONT
 from model.checkpoint import model_from_checkpoint
 from model.config import RunConfig, preset
 from model.data import NavPairDataset, StepBatchSampler, collate
@@ -47,8 +49,8 @@ def loader_throughput(data: Path, cfg: RunConfig, batches: int = 20) -> dict:
 
 
 def train_throughput(data: Path, cfg: RunConfig, run_dir: Path, steps: int = 5) -> dict:
-    """Training samples/s of nav-base and of nav-scene (ControlNet branch on that base), trained
-    into `run_dir/nav-base` and `run_dir/nav-scene`."""
+    """Training samples/s of nav-base and of nav-scene (ControlNet branch on that base) on the
+    data root `data`, trained into `run_dir/nav-base` and `run_dir/nav-scene`."""
     result = {}
     for stage in ("nav-base", "nav-scene"):
         stage_cfg = RunConfig.from_dict(cfg.to_dict())
@@ -66,7 +68,7 @@ def sampling_time(checkpoint: Path, data: Path, step_counts: tuple[int, ...] = (
     trained = model_from_checkpoint(checkpoint)
     run = trained.config
     dataset = NavPairDataset(data, "test", run.floor_crop if uses_floor_map(run) else None,
-                             run.denoiser.max_frames, 0, (trained.root_mean, trained.root_std))
+                             run.denoiser.max_frames, 0, (trained.mean, trained.std))
     batch = collate([dataset[0]])
     text = build_text_encoder(run.text_encoder)
     cond = trained.model.prepare(nav_condition(batch, text.encode(batch["texts"])))
@@ -84,7 +86,8 @@ def sampling_time(checkpoint: Path, data: Path, step_counts: tuple[int, ...] = (
 
 def run_all(data: Path | None = None, config: str = "small", text_encoder: str = "minilm",
             train_steps: int = 5, targets: BenchTargets = BenchTargets()) -> dict:
-    """All numbers for one preset; `data` None writes a synthetic dataset to a temporary folder.
+    """All numbers for one preset; `data` (a data root holding loco3dfront/) None writes a
+    synthetic dataset to a temporary folder.
     `loader_over_training` compares the loader with the faster training stage (target:
     `targets.loader_over_training`, recorded as `loader_over_training_target`)."""
     cfg = preset(config)
@@ -92,12 +95,13 @@ def run_all(data: Path | None = None, config: str = "small", text_encoder: str =
     with tempfile.TemporaryDirectory() as tmp:
         # Enough training pairs for the preset's batches (with length bucketing, whole batches).
         toy = SyntheticConfig(pairs_per_split=(4 * cfg.train.batch_size, 6, 6))
-        data = Path(data) if data else write_synthetic_dataset(Path(tmp) / "data", toy)
+        data = Path(data) if data else write_synthetic_dataset(Path(tmp) / "data" / LOCO3DFRONT, toy).parent
+        dataset = dataset_dir(data, LOCO3DFRONT)
         result = {"config": config, "batch_size": cfg.train.batch_size, "threads": torch.get_num_threads()}
-        result.update(loader_throughput(data, cfg))
+        result.update(loader_throughput(dataset, cfg))
         run = Path(tmp) / "runs"
         result.update(train_throughput(data, cfg, run, train_steps))
-        result.update(sampling_time(run / "nav-scene" / "last.pt", data))
+        result.update(sampling_time(run / "nav-scene" / "last.pt", dataset))
     fastest = max(result[f"train_samples_per_s_{stage}"] for stage in ("nav-base", "nav-scene"))
     result["loader_over_training"] = result["loader_samples_per_s"] / fastest
     result["loader_over_training_target"] = targets.loader_over_training

@@ -49,3 +49,12 @@ def _tiny_config(stage: str = "nav-base", branch: str = "controlnet") -> RunConf
 def make_config():
     """Factory `make_config(stage, branch) -> RunConfig` of a tiny model."""
     return _tiny_config
+
+
+@pytest.fixture(scope="session")
+def body_root(nav_data: Path) -> Path:
+    """A data root with both datasets: the synthetic pairs and a synthetic SAMP augmentation."""
+    from model.synthetic import write_synthetic_interactions
+
+    write_synthetic_interactions(nav_data.parent / "sampaug", SyntheticConfig(pairs_per_split=(8, 2, 2)))
+    return nav_data.parent

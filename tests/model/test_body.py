@@ -25,3 +25,29 @@ def test_the_joints_follow_the_given_root_and_are_differentiable():
     torch.testing.assert_close(shift[..., [0, 2]], torch.tensor([0.5, -0.25], dtype=torch.float64).expand_as(shift[..., [0, 2]]))
     interaction_to_joints(vector)[..., 1].sum().backward()
     assert vector.grad is not None and vector.grad[:, 1].abs().sum() > 0
+
+
+def test_masks_of_each_kind():
+    from model.body import LIFTING_DIMS, MASK_KINDS, known_masks
+
+    kinds = torch.tensor([MASK_KINDS.index(k) for k in MASK_KINDS])
+    lengths = torch.tensor([5, 4, 6, 3])
+    mask = known_masks(kinds, lengths, 6)
+    interaction, lifting, start, none = mask
+    assert interaction[0].all() and interaction[4, :5].all() and interaction[4, 5:].sum() == 0
+    assert interaction[1:4].sum() == 0 and interaction[5].sum() == 0
+    assert lifting[:4, :LIFTING_DIMS].all() and lifting[4:].sum() == 0 and lifting[:, LIFTING_DIMS:].sum() == 0
+    assert start[0].all() and start[1:].sum() == 0
+    assert none.sum() == 0
+
+
+def test_drawn_kinds_follow_the_weights_and_the_condition_holds_the_batch_values():
+    from model.body import MASK_KINDS, body_condition, draw_kinds
+
+    kinds = draw_kinds(4000, (1.0, 0.0, 3.0, 0.0), torch.Generator().manual_seed(0))
+    assert set(kinds.tolist()) == {0, 2} and abs((kinds == 2).float().mean() - 0.75) < 0.03
+    motion = torch.randn(2, 6, 268)
+    batch = {"motion": motion, "length": torch.tensor([6, 4]), "valid": torch.ones(2, 6, dtype=torch.bool)}
+    cond = body_condition(batch, torch.zeros(2, 8), torch.tensor([MASK_KINDS.index("interaction")] * 2))
+    torch.testing.assert_close(cond["known"], motion * cond["known_mask"])
+    assert cond["known_mask"][1, 3, :5].all() and not cond["known_mask"][1, 5].any()

@@ -26,7 +26,7 @@ def _loss_table(run) -> tuple[list[str], list[dict]]:
 def test_nav_base_writes_curve_checkpoints_and_config(nav_data, tmp_path, make_config):
     cfg = make_config("nav-base")
     cfg.train.steps = 4
-    last = train(cfg, nav_data, tmp_path / "nav-base")
+    last = train(cfg, nav_data.parent, tmp_path / "nav-base")
     run = tmp_path / "nav-base"
     assert last == run / "last.pt" and (run / "step-000003.pt").is_file()
     assert [s for s, _ in _losses(run)] == [1, 2, 3, 4]
@@ -37,16 +37,16 @@ def test_nav_base_writes_curve_checkpoints_and_config(nav_data, tmp_path, make_c
     trained = model_from_checkpoint(last)
     assert trained.step == 4 and not trained.model.training
     with pytest.raises(FileExistsError, match="--resume"):
-        Trainer(cfg, nav_data, run)
+        Trainer(cfg, nav_data.parent, run)
 
 
 def test_resume_continues_exactly_like_an_uninterrupted_run(nav_data, tmp_path, make_config):
     cfg = make_config("nav-base")
     cfg.train.steps = 6
-    train(cfg, nav_data, tmp_path / "full")
+    train(cfg, nav_data.parent, tmp_path / "full")
     cfg.train.steps = 3
-    train(cfg, nav_data, tmp_path / "split")
-    train(cfg, nav_data, tmp_path / "split", resume=True, steps=6)
+    train(cfg, nav_data.parent, tmp_path / "split")
+    train(cfg, nav_data.parent, tmp_path / "split", resume=True, steps=6)
     assert _losses(tmp_path / "split") == _losses(tmp_path / "full")
     full, split = load_checkpoint(tmp_path / "full" / "last.pt"), load_checkpoint(tmp_path / "split" / "last.pt")
     for key in ("model", "ema"):
@@ -57,12 +57,12 @@ def test_resume_continues_exactly_like_an_uninterrupted_run(nav_data, tmp_path, 
 def test_nav_scene_keeps_base_bit_identical_and_trains_branch(nav_data, tmp_path, make_config):
     base_cfg = make_config("nav-base")
     base_cfg.train.steps = 2
-    train(base_cfg, nav_data, tmp_path / "nav-base")
+    train(base_cfg, nav_data.parent, tmp_path / "nav-base")
     base = load_checkpoint(tmp_path / "nav-base" / "last.pt")["ema"]
     cfg = make_config("nav-scene", "controlnet")
     cfg.train.steps = 3
     cfg.denoiser.dropout = 0.3  # ignored: the base checkpoint's denoiser config wins
-    train(cfg, nav_data, tmp_path / "nav-scene")  # finds the base at RUN/../nav-base/last.pt
+    train(cfg, nav_data.parent, tmp_path / "nav-scene")  # finds the base at RUN/../nav-base/last.pt
     saved = load_checkpoint(tmp_path / "nav-scene" / "last.pt")
     assert RunConfig.from_dict(saved["config"]).denoiser == base_cfg.denoiser
     for key in ("model", "ema"):
@@ -76,13 +76,13 @@ def test_nav_scene_keeps_base_bit_identical_and_trains_branch(nav_data, tmp_path
 def test_collision_weight_adds_the_floor_term_to_scene_stages_only(nav_data, tmp_path, make_config):
     base = make_config("nav-base")
     base.train.collision_weight = 5.0  # nav-base reads no floor map: ignored
-    assert not Trainer(base, nav_data, tmp_path / "base").dataset.floor_distance
+    assert not Trainer(base, nav_data.parent, tmp_path / "base").data.dataset.floor_distance
     losses = {}
     for weight in (0.0, 1000.0):
         cfg = make_config("nav-scene", "single")
         cfg.train.steps, cfg.train.collision_weight = 1, weight
-        trainer = Trainer(cfg, nav_data, tmp_path / f"scene-{weight}")
-        assert trainer.dataset.floor_distance == (weight > 0)
+        trainer = Trainer(cfg, nav_data.parent, tmp_path / f"scene-{weight}")
+        assert trainer.data.dataset.floor_distance == (weight > 0)
         trainer.run()
         losses[weight] = float(_losses(tmp_path / f"scene-{weight}")[0][1])
     # An untrained network's pelvis strays off the floor, and the same step otherwise gives the same MSE.
@@ -95,7 +95,7 @@ def test_loss_csv_logs_every_term_averaged_over_the_window(nav_data, tmp_path, m
         cfg = make_config("nav-scene", "single")
         cfg.train.steps, cfg.train.log_every = 4, log_every
         cfg.train.known_weight, cfg.train.velocity_weight, cfg.train.collision_weight = 3.0, 0.5, 10.0
-        train(cfg, nav_data, tmp_path / f"every-{log_every}")
+        train(cfg, nav_data.parent, tmp_path / f"every-{log_every}")
         tables[log_every] = _loss_table(tmp_path / f"every-{log_every}")
     header, rows = tables[1]
     assert header == ["step", "total", "mse", "x0_mse", "known_mse", "velocity", "collision", "samples_per_s"]
@@ -118,9 +118,9 @@ def test_resume_rewrites_an_old_loss_csv_and_refuses_a_foreign_one(nav_data, tmp
     cfg = make_config("nav-base")
     cfg.train.steps = 2
     run = tmp_path / "run"
-    train(cfg, nav_data, run)
+    train(cfg, nav_data.parent, run)
     (run / "loss.csv").write_text("step,loss,samples_per_s\n1,1.500000,10.0\n2,1.250000,11.0\n3,9.0,12.0\n")
-    train(cfg, nav_data, run, resume=True, steps=3)
+    train(cfg, nav_data.parent, run, resume=True, steps=3)
     header, rows = _loss_table(run)
     assert header == ["step", "total", "mse", "x0_mse", "known_mse", "samples_per_s"]
     assert [(r["step"], r["total"], r["mse"], r["samples_per_s"]) for r in rows[:2]] == [
@@ -128,12 +128,12 @@ def test_resume_rewrites_an_old_loss_csv_and_refuses_a_foreign_one(nav_data, tmp
     assert len(rows) == 3 and rows[2]["step"] == "3" and all(rows[2][name] for name in header)
     (run / "loss.csv").write_text("step,loss,lr\n1,1.5,0.1\n")
     with pytest.raises(ValueError, match="move the file away"):
-        Trainer(cfg, nav_data, run, resume=True, steps=4)
+        Trainer(cfg, nav_data.parent, run, resume=True, steps=4)
 
 
 def test_nav_scene_without_base_names_the_missing_file(nav_data, tmp_path, make_config):
     with pytest.raises(FileNotFoundError, match="nav-base"):
-        Trainer(make_config("nav-scene", "controlnet"), nav_data, tmp_path / "nav-scene")
+        Trainer(make_config("nav-scene", "controlnet"), nav_data.parent, tmp_path / "nav-scene")
 
 
 @pytest.mark.parametrize("branch", ["single", "controlnet-one-stage"])
@@ -141,7 +141,7 @@ def test_scene_variants_train_from_scratch(nav_data, tmp_path, make_config, bran
     cfg = make_config("nav-scene", branch.split("-")[0])
     cfg.scene.one_stage = branch.endswith("one-stage")
     cfg.train.steps = 2
-    train(cfg, nav_data, tmp_path / branch)
+    train(cfg, nav_data.parent, tmp_path / branch)
     assert len(_losses(tmp_path / branch)) == 2
 
 
@@ -160,13 +160,13 @@ def test_two_process_ddp_with_gloo(nav_data, tmp_path, make_config):
     # The ControlNet stage: DDP must cope with the frozen base and the map encoder's batch norm.
     base_cfg = make_config("nav-base")
     base_cfg.train.steps = 1
-    train(base_cfg, nav_data, tmp_path / "nav-base")
+    train(base_cfg, nav_data.parent, tmp_path / "nav-base")
     cfg = make_config("nav-scene", "controlnet")
     cfg.train.steps = 2
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    mp.spawn(_ddp_worker, args=(2, port, nav_data, tmp_path / "nav-scene", cfg.to_dict()), nprocs=2)
+    mp.spawn(_ddp_worker, args=(2, port, nav_data.parent, tmp_path / "nav-scene", cfg.to_dict()), nprocs=2)
     assert [s for s, _ in _losses(tmp_path / "nav-scene")] == [1, 2]
     rank0, rank1 = torch.load(tmp_path / "rank0.pt"), torch.load(tmp_path / "rank1.pt")
     for name, value in rank0.items():
@@ -198,9 +198,27 @@ def test_cosine_schedule_warms_up_then_anneals_to_zero():
 def test_training_shows_step_loss_rate_and_time_left(nav_data, tmp_path, make_config, capsys):
     cfg = make_config("nav-base")
     cfg.train.steps = 3
-    train(cfg, nav_data, tmp_path / "shown")
+    train(cfg, nav_data.parent, tmp_path / "shown")
     shown = capsys.readouterr().err.replace("\r", "\n").splitlines()
     last = [line for line in shown if line.startswith("nav-base:")][-1]
     assert "3/3" in last and "samples/s" in last and "loss" in last and "<00:00" in last
-    Trainer(cfg, nav_data, tmp_path / "quiet").run(progress=False)
+    Trainer(cfg, nav_data.parent, tmp_path / "quiet").run(progress=False)
     assert "nav-base:" not in capsys.readouterr().err
+
+
+def test_body_base_trains_on_both_datasets_and_resumes_exactly(body_root, tmp_path, make_config):
+    from model.config import with_stage
+
+    cfg = with_stage(make_config("nav-base"), "body-base")
+    cfg.train.steps = 4
+    train(cfg, body_root, tmp_path / "full")
+    cfg.train.steps = 2
+    train(cfg, body_root, tmp_path / "split")
+    train(cfg, body_root, tmp_path / "split", resume=True, steps=4)
+    assert _losses(tmp_path / "full") == _losses(tmp_path / "split")
+    trained = model_from_checkpoint(tmp_path / "full" / "last.pt")
+    assert trained.config.stage == "body-base" and trained.mean.shape == (268,)
+    with pytest.raises(ValueError, match="models 268-d frames"):
+        bad = make_config("nav-base")
+        bad.stage = "body-base"
+        Trainer(bad, body_root, tmp_path / "bad")

@@ -111,3 +111,20 @@ def test_train_and_bench_user_errors(data, tmp_path, capsys):
                       "--nav-scene-steps 0: must be > 0")
     assert_user_error(capsys, ["bench", "--only", "nope"], "--only", "invalid choice: 'nope'")
     assert_user_error(capsys, ["train-stage", "--stage", "nav-fly", "--out", tmp_path], "--stage", "nav-fly")
+
+
+def test_train_stage_body_base_needs_both_datasets(data, tmp_path, capsys):
+    from model.synthetic import SyntheticConfig, write_synthetic_interactions
+
+    argv = ["train-stage", "--stage", "body-base", "--out", tmp_path / "body", *TINY]
+    assert_user_error(capsys, [*argv, "--data", data], "sampaug: no manifest.json")
+    root = tmp_path / "both"
+    root.mkdir()
+    (root / "loco3dfront").symlink_to(data / "loco3dfront")
+    write_synthetic_interactions(root / "sampaug", SyntheticConfig(pairs_per_split=(4, 1, 1)))
+    status, _, err = run(capsys, *argv, "--data", root)
+    assert status == 0, err
+    cfg = json.loads((tmp_path / "body" / "config.json").read_text())
+    assert cfg["stage"] == "body-base" and cfg["denoiser"]["feature_dim"] == 268
+    assert_user_error(capsys, ["sample", "--checkpoint", tmp_path / "body" / "last.pt", "--data", data,
+                               "--out", tmp_path / "s.parquet"], "a body-base checkpoint, expected nav-base or nav-scene")

@@ -24,7 +24,7 @@ def _tiny(steps: int = 2) -> TrainPipelineConfig:
 
 @pytest.fixture(scope="module")
 def data(tmp_path_factory):
-    return write_synthetic_dataset(tmp_path_factory.mktemp("data") / "loco3dfront")
+    return write_synthetic_dataset(tmp_path_factory.mktemp("data") / "loco3dfront").parent
 
 
 @pytest.fixture(autouse=True)
@@ -76,7 +76,7 @@ def test_cli_subcommand(data, tmp_path, monkeypatch, capsys):
     seen = {}
     monkeypatch.setattr("pipelines.train.run_train_pipeline",
                         lambda d, r, cfg: seen.update(data=d, runs=r, cfg=cfg) or {"ok": 1})
-    assert main(["train", "--data", str(data.parent), "--runs", str(tmp_path), "--nav-scene-steps", "7",
+    assert main(["train", "--data", str(data), "--runs", str(tmp_path), "--nav-scene-steps", "7",
                  "--nav-scene-lr", "0.001", "--workers", "3"]) == 0
     assert seen["cfg"].nav_scene == StageSettings(7, 0.001, TrainPipelineConfig().nav_scene.batch_size)
     assert seen["cfg"].nav_base == TrainPipelineConfig().nav_base and seen["cfg"].workers == 3

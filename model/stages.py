@@ -1,0 +1,118 @@
+"""What each training stage reads and builds: its data, conditions and model.
+
+The trainer (`model.train`) is the same for every stage; a `StageData` tells it what one stage
+trains on. Navigation stages (`nav-base`, `nav-scene`) read Loco-3D-FRONT pairs and model the
+5-d root; the full-body base (`body-base`) reads the motions of both datasets and models the
+268-d interaction vector under drawn conditioning masks (`model.body.MASK_KINDS`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+from torch.utils.data import Dataset
+
+from contract.dataset import dataset_dir
+from contract.tables import LOCO3DFRONT, SAMPAUG
+from model.body import body_condition, draw_kinds
+from model.body_data import BodyMotionDataset, body_collate
+from model.config import RunConfig
+from model.data import NavPairDataset, collate
+from model.denoiser import MotionDenoiser
+from model.nav import build_nav_model, nav_condition, uses_floor_map
+from model.scene import floor_penetration
+from motion.root import INTERACTION_DIM, ROOT_DIM
+
+NAV_STAGES = ("nav-base", "nav-scene")
+BODY_STAGES = ("body-base",)
+FEATURE_DIMS = {**{s: ROOT_DIM for s in NAV_STAGES}, **{s: INTERACTION_DIM for s in BODY_STAGES}}
+
+Penalty = Callable[[torch.Tensor], torch.Tensor]
+
+
+@dataclass
+class StageData:
+    """One stage's training data.
+
+    Args:
+        dataset: items addressed by `(index, epoch)`.
+        lengths: frames per item (for length-bucketed batches).
+        collate: items -> batch.
+        x0_key: the batch entry the diffusion models (normalised).
+        mean, std: its normalisation, saved with the checkpoint.
+        condition: (batch, text embeddings, generator) -> condition dict.
+        penalty: batch -> a scalar objective of the predicted x0, or None.
+        penalty_weight: its weight in the loss (0: no penalty).
+    """
+
+    dataset: Dataset
+    lengths: np.ndarray
+    collate: Callable[[list[dict]], dict]
+    x0_key: str
+    mean: torch.Tensor
+    std: torch.Tensor
+    condition: Callable[[dict, torch.Tensor, torch.Generator], dict]
+    penalty: Callable[[dict], Penalty | None]
+    penalty_weight: float = 0.0
+
+
+def check_stage(cfg: RunConfig) -> None:
+    """ValueError when `cfg.denoiser.feature_dim` is not the stage's."""
+    if cfg.stage not in FEATURE_DIMS:
+        raise ValueError(f"unknown stage {cfg.stage!r} (expected one of {sorted(FEATURE_DIMS)})")
+    if cfg.denoiser.feature_dim != FEATURE_DIMS[cfg.stage]:
+        raise ValueError(f"stage {cfg.stage} models {FEATURE_DIMS[cfg.stage]}-d frames, the config says "
+                         f"denoiser.feature_dim {cfg.denoiser.feature_dim} (use model.config.with_stage)")
+
+
+def _nav_data(cfg: RunConfig, data: Path, device: torch.device) -> StageData:
+    scene = uses_floor_map(cfg)
+    weight = cfg.train.collision_weight if scene else 0.0
+    dataset = NavPairDataset(dataset_dir(data, LOCO3DFRONT), "train", cfg.floor_crop if scene else None,
+                             cfg.denoiser.max_frames, cfg.train.seed, floor_distance=weight > 0)
+    mean, std = dataset.mean.to(device), dataset.std.to(device)
+
+    def penalty(batch: dict) -> Penalty | None:
+        if weight == 0:
+            return None
+        return lambda x0: floor_penetration(batch["floor_distance"], x0 * std + mean, batch["valid"], cfg.floor_crop)
+
+    return StageData(dataset, dataset.pairs.lengths, collate, "root", dataset.mean, dataset.std,
+                     lambda batch, text, generator: nav_condition(batch, text), penalty, weight)
+
+
+def _body_data(cfg: RunConfig, data: Path, device: torch.device) -> StageData:
+    dataset = BodyMotionDataset(dataset_dir(data, LOCO3DFRONT), dataset_dir(data, SAMPAUG), "train",
+                                cfg.denoiser.max_frames, cfg.train.seed)
+    weights = cfg.train.mask_weights
+
+    def condition(batch: dict, text: torch.Tensor, generator: torch.Generator) -> dict:
+        kinds = draw_kinds(len(batch["texts"]), weights, generator, batch["motion"].device)
+        return body_condition(batch, text, kinds)
+
+    return StageData(dataset, dataset.lengths, body_collate, "motion", dataset.mean, dataset.std, condition,
+                     lambda batch: None)
+
+
+def stage_datasets(stage: str) -> tuple[str, ...]:
+    """The datasets (under the data root) a stage trains on."""
+    return (LOCO3DFRONT,) if stage in NAV_STAGES else (LOCO3DFRONT, SAMPAUG)
+
+
+def stage_data(cfg: RunConfig, data: Path, device: torch.device | str = "cpu") -> StageData:
+    """The training data of `cfg.stage` under the data root `data`."""
+    check_stage(cfg)
+    return (_nav_data if cfg.stage in NAV_STAGES else _body_data)(cfg, Path(data), torch.device(device))
+
+
+def build_model(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor, base_state: dict | None = None) -> nn.Module:
+    """The denoiser of `cfg.stage` (see `model.nav.build_nav_model` for the navigation stages)."""
+    check_stage(cfg)
+    if cfg.stage in NAV_STAGES:
+        return build_nav_model(cfg, mean, std, base_state)
+    return MotionDenoiser(cfg.denoiser)
