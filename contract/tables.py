@@ -158,6 +158,18 @@ NAV_SAMPLES = TableSchema(MODEL, "nav_samples", "generated root trajectories, on
                                   "errors are measured on it)", (FRAMES, ROOT_DIM)),
 ))
 
+BODY_SAMPLES = TableSchema(MODEL, "body_samples", "generated whole-body motions, one per row they answer (python -m "
+                           "pipelines lift)", (
+    Column("sample_id", STR, "the row it answers (a pair's sample_id for lifted navigation)"),
+    Column("text", STR, "the caption the motion was generated from"),
+    Column(FRAMES, I32, "N: frames"),
+    Column("features", F32, "HumanML3D features of the generated body", (FRAMES, FEATURE_DIM)),
+    Column("root", F32, ROOT_DOC + " (for lifting: the given trajectory)", (FRAMES, ROOT_DIM)),
+    Column("joints", F32, "22 SMPL joints in HumanML3D order, canonical frame", (FRAMES, NUM_JOINTS, 3)),
+    Column("joints_world", F32, "the joints mapped by the row's canonical_to_world (the room frame for pairs)",
+           (FRAMES, NUM_JOINTS, 3)),
+))
+
 
 @dataclass(frozen=True)
 class StatsColumn:
@@ -196,5 +208,5 @@ DATASETS: dict[str, DatasetContract] = {
         SAMPAUG, "SAMP augmentation: sitting sub-sequences fitted to 3D-FUTURE chairs",
         (CHAIRS, CHAIR_REJECTS, INTERACTIONS, SAMPAUG_REJECTS),
         (_stats(INTERACTIONS, "features"), _stats(INTERACTIONS, "interaction"))),
-    MODEL: DatasetContract(MODEL, "outputs of the model", (NAV_SAMPLES,)),
+    MODEL: DatasetContract(MODEL, "outputs of the model", (NAV_SAMPLES, BODY_SAMPLES)),
 }

@@ -25,6 +25,7 @@ import pyarrow.parquet as pq
 
 from model.data import NavPairDataset, load_room_maps
 from model.floormap import RoomMap
+from motion.geometry import wrap_to_pi
 from motion.root import ROOT_DIM, root_to_heading
 
 GOAL_ERROR_UNITS = {"position_error": "m", "orientation_error": "rad", "height_error": "m"}
@@ -34,16 +35,11 @@ PER_PAIR_COLUMNS = ["sample_id", "num_frames", *GOAL_ERRORS, *ARRIVAL_ERRORS, "o
                     "pelvis_acceleration"]
 
 
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
-    """Angles wrapped to (-π, π]."""
-    return np.arctan2(np.sin(angle), np.cos(angle))
-
-
 def pose_errors(pose: np.ndarray, goal: np.ndarray) -> tuple[float, float, float]:
     """(position xz m, orientation rad, height m) errors of a root pose (5,) against `goal` (5,)."""
     pose, goal = np.asarray(pose, dtype=np.float64), np.asarray(goal, dtype=np.float64)
     position = float(np.hypot(pose[0] - goal[0], pose[2] - goal[2]))
-    orientation = float(np.abs(wrap_angle(root_to_heading(pose) - root_to_heading(goal))))
+    orientation = float(np.abs(wrap_to_pi(root_to_heading(pose) - root_to_heading(goal))))
     return position, orientation, float(abs(pose[1] - goal[1]))
 
 
@@ -59,7 +55,7 @@ def arrival_pose(root: np.ndarray) -> np.ndarray:
     if len(root) < 3:
         raise ValueError(f"arrival needs at least 3 frames, got {len(root)}")
     before, last = root[-3], root[-2]
-    heading = root_to_heading(last) + wrap_angle(root_to_heading(last) - root_to_heading(before))
+    heading = root_to_heading(last) + wrap_to_pi(root_to_heading(last) - root_to_heading(before))
     position = 2 * last[:3] - before[:3]
     return np.array([*position, np.cos(heading), np.sin(heading)])
 

@@ -41,7 +41,9 @@ class SampleConfig:
     device: str = "cuda" if torch.cuda.is_available() else "cpu"
 
 
-def _generators(seed: int, sample_ids: list[str]) -> list[torch.Generator]:
+def generators(seed: int, sample_ids: list[str]) -> list[torch.Generator]:
+    """One noise generator per sample, seeded by (seed, sample_id): a sample's noise does not
+    depend on its batch."""
     return [torch.Generator().manual_seed(int(item_seed_sequence(seed, sid).generate_state(1)[0]))
             for sid in sample_ids]
 
@@ -65,7 +67,7 @@ def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: Sam
         cond = model.prepare(nav_condition(batch, text.encode(batch["texts"]).to(cfg.device)))
         outputs = diffusion.sample_with_prediction(
             denoiser, tuple(batch["root"].shape), cond, known=cond["known"], known_mask=cond["known_mask"],
-            generator=_generators(cfg.seed, batch["sample_ids"]), device=cfg.device)
+            generator=generators(cfg.seed, batch["sample_ids"]), device=cfg.device)
         root, predicted = ((x.cpu() * trained.std + trained.mean).numpy().astype(np.float32)
                            for x in outputs)
         for i, length in enumerate(batch["length"].tolist()):

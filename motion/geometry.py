@@ -69,3 +69,8 @@ def yaw_translation_fit(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     matrix = rigid_transform(np.arctan2(sin_part, cos_part), np.zeros(3))
     matrix[:3, 3] = b.mean(0) - a.mean(0) @ matrix[:3, :3].T
     return matrix
+
+
+def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
+    """Angles wrapped to (-π, π]."""
+    return np.arctan2(np.sin(angle), np.cos(angle))

@@ -123,6 +123,22 @@ def _sample(args: argparse.Namespace) -> int:
     return _print(str(sample_to_parquet(args.checkpoint, dataset, args.out, cfg)))
 
 
+def _lift(args: argparse.Namespace) -> int:
+    from model.lift import LiftConfig, lift_to_parquet  # noqa: PLC0415
+
+    _checkpoint("--checkpoint", args.checkpoint, ("body-base",))
+    input_file("--trajectories", args.trajectories, "navigation samples Parquet of `sample`")
+    dataset = dataset_dir(args.data, LOCO3DFRONT)
+    output_file("--out", args.out, (".parquet",))
+    cfg = LiftConfig(**values_from(args, LiftConfig))
+    positive("--sample-steps", cfg.sample_steps)
+    positive("--batch-size", cfg.batch_size)
+    try:
+        return _print(str(lift_to_parquet(args.checkpoint, args.trajectories, dataset, args.out, cfg)))
+    except ValueError as error:
+        raise UsageError(f"--trajectories {error}") from None
+
+
 def _evaluate(args: argparse.Namespace) -> int:
     from model.evaluate import SplitEvaluator, summarise  # noqa: PLC0415
 
@@ -159,6 +175,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         DenoiserConfig,
         TrainConfig,
     )
+    from model.lift import LiftConfig  # noqa: PLC0415
     from model.sample import SampleConfig  # noqa: PLC0415
     from pipelines.bench import BENCHMARKS  # noqa: PLC0415
     from pipelines.train import StageSettings, TrainPipelineConfig  # noqa: PLC0415
@@ -200,6 +217,14 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     sample.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.nav_samples)")
     add_options(sample, SampleConfig, skip=("device",))
     sample.set_defaults(run=_sample)
+
+    lift = commands.add_parser("lift", help="whole bodies along navigation samples (the body-base in-paints them)")
+    lift.add_argument("--checkpoint", type=Path, required=True, help="a body-base checkpoint")
+    lift.add_argument("--trajectories", type=Path, required=True, help="navigation samples .parquet of `sample`")
+    lift.add_argument("--data", type=Path, default=Path("data"), help=data_help)
+    lift.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.body_samples)")
+    add_options(lift, LiftConfig, skip=("device",))
+    lift.set_defaults(run=_lift)
 
     evaluate = commands.add_parser("evaluate", help="goal errors and collision ratio of samples (or the ground truth)")
     evaluate.add_argument("--data", type=Path, default=Path("data"), help=data_help)

@@ -128,3 +128,21 @@ def test_train_stage_body_base_needs_both_datasets(data, tmp_path, capsys):
     assert cfg["stage"] == "body-base" and cfg["denoiser"]["feature_dim"] == 268
     assert_user_error(capsys, ["sample", "--checkpoint", tmp_path / "body" / "last.pt", "--data", data,
                                "--out", tmp_path / "s.parquet"], "a body-base checkpoint, expected nav-base or nav-scene")
+    nav = base_checkpoint_of(data, tmp_path, capsys)
+    samples = tmp_path / "nav.parquet"
+    assert run(capsys, "sample", "--checkpoint", nav, "--data", data, "--out", samples, "--limit", 2,
+               "--sample-steps", 2)[0] == 0
+    lifted = tmp_path / "lift.parquet"
+    status, _, err = run(capsys, "lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", samples,
+                         "--data", data, "--out", lifted, "--sample-steps", 2)
+    assert status == 0 and lifted.is_file(), err
+    assert_user_error(capsys, ["lift", "--checkpoint", nav, "--trajectories", samples, "--data", data, "--out", lifted],
+                      "--checkpoint", "a nav-base checkpoint, expected body-base")
+    assert_user_error(capsys, ["lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", lifted,
+                               "--data", data, "--out", tmp_path / "again.parquet"], "lift.parquet", "no column")
+
+
+def base_checkpoint_of(data, tmp_path, capsys):
+    out = tmp_path / "nav-base"
+    assert run(capsys, "train-stage", "--stage", "nav-base", "--data", data, "--out", out, *TINY)[0] == 0
+    return out / "last.pt"
