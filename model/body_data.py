@@ -159,3 +159,37 @@ def body_collate(items: list[dict], pad_to: int | None = None) -> dict:
     frames = pad_frames([it["motion"] for it in items], pad_to)
     return {"motion": frames["padded"], "valid": frames["valid"], "length": frames["length"],
             "texts": [it["text"] for it in items], "sample_ids": [it["sample_id"] for it in items]}
+
+
+class ObjectInteractionDataset(BodyMotionDataset):
+    """The SAMP augmentation's segments with their chair: items also carry `bps_object` (K,)
+    and `bps_center` (3,), K the first `basis_points` of the manifest's basis (`self.basis`)."""
+
+    def __init__(self, sampaug: Path, split: str, basis_points: int, max_frames: int = 196, seed: int = 0,
+                 stats: tuple[torch.Tensor, torch.Tensor] | None = None) -> None:
+        super().__init__(None, sampaug, split, max_frames, seed, stats)
+        source = open_dataset(sampaug, SAMPAUG)
+        basis = np.asarray(source.manifest.extra["bps"]["basis"], dtype=np.float32)
+        if basis_points > len(basis):
+            raise DatasetError(f"{source.manifest_path}: the BPS basis has {len(basis)} points, the model reads "
+                               f"{basis_points} (object.basis_points)")
+        self.basis = basis[:basis_points]
+        table = source.table("interactions", split, columns=["sample_id", "bps_object", "bps_center"])
+        rows = {row["sample_id"]: row for row in table.to_pylist()}
+        ids = self.motions.sample_ids
+        self.bps_object = np.stack([np.asarray(rows[i]["bps_object"][:basis_points], np.float32) for i in ids])
+        self.bps_center = np.stack([np.asarray(rows[i]["bps_center"], np.float32) for i in ids])
+
+    def __getitem__(self, key: int | tuple[int, int | None]) -> dict:
+        item = super().__getitem__(key)
+        index = key[0] if isinstance(key, tuple) else key
+        return {**item, "bps_object": torch.from_numpy(self.bps_object[index]),
+                "bps_center": torch.from_numpy(self.bps_center[index])}
+
+
+def object_collate(items: list[dict], pad_to: int | None = None) -> dict:
+    """`body_collate` plus `bps_object` (B, K) and `bps_center` (B, 3)."""
+    batch = body_collate(items, pad_to)
+    for name in ("bps_object", "bps_center"):
+        batch[name] = torch.stack([it[name] for it in items])
+    return batch

@@ -13,7 +13,7 @@ from typing import Any, Literal
 from contract.atomic import atomic_write_json
 
 SceneBranch = Literal["none", "controlnet", "single"]
-Stage = Literal["nav-base", "nav-scene", "body-base"]
+Stage = Literal["nav-base", "nav-scene", "body-base", "body-object"]
 
 
 @dataclass
@@ -90,6 +90,21 @@ class SceneConfig:
 
 
 @dataclass
+class ObjectConfig:
+    """Object-aware branch of the full body (paper §3.4).
+
+    Args:
+        basis_points: how many points of the dataset's BPS basis the branch reads (the first
+            ones; the paper's 1024 is the whole basis). Both the chair's distances B_O and the
+            body's B^n (each point's distance to the nearest joint of a frame) use them.
+        hidden_dim: width of the MLP that turns [B^n ; B_O] into the branch's frame signal.
+    """
+
+    basis_points: int = 1024
+    hidden_dim: int = 256
+
+
+@dataclass
 class DiffusionConfig:
     """Gaussian diffusion (x0 prediction, cosine schedule).
 
@@ -161,6 +176,7 @@ class RunConfig:
     denoiser: DenoiserConfig = field(default_factory=DenoiserConfig)
     floor_crop: FloorCropConfig = field(default_factory=FloorCropConfig)
     scene: SceneConfig = field(default_factory=SceneConfig)
+    object: ObjectConfig = field(default_factory=ObjectConfig)
     diffusion: DiffusionConfig = field(default_factory=DiffusionConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     text_encoder: str = "minilm"
@@ -205,6 +221,7 @@ _NESTED: dict[tuple[type, str], type] = {
     (RunConfig, "denoiser"): DenoiserConfig,
     (RunConfig, "floor_crop"): FloorCropConfig,
     (RunConfig, "scene"): SceneConfig,
+    (RunConfig, "object"): ObjectConfig,
     (RunConfig, "diffusion"): DiffusionConfig,
     (RunConfig, "train"): TrainConfig,
 }
@@ -222,6 +239,7 @@ def _small() -> RunConfig:
                                 known_relative=True),
         floor_crop=FloorCropConfig(size=128, resolution=0.1),
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
+        object=ObjectConfig(basis_points=256, hidden_dim=128),
         diffusion=DiffusionConfig(sample_steps=50),
         train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
                           ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,

@@ -59,7 +59,3 @@ def uses_floor_map(cfg: RunConfig) -> bool:
     """Whether the model built for `cfg` reads floor-map crops."""
     return cfg.stage == "nav-scene" and cfg.scene.branch != "none"
 
-
-def needs_base_checkpoint(cfg: RunConfig) -> bool:
-    """Whether training `cfg` starts from a trained nav-base (ControlNet fine-tuning)."""
-    return cfg.stage == "nav-scene" and cfg.scene.branch == "controlnet" and not cfg.scene.one_stage

@@ -7,14 +7,13 @@ Extra condition keys: `floor_map` (B, 1, S, S) walkable crop in the canonical fr
 
 from __future__ import annotations
 
-import copy
-
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from model.config import FloorCropConfig, SceneConfig
-from model.denoiser import PREFIX_TOKENS, MotionDenoiser, impose
+from model.control import ControlBranch
+from model.denoiser import MotionDenoiser, impose
 from model.floormap import sample_grid
 from model.resnet import ResNet18
 
@@ -81,31 +80,17 @@ class SceneModule(nn.Module):
 
 
 class ControlNetDenoiser(SceneModule):
-    """Frozen base plus a trainable copy of its embedding and layers; each copied layer's output
-    enters the base after the same layer through a zero-initialised linear (OmniControl)."""
+    """Frozen base steered by a `ControlBranch` whose signal is the map features at each frame's
+    noisy pelvis (OmniControl)."""
 
     def __init__(self, base: MotionDenoiser, scene: SceneConfig, floor_map: FloorCropConfig,
                  root_mean: torch.Tensor, root_std: torch.Tensor) -> None:
         super().__init__(scene, floor_map, root_mean, root_std)
-        latent = base.cfg.latent_dim
         self.base = base
-        # The copies train even when the base they come from is frozen.
-        self.branch_embedding = copy.deepcopy(base.embedding).requires_grad_(True)
-        self.branch_layers = copy.deepcopy(base.layers).requires_grad_(True)
-        self.map_in = nn.Linear(scene.map_channels, latent)
-        self.zero_linears = nn.ModuleList(nn.Linear(latent, latent) for _ in base.layers)
-        for linear in self.zero_linears:
-            nn.init.zeros_(linear.weight)
-            nn.init.zeros_(linear.bias)
+        self.control = ControlBranch(base, scene.map_channels)
 
     def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict) -> torch.Tensor:
-        h, padding, _ = self.branch_embedding(xt, t, cond)
-        scene = self.map_in(self.pelvis_features(xt, cond))
-        h = torch.cat([h[:, :PREFIX_TOKENS], h[:, PREFIX_TOKENS:] + scene], dim=1)
-        residuals = []
-        for layer, zero in zip(self.branch_layers, self.zero_linears):
-            h = layer(h, src_key_padding_mask=padding)
-            residuals.append(zero(h))
+        residuals = self.control.residuals(xt, t, cond, self.pelvis_features(xt, cond))
         return self.base(xt, t, cond, residuals=residuals)
 
 

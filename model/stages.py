@@ -19,17 +19,20 @@ from torch.utils.data import Dataset
 
 from contract.dataset import dataset_dir
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from model.body import body_condition, draw_kinds
-from model.body_data import BodyMotionDataset, body_collate
+from model.body import MASK_KINDS, body_condition, draw_kinds
+from model.body_data import BodyMotionDataset, ObjectInteractionDataset, body_collate, object_collate
 from model.config import RunConfig
 from model.data import NavPairDataset, collate
 from model.denoiser import MotionDenoiser
 from model.nav import build_nav_model, nav_condition, uses_floor_map
+from model.object_branch import ObjectDenoiser
 from model.scene import floor_penetration
 from motion.root import INTERACTION_DIM, ROOT_DIM
 
 NAV_STAGES = ("nav-base", "nav-scene")
-BODY_STAGES = ("body-base",)
+BODY_STAGES = ("body-base", "body-object")
+# The stage whose frozen weights a ControlNet-style stage starts from.
+BASE_STAGES = {"nav-scene": "nav-base", "body-object": "body-base"}
 FEATURE_DIMS = {**{s: ROOT_DIM for s in NAV_STAGES}, **{s: INTERACTION_DIM for s in BODY_STAGES}}
 
 Penalty = Callable[[torch.Tensor], torch.Tensor]
@@ -48,6 +51,7 @@ class StageData:
         condition: (batch, text embeddings, generator) -> condition dict.
         penalty: batch -> a scalar objective of the predicted x0, or None.
         penalty_weight: its weight in the loss (0: no penalty).
+        basis: the BPS points an object branch reads, or None.
     """
 
     dataset: Dataset
@@ -59,6 +63,7 @@ class StageData:
     condition: Callable[[dict, torch.Tensor, torch.Generator], dict]
     penalty: Callable[[dict], Penalty | None]
     penalty_weight: float = 0.0
+    basis: torch.Tensor | None = None
 
 
 def check_stage(cfg: RunConfig) -> None:
@@ -70,11 +75,22 @@ def check_stage(cfg: RunConfig) -> None:
                          f"denoiser.feature_dim {cfg.denoiser.feature_dim} (use model.config.with_stage)")
 
 
-def _nav_data(cfg: RunConfig, data: Path, device: torch.device) -> StageData:
+def needs_base_checkpoint(cfg: RunConfig) -> bool:
+    """Whether training `cfg` starts from a trained base (`BASE_STAGES`): ControlNet
+    fine-tuning of nav-scene, and the object branch."""
+    if cfg.stage == "nav-scene":
+        return cfg.scene.branch == "controlnet" and not cfg.scene.one_stage
+    return cfg.stage in BASE_STAGES
+
+
+Stats = tuple[torch.Tensor, torch.Tensor]
+
+
+def _nav_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | None) -> StageData:
     scene = uses_floor_map(cfg)
     weight = cfg.train.collision_weight if scene else 0.0
     dataset = NavPairDataset(dataset_dir(data, LOCO3DFRONT), "train", cfg.floor_crop if scene else None,
-                             cfg.denoiser.max_frames, cfg.train.seed, floor_distance=weight > 0)
+                             cfg.denoiser.max_frames, cfg.train.seed, stats, floor_distance=weight > 0)
     mean, std = dataset.mean.to(device), dataset.std.to(device)
 
     def penalty(batch: dict) -> Penalty | None:
@@ -86,9 +102,11 @@ def _nav_data(cfg: RunConfig, data: Path, device: torch.device) -> StageData:
                      lambda batch, text, generator: nav_condition(batch, text), penalty, weight)
 
 
-def _body_data(cfg: RunConfig, data: Path, device: torch.device) -> StageData:
+def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | None) -> StageData:
+    if cfg.stage == "body-object":
+        return _object_data(cfg, data, stats)
     dataset = BodyMotionDataset(dataset_dir(data, LOCO3DFRONT), dataset_dir(data, SAMPAUG), "train",
-                                cfg.denoiser.max_frames, cfg.train.seed)
+                                cfg.denoiser.max_frames, cfg.train.seed, stats)
     weights = cfg.train.mask_weights
 
     def condition(batch: dict, text: torch.Tensor, generator: torch.Generator) -> dict:
@@ -99,20 +117,47 @@ def _body_data(cfg: RunConfig, data: Path, device: torch.device) -> StageData:
                      lambda batch: None)
 
 
+def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
+    """The interaction segments with their chairs, normalised as the frozen base was."""
+    dataset = ObjectInteractionDataset(dataset_dir(data, SAMPAUG), "train", cfg.object.basis_points,
+                                       cfg.denoiser.max_frames, cfg.train.seed, stats)
+    interaction = MASK_KINDS.index("interaction")
+
+    def condition(batch: dict, text: torch.Tensor, generator: torch.Generator) -> dict:
+        kinds = torch.full((len(batch["texts"]),), interaction, device=batch["motion"].device)
+        return {**body_condition(batch, text, kinds), "bps_object": batch["bps_object"],
+                "bps_center": batch["bps_center"]}
+
+    return StageData(dataset, dataset.lengths, object_collate, "motion", dataset.mean, dataset.std, condition,
+                     lambda batch: None, basis=torch.from_numpy(dataset.basis))
+
+
 def stage_datasets(stage: str) -> tuple[str, ...]:
     """The datasets (under the data root) a stage trains on."""
-    return (LOCO3DFRONT,) if stage in NAV_STAGES else (LOCO3DFRONT, SAMPAUG)
+    if stage in NAV_STAGES:
+        return (LOCO3DFRONT,)
+    return (SAMPAUG,) if stage == "body-object" else (LOCO3DFRONT, SAMPAUG)
 
 
-def stage_data(cfg: RunConfig, data: Path, device: torch.device | str = "cpu") -> StageData:
-    """The training data of `cfg.stage` under the data root `data`."""
+def stage_data(cfg: RunConfig, data: Path, device: torch.device | str = "cpu", stats: Stats | None = None) -> StageData:
+    """The training data of `cfg.stage` under the data root `data`, normalised with `stats`
+    (the frozen base's, or a resumed run's) or else the data's own."""
     check_stage(cfg)
-    return (_nav_data if cfg.stage in NAV_STAGES else _body_data)(cfg, Path(data), torch.device(device))
+    return (_nav_data if cfg.stage in NAV_STAGES else _body_data)(cfg, Path(data), torch.device(device), stats)
 
 
-def build_model(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor, base_state: dict | None = None) -> nn.Module:
-    """The denoiser of `cfg.stage` (see `model.nav.build_nav_model` for the navigation stages)."""
+def build_model(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor, base_state: dict | None = None,
+                basis: torch.Tensor | None = None) -> nn.Module:
+    """The denoiser of `cfg.stage` (see `model.nav.build_nav_model` for the navigation stages);
+    the object branch keeps `basis` (default zeros, for a checkpoint's buffer to fill)."""
     check_stage(cfg)
     if cfg.stage in NAV_STAGES:
         return build_nav_model(cfg, mean, std, base_state)
-    return MotionDenoiser(cfg.denoiser)
+    if cfg.stage == "body-base":
+        return MotionDenoiser(cfg.denoiser)
+    base = MotionDenoiser(cfg.denoiser)
+    if base_state is not None:
+        base.load_state_dict(base_state)
+    base.requires_grad_(False)
+    basis = torch.zeros(cfg.object.basis_points, 3) if basis is None else basis
+    return ObjectDenoiser(base, cfg.object, basis, mean, std)

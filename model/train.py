@@ -32,8 +32,7 @@ from model.checkpoint import load_checkpoint, save_checkpoint
 from model.config import RunConfig, TrainConfig
 from model.data import StepBatchSampler
 from model.diffusion import TEXT_DROPPED, GaussianDiffusion, loss_terms
-from model.nav import needs_base_checkpoint
-from model.stages import build_model, check_stage, stage_data
+from model.stages import BASE_STAGES, build_model, check_stage, needs_base_checkpoint, stage_data
 from model.text import CachedTextEncoder, TextEncoder, build_text_encoder
 
 LEGACY_LOSS_COLUMNS = ["step", "loss", "samples_per_s"]  # loss.csv before the loss was split into terms
@@ -95,19 +94,22 @@ def ema_update(decay: float):
     return avg_fn
 
 
-def default_base_checkpoint(out: Path) -> Path:
-    """Where nav-scene looks for the base without --base: RUN/../nav-base/last.pt."""
-    return Path(out).resolve().parent / "nav-base" / "last.pt"
+def default_base_checkpoint(out: Path, stage: str = "nav-scene") -> Path:
+    """Where a stage looks for its base without --base: RUN/../<base stage>/last.pt."""
+    return Path(out).resolve().parent / BASE_STAGES[stage] / "last.pt"
 
 
-def _with_base(cfg: RunConfig, base: Path) -> tuple[RunConfig, dict]:
+def _with_base(cfg: RunConfig, base: Path) -> tuple[RunConfig, dict, tuple[torch.Tensor, torch.Tensor]]:
+    """`cfg` with its base's denoiser, diffusion and text encoder; the base's EMA weights and
+    normalisation."""
     data = load_checkpoint(base)
     base_cfg = RunConfig.from_dict(data["config"])
-    if base_cfg.stage != "nav-base":
-        raise ValueError(f"{base}: expected a nav-base checkpoint, got stage {base_cfg.stage!r}")
+    expected = BASE_STAGES[cfg.stage]
+    if base_cfg.stage != expected:
+        raise ValueError(f"{base}: expected a {expected} checkpoint, got stage {base_cfg.stage!r}")
     cfg.denoiser, cfg.diffusion, cfg.text_encoder = base_cfg.denoiser, base_cfg.diffusion, base_cfg.text_encoder
     cfg.base_checkpoint = str(base)
-    return cfg, data["ema"]
+    return cfg, data["ema"], (data["x0_mean"], data["x0_std"])
 
 
 def loss_columns(terms: list[str]) -> list[str]:
@@ -169,9 +171,11 @@ class Trainer:
             cfg = RunConfig.from_dict(resumed["config"])
         elif (self.out / "last.pt").exists():
             raise FileExistsError(f"{self.out / 'last.pt'} exists: pass --resume or choose another --out")
-        base_state = None
-        if needs_base_checkpoint(cfg) and resumed is None:
-            cfg, base_state = _with_base(cfg, Path(base) if base else default_base_checkpoint(self.out))
+        base_state, stats = None, None
+        if resumed is not None:
+            stats = (resumed["x0_mean"], resumed["x0_std"])
+        elif needs_base_checkpoint(cfg):
+            cfg, base_state, stats = _with_base(cfg, Path(base) if base else default_base_checkpoint(self.out, cfg.stage))
         if steps is not None:
             cfg.train.steps = steps
         self.text = text_encoder or build_text_encoder(cfg.text_encoder, self.out / TEXT_CACHE)
@@ -183,10 +187,10 @@ class Trainer:
         check_stage(cfg)
         self.cfg = cfg
         tc = cfg.train
-        self.data = stage_data(cfg, data, self.dist.device)
+        self.data = stage_data(cfg, data, self.dist.device, stats)
         self.collision_weight = self.data.penalty_weight
         torch.manual_seed(tc.seed)
-        model = build_model(cfg, self.data.mean, self.data.std, base_state).to(self.dist.device)
+        model = build_model(cfg, self.data.mean, self.data.std, base_state, self.data.basis).to(self.dist.device)
         self.ema = AveragedModel(model, avg_fn=ema_update(tc.ema_decay), use_buffers=True)
         self.trainable = [p for p in model.parameters() if p.requires_grad]
         self.optimizer = torch.optim.AdamW(self.trainable, lr=tc.lr, weight_decay=tc.weight_decay)

@@ -58,7 +58,7 @@ def _train(args: argparse.Namespace) -> int:
 
 def stage_config(args: argparse.Namespace):
     """The run config of `train-stage`: the config file or the preset, with the overrides."""
-    from model.config import DenoiserConfig, RunConfig, TrainConfig, preset, with_stage  # noqa: PLC0415
+    from model.config import DenoiserConfig, ObjectConfig, RunConfig, TrainConfig, preset, with_stage  # noqa: PLC0415
 
     if args.config_file is not None:
         if args.preset is not None:
@@ -82,14 +82,14 @@ def stage_config(args: argparse.Namespace):
         setattr(cfg.denoiser, name, value)
     for name, value in values_from(args, TrainConfig, skip_none=True).items():
         setattr(cfg.train, name, value)
+    for name, value in values_from(args, ObjectConfig, skip_none=True).items():
+        setattr(cfg.object, name, value)
     return cfg
 
 
 def _train_stage(args: argparse.Namespace) -> int:
-    from model.nav import needs_base_checkpoint  # noqa: PLC0415
+    from model.stages import BASE_STAGES, needs_base_checkpoint, stage_datasets  # noqa: PLC0415
     from model.train import default_base_checkpoint, train  # noqa: PLC0415
-
-    from model.stages import stage_datasets  # noqa: PLC0415
 
     cfg = stage_config(args)
     for name in stage_datasets(cfg.stage):
@@ -100,7 +100,7 @@ def _train_stage(args: argparse.Namespace) -> int:
     elif (args.out / "last.pt").exists():
         raise UsageError(f"--out {args.out}: holds last.pt; pass --resume or choose another --out")
     elif needs_base_checkpoint(cfg):
-        _checkpoint("--base", args.base or default_base_checkpoint(args.out), ("nav-base",))
+        _checkpoint("--base", args.base or default_base_checkpoint(args.out, cfg.stage), (BASE_STAGES[cfg.stage],))
     positive("--steps", cfg.train.steps)
     positive("--batch-size", cfg.train.batch_size)
     last = train(cfg, args.data, args.out, resume=args.resume, base=args.base)
@@ -173,6 +173,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         SCENE_BRANCHES,
         STAGES,
         DenoiserConfig,
+        ObjectConfig,
         TrainConfig,
     )
     from model.lift import LiftConfig  # noqa: PLC0415
@@ -207,6 +208,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     stage.add_argument("--text-encoder", default=None, help="minilm[:dir] | clip:dir | hash[:dim]")
     add_options(stage, DenoiserConfig, fields=["known_relative"], overrides=True)
     add_options(stage, TrainConfig, overrides=True)
+    add_options(stage, ObjectConfig, overrides=True)
     stage.add_argument("--resume", action="store_true", help="continue from OUT/last.pt")
     stage.add_argument("--base", type=Path, default=None, help="nav-base checkpoint (default: OUT/../nav-base/last.pt)")
     stage.set_defaults(run=_train_stage)

@@ -1,6 +1,7 @@
 import torch
 
-from model.nav import build_nav_model, nav_condition, needs_base_checkpoint, start_goal_known, uses_floor_map
+from model.nav import build_nav_model, nav_condition, start_goal_known, uses_floor_map
+from model.stages import needs_base_checkpoint
 from model.denoiser import MotionDenoiser
 from model.scene import ControlNetDenoiser, SingleSceneDenoiser
 
@@ -28,7 +29,7 @@ def test_variants(make_config):
     control = build_nav_model(make_config("nav-scene", "controlnet"), mean, std)
     assert isinstance(control, ControlNetDenoiser)
     assert not any(p.requires_grad for p in control.base.parameters())
-    assert all(p.requires_grad for p in control.branch_layers.parameters())
+    assert all(p.requires_grad for p in control.control.branch_layers.parameters())
     one_stage_cfg = make_config("nav-scene", "controlnet")
     one_stage_cfg.scene.one_stage = True
     assert all(p.requires_grad for p in build_nav_model(one_stage_cfg, mean, std).parameters())

@@ -26,8 +26,8 @@ def test_zero_initialised_branch_leaves_base_output_unchanged(make_config):
     with torch.no_grad():
         assert torch.equal(model(xt, t, cond), base(xt, t, cond))
         # The branch starts as a copy of the base, so it is not trivially inert.
-        torch.testing.assert_close(model.branch_layers[0].linear1.weight, base.layers[0].linear1.weight)
-        for linear in model.zero_linears:
+        torch.testing.assert_close(model.control.branch_layers[0].linear1.weight, base.layers[0].linear1.weight)
+        for linear in model.control.zero_linears:
             linear.weight.normal_()
         assert not torch.allclose(model(xt, t, cond), base(xt, t, cond))
 

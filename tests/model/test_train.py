@@ -68,9 +68,9 @@ def test_nav_scene_keeps_base_bit_identical_and_trains_branch(nav_data, tmp_path
     for key in ("model", "ema"):
         for name, value in base.items():
             assert torch.equal(saved[key][f"base.{name}"], value), (key, name)
-    branch = "branch_layers.0.linear1.weight"
+    branch = "control.branch_layers.0.linear1.weight"
     assert not torch.equal(saved["model"][branch], base["layers.0.linear1.weight"])
-    assert saved["model"]["zero_linears.0.weight"].abs().sum() > 0
+    assert saved["model"]["control.zero_linears.0.weight"].abs().sum() > 0
 
 
 def test_collision_weight_adds_the_floor_term_to_scene_stages_only(nav_data, tmp_path, make_config):
@@ -171,7 +171,7 @@ def test_two_process_ddp_with_gloo(nav_data, tmp_path, make_config):
     rank0, rank1 = torch.load(tmp_path / "rank0.pt"), torch.load(tmp_path / "rank1.pt")
     for name, value in rank0.items():
         assert torch.equal(value, rank1[name]), name
-    assert not torch.equal(rank0["zero_linears.0.weight"], torch.zeros_like(rank0["zero_linears.0.weight"]))
+    assert not torch.equal(rank0["control.zero_linears.0.weight"], torch.zeros_like(rank0["control.zero_linears.0.weight"]))
 
 
 def test_ema_warms_up_and_keeps_unchanged_weights_exact():

@@ -138,6 +138,11 @@ def test_train_stage_body_base_needs_both_datasets(data, tmp_path, capsys):
     assert status == 0 and lifted.is_file(), err
     assert_user_error(capsys, ["lift", "--checkpoint", nav, "--trajectories", samples, "--data", data, "--out", lifted],
                       "--checkpoint", "a nav-base checkpoint, expected body-base")
+    body_object = ["train-stage", "--stage", "body-object", "--data", root, "--out", tmp_path / "body-object", *TINY,
+                   "--basis-points", 16]
+    assert_user_error(capsys, [*body_object, "--base", nav], "--base", "a nav-base checkpoint, expected body-base")
+    status, _, err = run(capsys, *body_object, "--base", tmp_path / "body" / "last.pt")
+    assert status == 0, err
     assert_user_error(capsys, ["lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", lifted,
                                "--data", data, "--out", tmp_path / "again.parquet"], "lift.parquet", "no column")
 
