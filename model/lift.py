@@ -14,15 +14,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from contract.dataset import open_dataset
 from contract.parquet import read_table_file, write_table_file
 from contract.tables import BODY_SAMPLES, LOCO3DFRONT, NAV_SAMPLES
-from model.body import LIFTING_DIMS, interaction_to_joints
+from model.body import LIFTING_DIMS
+from model.body_sampling import BodyRequest, BodySampleConfig, generate_bodies
 from model.checkpoint import TrainedModel, model_from_checkpoint
-from model.diffusion import GaussianDiffusion, classifier_free
-from model.sample import generators
 from model.text import TextEncoder, build_text_encoder
 from motion.features import ROOT_LIN_VEL, ROOT_ROT_VEL, ROOT_Y
 from motion.geometry import rotate_about_y, transform_points, wrap_to_pi
@@ -62,25 +60,6 @@ def lifting_known(root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass
-class LiftConfig:
-    """Lifting options.
-
-    Args:
-        sample_steps: respaced denoising steps (None: the checkpoint's `diffusion.sample_steps`).
-        guidance_scale: classifier-free guidance (None: the checkpoint's).
-        batch_size: motions per forward pass.
-        seed: global seed; each motion's noise comes from (seed, sample_id).
-        device: where the network runs.
-    """
-
-    sample_steps: int | None = None
-    guidance_scale: float | None = None
-    batch_size: int = 16
-    seed: int = 0
-    device: str = "cuda" if torch.cuda.is_available() else "cpu"
-
-
-@dataclass
 class LiftedMotion:
     """One lifted motion in its canonical frame."""
 
@@ -91,46 +70,18 @@ class LiftedMotion:
     joints: np.ndarray  # (N, 22, 3)
 
 
-@torch.no_grad()
 def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str], roots: Sequence[np.ndarray],
-         cfg: LiftConfig, text_encoder: TextEncoder) -> list[LiftedMotion]:
+         cfg: BodySampleConfig, text_encoder: TextEncoder) -> list[LiftedMotion]:
     """Whole bodies whose pelvis follows each root trajectory (N_i, 5), from the body-base
     checkpoint `trained`."""
     if trained.config.stage != "body-base":
         raise ValueError(f"lifting needs a body-base checkpoint, got {trained.config.stage}")
-    run = trained.config
-    diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.sample_steps or run.diffusion.sample_steps)
-    scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
-    model = trained.model.to(cfg.device)
-    denoiser = classifier_free(model, scale)
-    mean, std = trained.mean.to(cfg.device), trained.std.to(cfg.device)
-    lifted = []
-    for begin in range(0, len(roots), cfg.batch_size):
-        chunk = range(begin, min(begin + cfg.batch_size, len(roots)))
-        lengths = [len(roots[i]) for i in chunk]
-        known = torch.zeros(len(chunk), run.denoiser.max_frames, INTERACTION_DIM, device=cfg.device)
-        mask = torch.zeros_like(known)
-        for row, i in enumerate(chunk):
-            values, imposed = (torch.from_numpy(a).to(cfg.device) for a in lifting_known(roots[i]))
-            known[row, : lengths[row]] = (values - mean) / std * imposed
-            mask[row, : lengths[row]] = imposed
-        valid = torch.arange(known.shape[1], device=cfg.device)[None] < torch.tensor(lengths, device=cfg.device)[:, None]
-        cond = {"text": text_encoder.encode([texts[i] for i in chunk]).to(cfg.device), "known": known,
-                "known_mask": mask, "valid": valid}
-        sample, _ = diffusion.sample_with_prediction(denoiser, tuple(known.shape), cond, known=known, known_mask=mask,
-                                                     generator=generators(cfg.seed, [sample_ids[i] for i in chunk]),
-                                                     device=cfg.device)
-        vectors = sample * std + mean
-        joints = interaction_to_joints(vectors).cpu().numpy()
-        vectors = vectors.cpu().numpy()
-        for row, i in enumerate(chunk):
-            n = lengths[row]
-            lifted.append(LiftedMotion(sample_ids[i], texts[i], vectors[row, :n, ROOT_DIM:].astype(np.float32),
-                                       np.asarray(roots[i], dtype=np.float32), joints[row, :n].astype(np.float32)))
-    return lifted
+    requests = [BodyRequest(sid, text, *lifting_known(root)) for sid, text, root in zip(sample_ids, texts, roots)]
+    return [LiftedMotion(body.sample_id, body.text, body.vectors[:, ROOT_DIM:], np.asarray(root, np.float32), body.joints)
+            for body, root in zip(generate_bodies(trained, requests, cfg, text_encoder), roots)]
 
 
-def lift_to_parquet(checkpoint: Path, trajectories: Path, dataset: Path, out: Path, cfg: LiftConfig,
+def lift_to_parquet(checkpoint: Path, trajectories: Path, dataset: Path, out: Path, cfg: BodySampleConfig,
                     text_encoder: TextEncoder | None = None) -> Path:
     """Lift the root trajectories of a navigation samples file (`model.nav_samples`) of the pairs
     of the Loco-3D-FRONT folder `dataset`; write `model.body_samples` to `out` (Parquet), with

@@ -124,13 +124,14 @@ def _sample(args: argparse.Namespace) -> int:
 
 
 def _lift(args: argparse.Namespace) -> int:
-    from model.lift import LiftConfig, lift_to_parquet  # noqa: PLC0415
+    from model.body_sampling import BodySampleConfig  # noqa: PLC0415
+    from model.lift import lift_to_parquet  # noqa: PLC0415
 
     _checkpoint("--checkpoint", args.checkpoint, ("body-base",))
     input_file("--trajectories", args.trajectories, "navigation samples Parquet of `sample`")
     dataset = dataset_dir(args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
-    cfg = LiftConfig(**values_from(args, LiftConfig))
+    cfg = BodySampleConfig(**values_from(args, BodySampleConfig))
     positive("--sample-steps", cfg.sample_steps)
     positive("--batch-size", cfg.batch_size)
     try:
@@ -176,7 +177,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         ObjectConfig,
         TrainConfig,
     )
-    from model.lift import LiftConfig  # noqa: PLC0415
+    from model.body_sampling import BodySampleConfig  # noqa: PLC0415
     from model.sample import SampleConfig  # noqa: PLC0415
     from pipelines.bench import BENCHMARKS  # noqa: PLC0415
     from pipelines.train import StageSettings, TrainPipelineConfig  # noqa: PLC0415
@@ -225,7 +226,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     lift.add_argument("--trajectories", type=Path, required=True, help="navigation samples .parquet of `sample`")
     lift.add_argument("--data", type=Path, default=Path("data"), help=data_help)
     lift.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.body_samples)")
-    add_options(lift, LiftConfig, skip=("device",))
+    add_options(lift, BodySampleConfig, skip=("device",))
     lift.set_defaults(run=_lift)
 
     evaluate = commands.add_parser("evaluate", help="goal errors and collision ratio of samples (or the ground truth)")

@@ -7,7 +7,8 @@ from contract.parquet import read_table_file, write_table_file
 from contract.tables import BODY_SAMPLES, NAV_SAMPLES
 from model.checkpoint import model_from_checkpoint
 from model.config import with_stage
-from model.lift import LiftConfig, lift, lift_to_parquet, lifting_known, root_channels
+from model.body_sampling import BodySampleConfig
+from model.lift import lift, lift_to_parquet, lifting_known, root_channels
 from model.text import HashingTextEncoder
 from model.train import train
 from motion.features import joints_to_features
@@ -44,7 +45,7 @@ def test_lifting_puts_the_pelvis_on_the_trajectory(body_root, body_checkpoint, t
     write_table_file(trajectories, [{"sample_id": p["sample_id"], "text": p["texts"][0], "num_frames": p["num_frames"],
                                      "root": p["root"], "root_predicted": p["root"]} for p in pairs], NAV_SAMPLES)
     out = lift_to_parquet(body_checkpoint, trajectories, body_root / "loco3dfront", tmp_path / "lift.parquet",
-                          LiftConfig(sample_steps=3), HashingTextEncoder(384))
+                          BodySampleConfig(sample_steps=3), HashingTextEncoder(384))
     rows = read_table_file(out, BODY_SAMPLES).to_pylist()
     assert [r["sample_id"] for r in rows] == [p["sample_id"] for p in pairs]
     for row, pair in zip(rows, pairs):
@@ -62,12 +63,12 @@ def test_lifting_refuses_other_checkpoints_and_is_seeded(body_root, body_checkpo
     root = open_dataset(body_root / "loco3dfront").table("pairs", "test").to_pylist()[0]
     trajectory = NAV_SAMPLES.array({**root, "root_predicted": root["root"]}, "root")
     text = HashingTextEncoder(384)
-    a = lift(trained, ["x"], ["walk"], [trajectory], LiftConfig(sample_steps=2, seed=3), text)[0]
-    b = lift(trained, ["x"], ["walk"], [trajectory], LiftConfig(sample_steps=2, seed=3), text)[0]
+    a = lift(trained, ["x"], ["walk"], [trajectory], BodySampleConfig(sample_steps=2, seed=3), text)[0]
+    b = lift(trained, ["x"], ["walk"], [trajectory], BodySampleConfig(sample_steps=2, seed=3), text)[0]
     assert np.array_equal(a.joints, b.joints)
     nav_cfg = make_config("nav-base")
     nav_cfg.train.steps = 1
     nav = train(nav_cfg, body_root, tmp_path / "nav-base")
     with pytest.raises(ValueError, match="needs a body-base checkpoint"):
-        lift(model_from_checkpoint(nav), ["x"], ["walk"], [trajectory], LiftConfig(), text)
+        lift(model_from_checkpoint(nav), ["x"], ["walk"], [trajectory], BodySampleConfig(), text)
     assert torch.is_tensor(trained.mean)
