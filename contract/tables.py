@@ -170,6 +170,18 @@ BODY_SAMPLES = TableSchema(MODEL, "body_samples", "generated whole-body motions,
            (FRAMES, NUM_JOINTS, 3)),
 ))
 
+INTERACTION_SAMPLES = TableSchema(MODEL, "interaction_samples", "generated interactions, one per SAMP augmentation "
+                                  "row, with that row's chair (python -m pipelines interact)", (
+    *BODY_SAMPLES.columns[:4],
+    Column("root", F32, ROOT_DOC, (FRAMES, ROOT_DIM)),
+    Column("joints", F32, "22 SMPL joints in HumanML3D order, canonical frame", (FRAMES, NUM_JOINTS, 3)),
+    Column("joints_world", F32, "the joints mapped by the row's canonical_to_world (the take's floor frame, where "
+                                "the chair stands)", (FRAMES, NUM_JOINTS, 3)),
+    Column("model_id", STR, "3D-FUTURE model id of the row's chair"),
+    Column("object_to_world", F64, "row-major: the chair's raw_model.obj vertices -> world frame, as in the row",
+           (4, 4)),
+))
+
 
 @dataclass(frozen=True)
 class StatsColumn:
@@ -208,5 +220,5 @@ DATASETS: dict[str, DatasetContract] = {
         SAMPAUG, "SAMP augmentation: sitting sub-sequences fitted to 3D-FUTURE chairs",
         (CHAIRS, CHAIR_REJECTS, INTERACTIONS, SAMPAUG_REJECTS),
         (_stats(INTERACTIONS, "features"), _stats(INTERACTIONS, "interaction"))),
-    MODEL: DatasetContract(MODEL, "outputs of the model", (NAV_SAMPLES, BODY_SAMPLES)),
+    MODEL: DatasetContract(MODEL, "outputs of the model", (NAV_SAMPLES, BODY_SAMPLES, INTERACTION_SAMPLES)),
 }

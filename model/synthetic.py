@@ -13,9 +13,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import trimesh
 from scipy.ndimage import distance_transform_edt
 
 from contract.jsonable import config_hash
+from loco3dfront.meshes import RAW_MODEL_NAME
 from contract.manifest import Manifest, NormStats, ShardFile, shard_relpath, write_manifest
 from contract.parquet import write_table_file
 from contract.schema import SCHEMA_VERSION, TableSchema
@@ -176,7 +178,7 @@ def _interaction_row(split: str, index: int, cfg: SyntheticConfig, basis_size: i
         "seated_frames": np.arange(frames - 5, frames, dtype=np.int32),
         "joints_world": transform_points(c2w, features_to_joints(features).astype(np.float64)).astype(np.float32),
         "features": features, "root": root, "interaction": interaction, "canonical_to_world": c2w,
-        "model_id": f"chair{index % 4}", "object_category": "Dining Chair", "object_to_world": c2w @ chair,
+        "model_id": f"chair{index % CHAIRS_PER_SPLIT}", "object_category": "Dining Chair", "object_to_world": c2w @ chair,
         "bps_object": rng.uniform(0.0, 1.0, basis_size).astype(np.float32), "bps_center": chair[:3, 3],
         "start_interaction": interaction[0], "start_root": root[0], "goal_root": root[-1],
         "fit_yaw": 0.0, "fit_scale": 1.0, "fit_height_scale": 1.0, "fit_losses": "{}",
@@ -185,11 +187,25 @@ def _interaction_row(split: str, index: int, cfg: SyntheticConfig, basis_size: i
     }
 
 
+CHAIRS_PER_SPLIT = 4
+
+
+def _write_box_chairs(future: Path) -> None:
+    """`chair<k>/raw_model.obj`: a 0.45 m seat box, model space (floor y = 0, front +z)."""
+    for index in range(CHAIRS_PER_SPLIT):
+        box = trimesh.creation.box((0.45, 0.45, 0.45))
+        box.apply_translation((0.0, 0.225, 0.0))
+        (future / f"chair{index}").mkdir(parents=True, exist_ok=True)
+        box.export(future / f"chair{index}" / RAW_MODEL_NAME, file_type="obj")
+
+
 def write_synthetic_interactions(root: Path, cfg: SyntheticConfig = SyntheticConfig(), basis_size: int = 64) -> Path:
     """Write a toy SAMP augmentation (`interactions`, `chairs` and both rejects tables, and
-    `manifest.json` with its BPS basis) under `root`, `cfg.pairs_per_split` segments per split;
-    returns root."""
+    `manifest.json` with its BPS basis) under `root`, `cfg.pairs_per_split` segments per split,
+    with box chairs in `root/3D-FUTURE-model` (the manifest's `extra.future`); returns root."""
     root = Path(root)
+    future = root / "3D-FUTURE-model"
+    _write_box_chairs(future)
     tables: dict[str, list[ShardFile]] = {"interactions": [], "rejects": [], "chairs": [], "chair_rejects": []}
     train_rows = []
     for split, count in zip(("train", "val", "test"), cfg.pairs_per_split):
@@ -199,10 +215,11 @@ def write_synthetic_interactions(root: Path, cfg: SyntheticConfig = SyntheticCon
         tables["rejects"].append(_write(root, SAMPAUG_REJECTS, split, 0, 1, []))
         chairs = [{"model_id": f"chair{k}", "split": split, "category": "Dining Chair", "super_category": "Chair",
                    "repair": "none", "num_faces": 12, "volume_m3": 0.1, "bounds": np.array([[-0.2, 0, -0.2], [0.2, 0.9, 0.2]])}
-                  for k in range(4)]
+                  for k in range(CHAIRS_PER_SPLIT)]
         tables["chairs"].append(_write(root, CHAIRS, split, 0, 1, chairs))
         tables["chair_rejects"].append(_write(root, CHAIR_REJECTS, split, 0, 1, []))
     stats = {name: _norm_stats([row[name] for row in train_rows]) for name in ("features", "interaction")}
     basis = item_rng(cfg.seed, "basis").uniform(-1.0, 1.0, (basis_size, 3))
-    _write_manifest(root, SAMPAUG, tables, stats, cfg, {"bps": {"basis": basis.round(7).tolist(), "radius": 1.0}})
+    _write_manifest(root, SAMPAUG, tables, stats, cfg, {"bps": {"basis": basis.round(7).tolist(), "radius": 1.0},
+                                                        "future": str(future)})
     return root

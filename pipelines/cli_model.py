@@ -10,7 +10,7 @@ import os
 from pathlib import Path
 
 from contract.dataset import dataset_dir, open_dataset
-from contract.tables import LOCO3DFRONT
+from contract.tables import LOCO3DFRONT, SAMPAUG
 from pipelines.checks import UsageError, input_file, output_dir, output_file, positive
 from pipelines.options import add_options, values_from
 
@@ -31,8 +31,8 @@ def _checkpoint(option: str, path: Path, stages: tuple[str, ...]):
         raise UsageError(f"{option} {error}") from None
 
 
-def _split(dataset: Path, split: str) -> None:
-    splits = open_dataset(dataset, LOCO3DFRONT).manifest.splits()
+def _split(dataset: Path, split: str, name: str = LOCO3DFRONT) -> None:
+    splits = open_dataset(dataset, name).manifest.splits()
     if split not in splits:
         raise UsageError(f"--split {split}: {dataset} has the splits {', '.join(splits)}")
 
@@ -140,6 +140,46 @@ def _lift(args: argparse.Namespace) -> int:
         raise UsageError(f"--trajectories {error}") from None
 
 
+def _interact(args: argparse.Namespace) -> int:
+    from model.body_sampling import BodySampleConfig  # noqa: PLC0415
+    from model.interact import BODY_STAGES, interactions_to_parquet  # noqa: PLC0415
+
+    _checkpoint("--checkpoint", args.checkpoint, BODY_STAGES)
+    dataset = dataset_dir(args.data, SAMPAUG)
+    _split(dataset, args.split, SAMPAUG)
+    output_file("--out", args.out, (".parquet",))
+    cfg = BodySampleConfig(**values_from(args, BodySampleConfig))
+    positive("--limit", args.limit)
+    positive("--sample-steps", cfg.sample_steps)
+    return _print(str(interactions_to_parquet(args.checkpoint, dataset, args.split, args.out, cfg, args.limit)))
+
+
+def _evaluate_body(args: argparse.Namespace) -> int:
+    from contract.parquet import read_table_file  # noqa: PLC0415
+    from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES  # noqa: PLC0415
+    from model import body_metrics  # noqa: PLC0415
+
+    input_file("--samples", args.samples, "samples Parquet of `lift` or `interact`")
+    if args.per_sample is not None:
+        output_file("--per-sample", args.per_sample, (".csv",))
+    if args.kind == "lift":
+        per_sample = body_metrics.lifting_metrics(read_table_file(args.samples, BODY_SAMPLES).to_pylist())
+        summary = body_metrics.summarise_lifting(per_sample)
+    else:
+        dataset = open_dataset(dataset_dir(args.data, SAMPAUG), SAMPAUG)
+        samples = read_table_file(args.samples, INTERACTION_SAMPLES).to_pylist()
+        rows = {r["sample_id"]: r for r in dataset.table("interactions", columns=["sample_id", "goal_root"]).to_pylist()}
+        unknown = [s["sample_id"] for s in samples if s["sample_id"] not in rows]
+        if unknown:
+            raise UsageError(f"--samples {args.samples}: {len(unknown)} samples are no rows of {dataset.root}, "
+                             f"e.g. {unknown[0]!r}")
+        per_sample = body_metrics.interaction_metrics(samples, rows, dataset.manifest.extra["future"])
+        summary = body_metrics.summarise_interactions(per_sample)
+    if args.per_sample is not None:
+        per_sample.to_csv(args.per_sample, index=False)
+    return _print(summary)
+
+
 def _evaluate(args: argparse.Namespace) -> int:
     from model.evaluate import SplitEvaluator, summarise  # noqa: PLC0415
 
@@ -228,6 +268,22 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     lift.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.body_samples)")
     add_options(lift, BodySampleConfig, skip=("device",))
     lift.set_defaults(run=_lift)
+
+    interact = commands.add_parser("interact", help="whole-body interactions for the SAMP augmentation rows of a split")
+    interact.add_argument("--checkpoint", type=Path, required=True, help="a body-base or body-object checkpoint")
+    interact.add_argument("--data", type=Path, default=Path("data"), help="data root holding sampaug/ (default: %(default)s)")
+    interact.add_argument("--split", default="test")
+    interact.add_argument("--limit", type=int, default=None, help="the first N rows only")
+    interact.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.interaction_samples)")
+    add_options(interact, BodySampleConfig, skip=("device",))
+    interact.set_defaults(run=_interact)
+
+    body = commands.add_parser("evaluate-body", help="metrics of lifted bodies or interactions (goal, penetration, skating)")
+    body.add_argument("kind", choices=["lift", "interaction"])
+    body.add_argument("--samples", type=Path, required=True, help="samples .parquet of `lift` or `interact`")
+    body.add_argument("--data", type=Path, default=Path("data"), help="data root holding sampaug/ (for interactions)")
+    body.add_argument("--per-sample", type=Path, default=None, help="also write the per-sample metrics to this CSV")
+    body.set_defaults(run=_evaluate_body)
 
     evaluate = commands.add_parser("evaluate", help="goal errors and collision ratio of samples (or the ground truth)")
     evaluate.add_argument("--data", type=Path, default=Path("data"), help=data_help)

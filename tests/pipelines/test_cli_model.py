@@ -143,6 +143,19 @@ def test_train_stage_body_base_needs_both_datasets(data, tmp_path, capsys):
     assert_user_error(capsys, [*body_object, "--base", nav], "--base", "a nav-base checkpoint, expected body-base")
     status, _, err = run(capsys, *body_object, "--base", tmp_path / "body" / "last.pt")
     assert status == 0, err
+    interactions = tmp_path / "interactions.parquet"
+    status, _, err = run(capsys, "interact", "--checkpoint", tmp_path / "body-object" / "last.pt", "--data", root,
+                         "--split", "test", "--out", interactions, "--sample-steps", 2)
+    assert status == 0, err
+    status, printed, err = run(capsys, "evaluate-body", "interaction", "--samples", interactions, "--data", root,
+                               "--per-sample", tmp_path / "i.csv")
+    summary = json.loads(printed)
+    assert status == 0 and summary["samples"] == 1 and 0.0 <= summary["penetration_ratio"] <= 1.0, err
+    status, printed, _ = run(capsys, "evaluate-body", "lift", "--samples", lifted)
+    assert status == 0 and json.loads(printed)["max_pelvis_distance_m"] < 1e-4
+    assert_user_error(capsys, ["interact", "--checkpoint", nav, "--data", root, "--out", interactions],
+                      "--checkpoint", "expected body-base or body-object")
+    assert_user_error(capsys, ["evaluate-body", "interaction", "--samples", lifted, "--data", root], "no column")
     assert_user_error(capsys, ["lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", lifted,
                                "--data", data, "--out", tmp_path / "again.parquet"], "lift.parquet", "no column")
 

@@ -1,0 +1,73 @@
+"""Generating the interaction of a SAMP augmentation row (paper §3.4): from its start pose and
+goal pelvis, with its own chair for the object branch."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from contract.dataset import open_dataset
+from contract.parquet import write_table_file
+from contract.tables import INTERACTION_SAMPLES, INTERACTIONS, SAMPAUG
+from model.body import MASK_KINDS, known_masks
+from model.body_sampling import BodyRequest, BodySampleConfig, generate_bodies
+from model.checkpoint import TrainedModel, model_from_checkpoint
+from model.text import TextEncoder, build_text_encoder
+from motion.geometry import transform_points
+from motion.root import INTERACTION_DIM, ROOT_DIM
+
+COLUMNS = ["sample_id", "texts", "num_frames", "start_interaction", "goal_root", "bps_object", "bps_center",
+           "canonical_to_world", "model_id", "object_to_world"]
+BODY_STAGES = ("body-base", "body-object")
+
+
+def interaction_request(row: dict, basis_points: int | None) -> BodyRequest:
+    """The known values of a row: every value of its first frame and the pelvis root
+    `[x, y, z, sin θ, cos θ]` of its last; with `basis_points`, its chair's first BPS distances."""
+    frames = row["num_frames"]
+    known = np.zeros((frames, INTERACTION_DIM), dtype=np.float32)
+    known[0] = INTERACTIONS.array(row, "start_interaction")
+    goal = INTERACTIONS.array(row, "goal_root")
+    known[-1, :ROOT_DIM] = [goal[0], goal[1], goal[2], goal[4], goal[3]]
+    kind = torch.tensor([MASK_KINDS.index("interaction")])
+    mask = known_masks(kind, torch.tensor([frames]), frames)[0].numpy()
+    extra = {}
+    if basis_points is not None:
+        extra = {"bps_object": np.asarray(row["bps_object"][:basis_points], np.float32),
+                 "bps_center": INTERACTIONS.array(row, "bps_center").astype(np.float32)}
+    return BodyRequest(row["sample_id"], row["texts"][0], known, mask, extra)
+
+
+def sample_interactions(trained: TrainedModel, rows: list[dict], cfg: BodySampleConfig,
+                        text_encoder: TextEncoder) -> list[dict]:
+    """`model.interaction_samples` rows answering the SAMP augmentation `rows`."""
+    stage = trained.config.stage
+    if stage not in BODY_STAGES:
+        raise ValueError(f"interactions need a body-base or body-object checkpoint, got {stage}")
+    basis_points = trained.config.object.basis_points if stage == "body-object" else None
+    bodies = generate_bodies(trained, [interaction_request(r, basis_points) for r in rows], cfg, text_encoder)
+    samples = []
+    for body, row in zip(bodies, rows):
+        vectors = body.vectors
+        root = np.concatenate([vectors[:, :3], vectors[:, 4:5], vectors[:, 3:4]], axis=1)
+        to_world = INTERACTIONS.array(row, "canonical_to_world")
+        samples.append({
+            "sample_id": body.sample_id, "text": body.text, "num_frames": len(vectors),
+            "features": vectors[:, ROOT_DIM:], "root": root, "joints": body.joints,
+            "joints_world": transform_points(to_world, body.joints).astype(np.float32),
+            "model_id": row["model_id"], "object_to_world": INTERACTIONS.array(row, "object_to_world"),
+        })
+    return samples
+
+
+def interactions_to_parquet(checkpoint: Path, dataset: Path, split: str, out: Path, cfg: BodySampleConfig,
+                            limit: int | None = None, text_encoder: TextEncoder | None = None) -> Path:
+    """Generate the interactions of the rows of `split` of the SAMP augmentation folder
+    `dataset` (the first `limit` in shard order) and write `model.interaction_samples` to `out`."""
+    trained = model_from_checkpoint(checkpoint)
+    rows = open_dataset(dataset, SAMPAUG).table("interactions", split, columns=COLUMNS).to_pylist()[:limit]
+    encoder = text_encoder or build_text_encoder(trained.config.text_encoder)
+    write_table_file(Path(out), sample_interactions(trained, rows, cfg, encoder), INTERACTION_SAMPLES)
+    return Path(out)

@@ -1,0 +1,41 @@
+import numpy as np
+import pytest
+
+from contract.dataset import open_dataset
+from contract.parquet import read_table_file
+from contract.tables import INTERACTION_SAMPLES, INTERACTIONS
+from model.body_sampling import BodySampleConfig
+from model.config import with_stage
+from model.interact import interactions_to_parquet
+from model.text import HashingTextEncoder
+from model.train import train
+
+
+@pytest.fixture(scope="module")
+def object_checkpoint(body_root, tmp_path_factory):
+    from tests.model.conftest import _tiny_config
+
+    runs = tmp_path_factory.mktemp("runs")
+    base = with_stage(_tiny_config(), "body-base")
+    base.train.steps = 1
+    train(base, body_root, runs / "body-base")
+    cfg = with_stage(_tiny_config(), "body-object")
+    cfg.object.basis_points, cfg.object.hidden_dim, cfg.train.steps = 16, 16, 1
+    return train(cfg, body_root, runs / "body-object")
+
+
+def test_interactions_start_at_the_start_pose_and_end_on_the_goal_pelvis(body_root, object_checkpoint, tmp_path):
+    out = interactions_to_parquet(object_checkpoint, body_root / "sampaug", "test", tmp_path / "i.parquet",
+                                  BodySampleConfig(sample_steps=3), limit=2, text_encoder=HashingTextEncoder(384))
+    samples = read_table_file(out, INTERACTION_SAMPLES).to_pylist()
+    rows = {r["sample_id"]: r for r in open_dataset(body_root / "sampaug").table("interactions", "test").to_pylist()}
+    assert len(samples) == 2
+    for sample in samples:
+        row = rows[sample["sample_id"]]
+        root = INTERACTION_SAMPLES.array(sample, "root")
+        np.testing.assert_allclose(root[0], INTERACTIONS.array(row, "start_root"), atol=1e-4)
+        np.testing.assert_allclose(root[-1], INTERACTIONS.array(row, "goal_root"), atol=1e-4)
+        np.testing.assert_allclose(INTERACTION_SAMPLES.array(sample, "features")[0],
+                                   INTERACTIONS.array(row, "start_interaction")[5:], atol=1e-4)
+        assert sample["model_id"] == row["model_id"]
+        np.testing.assert_allclose(INTERACTION_SAMPLES.array(sample, "joints")[:, 0], root[:, :3], atol=1e-5)
