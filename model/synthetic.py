@@ -199,7 +199,7 @@ def _write_box_chairs(future: Path) -> None:
         box.export(future / f"chair{index}" / RAW_MODEL_NAME, file_type="obj")
 
 
-def write_synthetic_interactions(root: Path, cfg: SyntheticConfig = SyntheticConfig(), basis_size: int = 64) -> Path:
+def write_synthetic_interactions(root: Path, cfg: SyntheticConfig = SyntheticConfig(), basis_size: int = 256) -> Path:
     """Write a toy SAMP augmentation (`interactions`, `chairs` and both rejects tables, and
     `manifest.json` with its BPS basis) under `root`, `cfg.pairs_per_split` segments per split,
     with box chairs in `root/3D-FUTURE-model` (the manifest's `extra.future`); returns root."""

@@ -15,6 +15,9 @@ from pipelines.checks import UsageError, input_file, output_dir, output_file, po
 from pipelines.options import add_options, values_from
 
 
+PIPELINE_STAGES = ("nav_base", "nav_scene", "body_base", "body_object")
+
+
 def _print(value: object) -> int:
     print(json.dumps(value, indent=2))
     return 0
@@ -44,7 +47,7 @@ def _train(args: argparse.Namespace) -> int:
     output_dir("--runs", args.runs)
     stages = {name: StageSettings(**{**dataclasses.asdict(getattr(TrainPipelineConfig(), name)),
                                      **values_from(args, StageSettings, f"{name}_", skip_none=True)})
-              for name in ("nav_base", "nav_scene")}
+              for name in PIPELINE_STAGES}
     cfg = TrainPipelineConfig(**values_from(args, TrainPipelineConfig), **stages)
     positive("--workers", cfg.workers)
     positive("--threads", cfg.threads)
@@ -53,6 +56,8 @@ def _train(args: argparse.Namespace) -> int:
         positive(f"{flag}-steps", settings.steps)
         positive(f"{flag}-batch-size", settings.batch_size)
     _split(dataset, cfg.split)
+    if cfg.body:
+        _split(dataset_dir(args.data, SAMPAUG), cfg.split, SAMPAUG)
     return _print(run_train_pipeline(args.data, args.runs, cfg))
 
 
@@ -228,7 +233,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     train.add_argument("--runs", type=Path, default=Path("runs"), help="run folder (default: %(default)s)")
     add_options(train, TrainPipelineConfig)
     train.set_defaults(run=_train)
-    for name in ("nav_base", "nav_scene"):
+    for name in PIPELINE_STAGES:
         add_options(train, StageSettings, prefix=f"{name}_", overrides=True,
                     defaults=getattr(TrainPipelineConfig(), name))
     for action in train._actions:

@@ -1,10 +1,12 @@
-"""`make train`: nav-base, then nav-scene on it, sampling of a split with both, and metrics.
+"""`make train`: nav-base, nav-scene on it, body-base, body-object on it; then the split sampled
+with both navigation stages, the nav-scene samples lifted to whole bodies, and the SAMP
+augmentation's split generated with both full-body stages; metrics of all of it.
 
-Each stage's outputs go under RUNS (`nav-base/`, `nav-scene/` with checkpoints and their
-config, `<stage>/<split>_samples.parquet`); a ledger `RUNS/stages.json` records the settings
-and each finished stage's wall time, so a rerun skips finished stages, resumes a killed
-training from its last checkpoint, and refuses a RUNS folder made with other settings.
-`RUNS/metrics.json` is rewritten at the end of every run.
+Each stage's outputs go under RUNS (`<stage>/` with checkpoints and their config,
+`<stage>/<split>_samples.parquet`, `lift/<split>_samples.parquet`); a ledger `RUNS/stages.json`
+records the settings and each finished stage's wall time, so a rerun skips finished stages,
+resumes a killed training from its last checkpoint, and refuses a RUNS folder made with other
+settings. `RUNS/metrics.json` is rewritten at the end of every run.
 """
 
 from __future__ import annotations
@@ -24,14 +26,26 @@ import torch
 
 from contract.atomic import atomic_write_json
 from contract.dataset import dataset_dir
-from contract.tables import LOCO3DFRONT
+from contract.dataset import open_dataset
+from contract.parquet import read_table_file
+from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, LOCO3DFRONT, PAIRS, SAMPAUG
 from model.config import RunConfig, preset, with_stage
+from model import body_metrics
+from model.body_sampling import BodySampleConfig
 from model.evaluate import SplitEvaluator, summarise
+from model.interact import interactions_to_parquet
+from model.lift import lift_to_parquet
 from model.sample import SampleConfig, sample_to_parquet
+from model.stages import BASE_STAGES, needs_base_checkpoint
 from model.train import train
+from motion.features import features_to_joints
+from motion.root import features_to_root
 
-STAGES = ("nav-base", "nav-scene")
+NAV = ("nav-base", "nav-scene")
+BODY = ("body-base", "body-object")
+STAGES = NAV + BODY
 LEDGER = "stages.json"
+LIFT = "lift"
 
 
 @dataclass
@@ -54,9 +68,11 @@ class TrainPipelineConfig:
     """What `make train` runs.
 
     Args:
-        preset: model preset of both stages ("small" trains on a CPU).
-        nav_base, nav_scene: per-stage step count, learning rate and batch size.
-        split: the pairs sampled and scored.
+        preset: model preset of every stage ("small" trains on a CPU).
+        nav_base, nav_scene, body_base, body_object: per-stage step count, learning rate and
+            batch size.
+        body: also train, sample and score the full-body stages.
+        split: the pairs (and SAMP augmentation rows) sampled and scored.
         sample_steps: respaced denoising steps of the sampling (None: the checkpoint's).
         guidance_scale: classifier-free guidance of the sampling (None: the checkpoint's).
         workers: training processes (DDP through torchrun when > 1; the batch is split among
@@ -71,6 +87,9 @@ class TrainPipelineConfig:
     preset: str = "small"
     nav_base: StageSettings = field(default_factory=lambda: StageSettings(2000, batch_size=32))
     nav_scene: StageSettings = field(default_factory=lambda: StageSettings(1500, batch_size=32))
+    body_base: StageSettings = field(default_factory=lambda: StageSettings(1500, batch_size=32))
+    body_object: StageSettings = field(default_factory=lambda: StageSettings(600, batch_size=16))
+    body: bool = True
     split: str = "test"
     sample_steps: int | None = None
     guidance_scale: float | None = None
@@ -82,7 +101,7 @@ class TrainPipelineConfig:
     def stage_config(self, stage: str) -> RunConfig:
         """The resolved run config of `stage` as each training process runs it (its share of
         the batch)."""
-        settings = self.nav_base if stage == "nav-base" else self.nav_scene
+        settings = getattr(self, stage.replace("-", "_"))
         cfg = with_stage(preset(self.preset), stage)
         cfg.train.seed = self.seed
         if settings.steps is not None:
@@ -135,7 +154,7 @@ def _train_stage(cfg: TrainPipelineConfig, stage: str, data: Path, runs: Path) -
     torchrun processes that read the resolved config from RUNS/<stage>/launch_config.json."""
     out = runs / stage
     run_config = cfg.stage_config(stage)
-    base = runs / "nav-base" / "last.pt" if stage == "nav-scene" else None
+    base = runs / BASE_STAGES[stage] / "last.pt" if needs_base_checkpoint(run_config) else None
     resume = (out / "last.pt").is_file()
     if cfg.workers == 1:
         train(run_config, data, out, resume=resume, base=base)
@@ -152,22 +171,50 @@ def _train_stage(cfg: TrainPipelineConfig, stage: str, data: Path, runs: Path) -
     subprocess.run(command, check=True, env={**os.environ, "OMP_NUM_THREADS": str(cfg.threads)})
 
 
-def _sample_stage(checkpoint: Path, dataset: Path, out: Path, sampling: SampleConfig, threads: int) -> None:
+def _sample_nav(checkpoint: Path, dataset: Path, out: Path, sampling: SampleConfig, threads: int) -> None:
     torch.set_num_threads(threads)
     sample_to_parquet(checkpoint, dataset, out, sampling)
 
 
-def _sample_stages(cfg: TrainPipelineConfig, dataset: Path, runs: Path) -> None:
-    """Sample the split with both stages, in parallel processes when `cfg.workers` > 1."""
-    sampling = SampleConfig(cfg.split, sample_steps=cfg.sample_steps, guidance_scale=cfg.guidance_scale, seed=cfg.seed)
-    jobs = [(runs / s / "last.pt", dataset, samples_path(runs, s, cfg.split), sampling, cfg.threads) for s in STAGES]
-    if cfg.workers == 1:
-        for job in jobs:
-            _sample_stage(*job)
+def _lift(checkpoint: Path, trajectories: Path, dataset: Path, out: Path, sampling: BodySampleConfig,
+          threads: int) -> None:
+    torch.set_num_threads(threads)
+    lift_to_parquet(checkpoint, trajectories, dataset, out, sampling)
+
+
+def _interact(checkpoint: Path, dataset: Path, split: str, out: Path, sampling: BodySampleConfig, threads: int) -> None:
+    torch.set_num_threads(threads)
+    interactions_to_parquet(checkpoint, dataset, split, out, sampling)
+
+
+def _run_jobs(jobs: list[tuple[Callable, tuple]], workers: int) -> None:
+    """Run `(function, args)` jobs, in `workers` parallel processes when > 1."""
+    if workers == 1:
+        for function, args in jobs:
+            function(*args)
         return
-    with ProcessPoolExecutor(min(cfg.workers, len(jobs))) as pool:
-        for future in [pool.submit(_sample_stage, *job) for job in jobs]:
+    with ProcessPoolExecutor(min(workers, len(jobs))) as pool:
+        for future in [pool.submit(function, *args) for function, args in jobs]:
             future.result()
+
+
+def _sample_stages(cfg: TrainPipelineConfig, data: Path, runs: Path) -> None:
+    """Sample the split with both navigation stages, then lift the nav-scene samples and generate
+    the SAMP augmentation's split with both full-body stages (in parallel processes when
+    `cfg.workers` > 1)."""
+    dataset = dataset_dir(data, LOCO3DFRONT)
+    sampling = SampleConfig(cfg.split, sample_steps=cfg.sample_steps, guidance_scale=cfg.guidance_scale, seed=cfg.seed)
+    _run_jobs([(_sample_nav, (runs / s / "last.pt", dataset, samples_path(runs, s, cfg.split), sampling, cfg.threads))
+               for s in NAV], cfg.workers)
+    if not cfg.body:
+        return
+    body = BodySampleConfig(sample_steps=cfg.sample_steps, guidance_scale=cfg.guidance_scale, seed=cfg.seed)
+    checkpoint = {stage: runs / stage / "last.pt" for stage in BODY}
+    jobs = [(_lift, (checkpoint["body-base"], samples_path(runs, "nav-scene", cfg.split), dataset,
+                     samples_path(runs, LIFT, cfg.split), body, cfg.threads))]
+    jobs += [(_interact, (checkpoint[s], dataset_dir(data, SAMPAUG), cfg.split, samples_path(runs, s, cfg.split), body,
+                          cfg.threads)) for s in BODY]
+    _run_jobs(jobs, cfg.workers)
 
 
 def samples_path(runs: Path, stage: str, split: str) -> Path:
@@ -175,9 +222,43 @@ def samples_path(runs: Path, stage: str, split: str) -> Path:
     return runs / stage / f"{split}_samples.parquet"
 
 
+def _body_metrics(cfg: TrainPipelineConfig, data: Path, runs: Path) -> dict:
+    """Lifting (pelvis distance, foot skating against the same pairs' ground truth) and
+    interactions (ground truth, body-base, body-object); per-sample CSVs beside the samples."""
+    split = cfg.split
+    lifted = body_metrics.lifting_metrics(read_table_file(samples_path(runs, LIFT, split), BODY_SAMPLES).to_pylist())
+    lifted.to_csv(runs / LIFT / f"{split}_metrics.csv", index=False)
+    pairs = open_dataset(dataset_dir(data, LOCO3DFRONT)).table("pairs", split, columns=["sample_id", "num_frames", "features"])
+    lifted_ids = set(lifted["sample_id"])
+    truth = []
+    for row in pairs.to_pylist():
+        if row["sample_id"] in lifted_ids:
+            features = PAIRS.array(row, "features")
+            truth.append({"sample_id": row["sample_id"], "num_frames": row["num_frames"],
+                          "root": features_to_root(features), "joints": features_to_joints(features)})
+    result: dict = {"lift": {**body_metrics.summarise_lifting(lifted),
+                             "ground_truth_foot_skating_ratio":
+                                 body_metrics.summarise_lifting(body_metrics.lifting_metrics(truth))["foot_skating_ratio"]}}
+    sampaug = open_dataset(dataset_dir(data, SAMPAUG), SAMPAUG)
+    rows = sampaug.table("interactions", split, columns=["sample_id", "num_frames", "root", "joints_world", "model_id",
+                                                         "object_to_world", "goal_root"]).to_pylist()
+    by_id = {r["sample_id"]: r for r in rows}
+    future = sampaug.manifest.extra["future"]
+    interaction = {"ground_truth": body_metrics.summarise_interactions(body_metrics.interaction_metrics(rows, by_id, future))}
+    for stage in BODY:
+        samples = read_table_file(samples_path(runs, stage, split), INTERACTION_SAMPLES).to_pylist()
+        per_sample = body_metrics.interaction_metrics(samples, by_id, future)
+        per_sample.to_csv(runs / stage / f"{split}_metrics.csv", index=False)
+        interaction[stage] = body_metrics.summarise_interactions(per_sample)
+    base, branch = (interaction[s]["penetration_ratio"] for s in BODY)
+    interaction["penetration_reduction"] = 1.0 - branch / base if base > 0 else None
+    result["interaction"] = interaction
+    return result
+
+
 def run_train_pipeline(data: Path, runs: Path, cfg: TrainPipelineConfig = TrainPipelineConfig()) -> dict:
-    """Train both stages on `DATA/loco3dfront` (`data` the data root), sample `cfg.split` with
-    each, score samples and ground truth; writes and returns `RUNS/metrics.json`'s content."""
+    """Train the stages on the datasets under the data root `data`, sample `cfg.split` with each,
+    score samples and ground truth; writes and returns `RUNS/metrics.json`'s content."""
     data, runs = Path(data), Path(runs)
     dataset = dataset_dir(data, LOCO3DFRONT)
     runs.mkdir(parents=True, exist_ok=True)
@@ -185,23 +266,26 @@ def run_train_pipeline(data: Path, runs: Path, cfg: TrainPipelineConfig = TrainP
     settings = dataclasses.asdict(cfg)
     ledger = _Ledger(runs, settings)
     seconds = {}
-    for stage in STAGES:
+    stages = STAGES if cfg.body else NAV
+    for stage in stages:
         seconds[f"train {stage}"] = ledger.run(f"train {stage}", lambda s=stage: _train_stage(cfg, s, data, runs))
-    seconds["sample"] = ledger.run("sample", lambda: _sample_stages(cfg, dataset, runs))
+    seconds["sample"] = ledger.run("sample", lambda: _sample_stages(cfg, data, runs))
     start = time.perf_counter()
     evaluator = SplitEvaluator(dataset, cfg.split)
     metrics: dict = {"split": cfg.split, "dataset": str(dataset), "skipped_pairs": evaluator.skipped,
                      "ground_truth": summarise(evaluator.score(evaluator.ground_truth()))}
-    for stage in STAGES:
+    for stage in NAV:
         per_pair = evaluator.score(*evaluator.read_samples(samples_path(runs, stage, cfg.split)))
         per_pair.to_csv(runs / stage / f"{cfg.split}_metrics.csv", index=False)
         metrics[stage] = summarise(per_pair)
-    seconds["metrics"] = round(time.perf_counter() - start, 1)
-    seconds["total"] = round(sum(seconds.values()), 1)
     base, scene = metrics["nav-base"]["collision_ratio"], metrics["nav-scene"]["collision_ratio"]
     metrics["collision_reduction"] = 1.0 - scene / base if base > 0 else None
+    if cfg.body:
+        metrics.update(_body_metrics(cfg, data, runs))
+    seconds["metrics"] = round(time.perf_counter() - start, 1)
+    seconds["total"] = round(sum(seconds.values()), 1)
     metrics["settings"] = {"pipeline": settings,
-                           **{stage: json.loads((runs / stage / "config.json").read_text()) for stage in STAGES}}
+                           **{stage: json.loads((runs / stage / "config.json").read_text()) for stage in stages}}
     metrics["wall_seconds"] = seconds
     atomic_write_json(runs / "metrics.json", metrics, sort_keys=False)
     return metrics

@@ -4,10 +4,11 @@ import pytest
 import torch
 
 from model.config import RunConfig
-from model.synthetic import write_synthetic_dataset
+from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
 from pipelines.cli import main
 from pipelines.train import (
     LEDGER,
+    NAV,
     STAGES,
     StageSettings,
     TrainPipelineConfig,
@@ -17,14 +18,17 @@ from pipelines.train import (
 )
 
 
-def _tiny(steps: int = 2) -> TrainPipelineConfig:
+def _tiny(steps: int = 2, body: bool = False) -> TrainPipelineConfig:
     return TrainPipelineConfig(nav_base=StageSettings(steps, batch_size=4), nav_scene=StageSettings(steps, batch_size=4),
-                               sample_steps=2, workers=1, threads=1, text_encoder="hash")
+                               body_base=StageSettings(steps, batch_size=4), body_object=StageSettings(steps, batch_size=4),
+                               body=body, sample_steps=2, workers=1, threads=1, text_encoder="hash")
 
 
 @pytest.fixture(scope="module")
 def data(tmp_path_factory):
-    return write_synthetic_dataset(tmp_path_factory.mktemp("data") / "loco3dfront").parent
+    root = write_synthetic_dataset(tmp_path_factory.mktemp("data") / "loco3dfront").parent
+    write_synthetic_interactions(root / "sampaug", SyntheticConfig(pairs_per_split=(6, 2, 2)))
+    return root
 
 
 @pytest.fixture(autouse=True)
@@ -38,7 +42,7 @@ def test_pipeline_trains_samples_and_scores_both_stages(data, tmp_path):
     runs = tmp_path / "runs"
     metrics = run_train_pipeline(data, runs, _tiny())
     assert json.loads((runs / "metrics.json").read_text()) == metrics
-    for stage in STAGES:
+    for stage in NAV:
         config = json.loads((runs / stage / "config.json").read_text())
         assert config["stage"] == stage and config["train"]["steps"] == 2
         assert (runs / stage / "last.pt").is_file() and samples_path(runs, stage, "test").is_file()
@@ -112,10 +116,24 @@ def test_torchrun_stages_read_the_resolved_config_file(data, tmp_path, monkeypat
 def test_two_workers_train_through_torchrun_with_the_config_file(data, tmp_path):
     runs = tmp_path / "runs"
     cfg = TrainPipelineConfig(nav_base=StageSettings(2, batch_size=4), nav_scene=StageSettings(2, batch_size=4),
-                              sample_steps=2, workers=2, threads=1, text_encoder="hash")
+                              body=False, sample_steps=2, workers=2, threads=1, text_encoder="hash")
     metrics = run_train_pipeline(data, runs, cfg)
-    for stage in STAGES:
+    for stage in NAV:
         launched = RunConfig.read_json(runs / stage / "launch_config.json")
         assert launched == cfg.stage_config(stage) and launched.train.batch_size == 2
         assert json.loads((runs / stage / "config.json").read_text())["train"]["steps"] == 2
         assert metrics[stage]["pairs"] == 6
+
+
+def test_the_full_body_stages_train_sample_and_score(data, tmp_path):
+    runs = tmp_path / "runs"
+    metrics = run_train_pipeline(data, runs, _tiny(body=True))
+    for stage in STAGES:
+        assert (runs / stage / "last.pt").is_file() and json.loads((runs / stage / "config.json").read_text())["stage"] == stage
+    assert metrics["lift"]["samples"] == 6 and metrics["lift"]["max_pelvis_distance_m"] < 1e-4
+    assert 0.0 <= metrics["lift"]["ground_truth_foot_skating_ratio"] <= 1.0
+    interaction = metrics["interaction"]
+    assert interaction["ground_truth"]["samples"] == interaction["body-object"]["samples"] == 2
+    assert interaction["ground_truth"]["position_error_m"] < 0.05  # walking at constant speed arrives
+    assert {"train body-base", "train body-object", "sample"} <= set(metrics["wall_seconds"])
+    assert (runs / "lift" / "test_metrics.csv").is_file() and (runs / "body-object" / "test_metrics.csv").is_file()
