@@ -10,6 +10,9 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
+from contract.dataset import dataset_dir
+from contract.errors import DatasetError
+
 
 class UsageError(Exception):
     """A user error in a command's arguments or inputs (exit status 2, one line)."""
@@ -71,3 +74,11 @@ def positive(option: str, value: int | float | None, allow_zero: bool = False) -
         return
     if value < 0 or (value == 0 and not allow_zero):
         raise UsageError(f"{option} {value}: must be {'>= 0' if allow_zero else '> 0'}")
+
+
+def input_dataset(option: str, data: Path | str, name: str) -> Path:
+    """`DATA/<name>`, a finished build under the data root given as `option`."""
+    try:
+        return dataset_dir(Path(data), name)
+    except DatasetError as error:
+        raise UsageError(f"{option} {data}: {error}") from None

@@ -11,10 +11,10 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from contract.atomic import atomic_write_text
-from contract.dataset import dataset_dir
 from contract.tables import LOCO3DFRONT, SAMPAUG
 from pipelines.checks import (
     UsageError,
+    input_dataset,
     input_dir,
     input_file,
     output_dir,
@@ -149,11 +149,11 @@ def _inspect(args: argparse.Namespace) -> int:
         if args.what == "pair":
             from loco3dfront.inspect import inspect_pair  # noqa: PLC0415
 
-            path = inspect_pair(dataset_dir(args.data, LOCO3DFRONT), args.sample_id, args.out)
+            path = inspect_pair(input_dataset("--data", args.data, LOCO3DFRONT), args.sample_id, args.out)
         else:
             from sampaug.inspect import inspect_sample  # noqa: PLC0415
 
-            path = inspect_sample(dataset_dir(args.data, SAMPAUG), args.sample_id, args.out)
+            path = inspect_sample(input_dataset("--data", args.data, SAMPAUG), args.sample_id, args.out)
     return _print({"sample_id": args.sample_id, "png": str(path)})
 
 

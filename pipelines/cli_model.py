@@ -9,9 +9,9 @@ import json
 import os
 from pathlib import Path
 
-from contract.dataset import dataset_dir, open_dataset
+from contract.dataset import open_dataset
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from pipelines.checks import UsageError, input_file, output_dir, output_file, positive
+from pipelines.checks import UsageError, input_dataset, input_file, output_dir, output_file, positive
 from pipelines.options import add_options, values_from
 
 
@@ -43,7 +43,7 @@ def _split(dataset: Path, split: str, name: str = LOCO3DFRONT) -> None:
 def _train(args: argparse.Namespace) -> int:
     from pipelines.train import StageSettings, TrainPipelineConfig, run_train_pipeline  # noqa: PLC0415
 
-    dataset = dataset_dir(args.data, LOCO3DFRONT)
+    dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     output_dir("--runs", args.runs)
     stages = {name: StageSettings(**{**dataclasses.asdict(getattr(TrainPipelineConfig(), name)),
                                      **values_from(args, StageSettings, f"{name}_", skip_none=True)})
@@ -57,7 +57,7 @@ def _train(args: argparse.Namespace) -> int:
         positive(f"{flag}-batch-size", settings.batch_size)
     _split(dataset, cfg.split)
     if cfg.body:
-        _split(dataset_dir(args.data, SAMPAUG), cfg.split, SAMPAUG)
+        _split(input_dataset("--data", args.data, SAMPAUG), cfg.split, SAMPAUG)
     return _print(run_train_pipeline(args.data, args.runs, cfg))
 
 
@@ -98,7 +98,7 @@ def _train_stage(args: argparse.Namespace) -> int:
 
     cfg = stage_config(args)
     for name in stage_datasets(cfg.stage):
-        dataset_dir(args.data, name)
+        input_dataset("--data", args.data, name)
     output_dir("--out", args.out)
     if args.resume:
         _checkpoint("--resume", args.out / "last.pt", (cfg.stage,))
@@ -118,7 +118,7 @@ def _sample(args: argparse.Namespace) -> int:
     from model.stages import NAV_STAGES  # noqa: PLC0415
 
     _checkpoint("--checkpoint", args.checkpoint, NAV_STAGES)
-    dataset = dataset_dir(args.data, LOCO3DFRONT)
+    dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
     cfg = SampleConfig(**values_from(args, SampleConfig))
     _split(dataset, cfg.split)
@@ -134,7 +134,7 @@ def _lift(args: argparse.Namespace) -> int:
 
     _checkpoint("--checkpoint", args.checkpoint, ("body-base",))
     input_file("--trajectories", args.trajectories, "navigation samples Parquet of `sample`")
-    dataset = dataset_dir(args.data, LOCO3DFRONT)
+    dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
     cfg = BodySampleConfig(**values_from(args, BodySampleConfig))
     positive("--sample-steps", cfg.sample_steps)
@@ -150,7 +150,7 @@ def _interact(args: argparse.Namespace) -> int:
     from model.interact import BODY_STAGES, interactions_to_parquet  # noqa: PLC0415
 
     _checkpoint("--checkpoint", args.checkpoint, BODY_STAGES)
-    dataset = dataset_dir(args.data, SAMPAUG)
+    dataset = input_dataset("--data", args.data, SAMPAUG)
     _split(dataset, args.split, SAMPAUG)
     output_file("--out", args.out, (".parquet",))
     cfg = BodySampleConfig(**values_from(args, BodySampleConfig))
@@ -171,7 +171,7 @@ def _evaluate_body(args: argparse.Namespace) -> int:
         per_sample = body_metrics.lifting_metrics(read_table_file(args.samples, BODY_SAMPLES).to_pylist())
         summary = body_metrics.summarise_lifting(per_sample)
     else:
-        dataset = open_dataset(dataset_dir(args.data, SAMPAUG), SAMPAUG)
+        dataset = open_dataset(input_dataset("--data", args.data, SAMPAUG), SAMPAUG)
         samples = read_table_file(args.samples, INTERACTION_SAMPLES).to_pylist()
         rows = {r["sample_id"]: r for r in dataset.table("interactions", columns=["sample_id", "goal_root"]).to_pylist()}
         unknown = [s["sample_id"] for s in samples if s["sample_id"] not in rows]
@@ -188,7 +188,7 @@ def _evaluate_body(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from model.evaluate import SplitEvaluator, summarise  # noqa: PLC0415
 
-    dataset = dataset_dir(args.data, LOCO3DFRONT)
+    dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     _split(dataset, args.split)
     if args.samples is not None:
         input_file("--samples", args.samples, "samples Parquet of `sample`")
