@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import torch
 
-from motion.features import RIC
+from motion.features import FOOT_CONTACT, RIC
 from motion.root import INTERACTION_DIM, ROOT_DIM
-from motion.skeleton import NUM_JOINTS
+from motion.skeleton import FEET_LEFT, FEET_RIGHT, NUM_JOINTS
 
 
 def interaction_to_joints(vector: torch.Tensor) -> torch.Tensor:
@@ -32,6 +32,23 @@ def interaction_to_joints(vector: torch.Tensor) -> torch.Tensor:
     x, y, z = ric[..., 0], ric[..., 1], ric[..., 2]
     joints = torch.stack([cos * x + sin * z + pelvis[..., 0:1], y, cos * z - sin * x + pelvis[..., 2:3]], dim=-1)
     return torch.cat([pelvis[..., None, :], joints], dim=-2)
+
+
+def foot_contact_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """MDM's foot-contact loss: the mean squared velocity (m/frame) of the predicted foot joints
+    (ankles and toes, HumanML3D's contact order) over the frame steps where the target's contact
+    labels hold that foot planted.
+
+    Args:
+        predicted, target: (B, N, 268) unnormalised interaction vectors; the target's 263-d
+            features carry the contact labels (frame i's label is about the step i -> i + 1).
+        valid: (B, N) bool, False on padding.
+    """
+    feet = list(FEET_LEFT + FEET_RIGHT)
+    velocity = interaction_to_joints(predicted)[..., feet, :].diff(dim=1)
+    contact = target[:, :-1, ROOT_DIM + FOOT_CONTACT.start: ROOT_DIM + FOOT_CONTACT.stop] > 0.5
+    weight = (contact & (valid[:, 1:] & valid[:, :-1])[..., None]).to(predicted.dtype)
+    return ((velocity ** 2).sum(dim=-1) * weight).sum() / weight.sum().clamp(min=1.0)
 
 
 # What a training sample is conditioned on (paper §3.3-3.4): one base serves the interaction

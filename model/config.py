@@ -141,6 +141,11 @@ class TrainConfig:
             less (0 = plain shuffling).
         velocity_weight: weight of MDM's velocity loss (MSE of the predicted frame-to-frame
             differences, normalised units) added to the x0 MSE.
+        acceleration_weight: weight of the same loss on second differences, which makes the
+            frame-to-frame jitter of x0 cost (see `GaussianDiffusion.training_loss`).
+        foot_contact_weight: body stages: weight of MDM's foot-contact loss (mean squared
+            velocity, m/frame, of the predicted foot joints at the frames where the ground truth's
+            contact labels hold them planted; `model.body.foot_contact_loss`).
         collision_weight: weight of the paper's collision objective J_c (mean distance, m, of
             the predicted pelvis off the walkable floor; `model.scene.floor_penetration`) added
             to the loss of stages that read floor maps (the paper applies J_c only as test-time
@@ -164,6 +169,8 @@ class TrainConfig:
     bucket_batches: int = 0
     known_weight: float = 1.0
     velocity_weight: float = 0.0
+    acceleration_weight: float = 0.0
+    foot_contact_weight: float = 0.0
     collision_weight: float = 0.0
     mask_weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
 

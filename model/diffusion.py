@@ -53,9 +53,22 @@ def _gather(values: np.ndarray, t: torch.Tensor, like: torch.Tensor) -> torch.Te
     return out.reshape(-1, *([1] * (like.ndim - 1)))
 
 
-def loss_terms(velocity_weight: float = 0.0, penalty: bool = False) -> list[str]:
-    """The keys `GaussianDiffusion.training_loss` returns for these settings, in order."""
-    return ["mse", "x0_mse", "known_mse"] + ["velocity"] * bool(velocity_weight) + ["collision"] * penalty + ["total"]
+def loss_terms(velocity_weight: float = 0.0, penalty: str | None = None, acceleration_weight: float = 0.0) -> list[str]:
+    """The keys `GaussianDiffusion.training_loss` returns for these settings, in order
+    (`penalty`: the name of the x0 penalty's term, None without one)."""
+    return (["mse", "x0_mse", "known_mse"] + ["velocity"] * bool(velocity_weight)
+            + ["acceleration"] * bool(acceleration_weight) + [penalty] * bool(penalty) + ["total"])
+
+
+def difference_mse(x0_hat: torch.Tensor, x0: torch.Tensor, valid: torch.Tensor, order: int) -> torch.Tensor:
+    """MSE of the `order`-th frame differences of `x0_hat` against those of `x0` (B, N, D), over
+    the differences whose `order + 1` frames are all valid."""
+    both = valid
+    for _ in range(order):
+        both = both[:, 1:] & both[:, :-1]
+    weight = both.to(x0.dtype)[..., None].expand(-1, -1, x0.shape[-1])
+    error = (x0_hat.diff(n=order, dim=1) - x0.diff(n=order, dim=1)) ** 2
+    return (error * weight).sum() / weight.sum().clamp(min=1.0)
 
 
 class GaussianDiffusion:
@@ -110,11 +123,13 @@ class GaussianDiffusion:
     def training_loss(self, model: Denoiser, x0: torch.Tensor, cond: dict, valid: torch.Tensor,
                       generator: torch.Generator | None = None, known_weight: float = 1.0,
                       x0_penalty: Callable[[torch.Tensor], torch.Tensor] | None = None,
-                      velocity_weight: float = 0.0, penalty_weight: float = 1.0) -> dict[str, torch.Tensor]:
+                      velocity_weight: float = 0.0, penalty_weight: float = 1.0, acceleration_weight: float = 0.0,
+                      penalty_name: str = "collision") -> dict[str, torch.Tensor]:
         """The loss terms of the denoiser's prediction at a uniform random step, as named 0-d tensors.
 
         MSEs are in normalised units (the data's per-channel standardisation); `x0_penalty` in
-        its own units (metres for the trainer's floor collision). Keys, in `loss_terms` order:
+        its own units (metres for the trainer's floor collision and foot contact). Keys, in
+        `loss_terms` order:
 
         - "mse": the masked MSE that is optimised, sum(w * (x0_hat - x0)^2) / sum(w) with
           w = valid * (1 + (known_weight - 1) * known_mask): the w-weighted mean of the next two.
@@ -123,9 +138,14 @@ class GaussianDiffusion:
           and goal); 0 without a known_mask.
         - "velocity" (only when velocity_weight != 0): MDM's velocity loss, the MSE of the
           frame-to-frame differences between consecutive valid frames, unweighted.
-        - "collision" (only when `x0_penalty` is given): `x0_penalty(x0_hat)`, unweighted.
-        - "total": mse + velocity_weight * velocity + penalty_weight * collision, the one to
-          backpropagate; every other term is detached (for logging).
+        - "acceleration" (only when acceleration_weight != 0): the same for the second
+          differences. The x0 MSE weighs every frequency of the error alike, so a short training
+          leaves a frame-to-frame jitter in x0 that costs it almost nothing; this term is
+          nearly all jitter (true accelerations are tiny) and makes it cost.
+        - `penalty_name` (only when `x0_penalty` is given): `x0_penalty(x0_hat)`, unweighted.
+        - "total": mse + velocity_weight * velocity + acceleration_weight * acceleration +
+          penalty_weight * penalty, the one to backpropagate; every other term is detached (for
+          logging).
 
         Args:
             x0: (B, N, D) clean motions; valid: (B, N) bool, False on padding.
@@ -133,7 +153,8 @@ class GaussianDiffusion:
                 relative to the others: above 1 the model learns to reach its constraints.
             x0_penalty: a scalar objective of the predicted x0 (e.g. scene collisions) added to
                 the MSE with weight `penalty_weight`.
-            velocity_weight: weight of the velocity loss.
+            velocity_weight, acceleration_weight: weights of the difference losses.
+            penalty_name: the key of the penalty's term.
         """
         t = torch.randint(0, self.num_steps, (x0.shape[0],), generator=generator, device=x0.device)
         noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
@@ -152,15 +173,14 @@ class GaussianDiffusion:
                 mask = mask.expand_as(x0)
                 terms[name] = (squared * mask).sum() / mask.sum().clamp(min=1.0)
         total = mse
-        if velocity_weight:
-            pairs = (valid[:, 1:] & valid[:, :-1]).to(x0.dtype)[..., None].expand_as(x0[:, 1:])
-            error = (x0_hat.diff(dim=1) - x0.diff(dim=1)) ** 2
-            velocity = (error * pairs).sum() / pairs.sum().clamp(min=1.0)
-            terms["velocity"] = velocity.detach()
-            total = total + velocity_weight * velocity
+        for name, order, term_weight in (("velocity", 1, velocity_weight), ("acceleration", 2, acceleration_weight)):
+            if term_weight:
+                value = difference_mse(x0_hat, x0, valid, order)
+                terms[name] = value.detach()
+                total = total + term_weight * value
         if x0_penalty is not None:
             penalty = x0_penalty(x0_hat)
-            terms["collision"] = penalty.detach()
+            terms[penalty_name] = penalty.detach()
             total = total + penalty_weight * penalty
         terms["total"] = total
         return terms

@@ -19,7 +19,7 @@ from torch.utils.data import Dataset
 
 from contract.dataset import dataset_dir
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from model.body import MASK_KINDS, body_condition, draw_kinds
+from model.body import MASK_KINDS, body_condition, draw_kinds, foot_contact_loss
 from model.body_data import BodyMotionDataset, ObjectInteractionDataset, body_collate, object_collate
 from model.config import RunConfig
 from model.data import NavPairDataset, collate
@@ -51,6 +51,7 @@ class StageData:
         condition: (batch, text embeddings, generator) -> condition dict.
         penalty: batch -> a scalar objective of the predicted x0, or None.
         penalty_weight: its weight in the loss (0: no penalty).
+        penalty_name: its loss term's name (the floor "collision", the body's "foot_contact").
         basis: the BPS points an object branch reads, or None.
     """
 
@@ -63,6 +64,7 @@ class StageData:
     condition: Callable[[dict, torch.Tensor, torch.Generator], dict]
     penalty: Callable[[dict], Penalty | None]
     penalty_weight: float = 0.0
+    penalty_name: str = "collision"
     basis: torch.Tensor | None = None
 
 
@@ -114,7 +116,7 @@ def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | 
         return body_condition(batch, text, kinds)
 
     return StageData(dataset, dataset.lengths, body_collate, "motion", dataset.mean, dataset.std, condition,
-                     lambda batch: None)
+                     *_foot_contact(cfg, dataset.mean, dataset.std))
 
 
 def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
@@ -129,7 +131,22 @@ def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
                 "bps_center": batch["bps_center"]}
 
     return StageData(dataset, dataset.lengths, object_collate, "motion", dataset.mean, dataset.std, condition,
-                     lambda batch: None, basis=torch.from_numpy(dataset.basis))
+                     *_foot_contact(cfg, dataset.mean, dataset.std), basis=torch.from_numpy(dataset.basis))
+
+
+def _foot_contact(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor
+                  ) -> tuple[Callable[[dict], Penalty | None], float, str]:
+    """(penalty, weight, name) of the body stages: the foot-contact loss of the predicted x0."""
+    weight = cfg.train.foot_contact_weight
+
+    def penalty(batch: dict) -> Penalty | None:
+        if weight == 0:
+            return None
+        scale, shift = std.to(batch["motion"].device), mean.to(batch["motion"].device)
+        target = batch["motion"] * scale + shift
+        return lambda x0: foot_contact_loss(x0 * scale + shift, target, batch["valid"])
+
+    return penalty, weight, "foot_contact"
 
 
 def stage_datasets(stage: str) -> tuple[str, ...]:

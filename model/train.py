@@ -5,8 +5,9 @@ Randomness (noise, timesteps, text dropout, network dropout) is re-seeded at eve
 exactly as an uninterrupted one. Runs unchanged under `torchrun` (gloo on CPU, nccl on GPU).
 
 loss.csv has the columns step, total (the optimised loss), then the other terms of
-`GaussianDiffusion.training_loss` (mse, x0_mse, known_mse, velocity when velocity_weight != 0,
-collision when the stage has a collision weight; see `loss_columns`), then samples_per_s; each
+`GaussianDiffusion.training_loss` (mse, x0_mse, known_mse, velocity and acceleration when their
+weights are set, the stage's penalty (nav-scene's collision, the body stages' foot_contact) when
+it has a weight; see `loss_columns`), then samples_per_s; each
 term is the mean over the `log_every` steps ending at `step` and over the ranks.
 """
 
@@ -188,7 +189,7 @@ class Trainer:
         self.cfg = cfg
         tc = cfg.train
         self.data = stage_data(cfg, data, self.dist.device, stats)
-        self.collision_weight = self.data.penalty_weight
+        self.penalty_weight = self.data.penalty_weight
         torch.manual_seed(tc.seed)
         model = build_model(cfg, self.data.mean, self.data.std, base_state, self.data.basis).to(self.dist.device)
         self.ema = AveragedModel(model, avg_fn=ema_update(tc.ema_decay), use_buffers=True)
@@ -207,7 +208,8 @@ class Trainer:
             ids = [self.dist.device.index] if self.dist.device.type == "cuda" else None
             self.wrapped = DistributedDataParallel(model, device_ids=ids)
         self.diffusion = GaussianDiffusion.cosine(cfg.diffusion.num_steps)
-        self.loss_terms = loss_terms(tc.velocity_weight, self.collision_weight != 0)
+        self.loss_terms = loss_terms(tc.velocity_weight, self.data.penalty_name if self.penalty_weight else None,
+                                     tc.acceleration_weight)
         self.loss_columns = loss_columns(self.loss_terms)
         if self.dist.is_main:
             self.out.mkdir(parents=True, exist_ok=True)
@@ -229,9 +231,10 @@ class Trainer:
         drop = torch.rand(len(batch["texts"]), generator=generator, device=device)
         cond = self.data.condition(batch, self.text.encode(batch["texts"]).to(device), generator)
         cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
+        tc = self.cfg.train
         return self.diffusion.training_loss(self.wrapped, batch[self.data.x0_key], cond, batch["valid"], generator,
-                                            self.cfg.train.known_weight, self.data.penalty(batch),
-                                            self.cfg.train.velocity_weight, self.collision_weight)
+                                            tc.known_weight, self.data.penalty(batch), tc.velocity_weight,
+                                            self.penalty_weight, tc.acceleration_weight, self.data.penalty_name)
 
     def _mean_over_ranks(self, values: np.ndarray) -> np.ndarray:
         """The mean over ranks of each entry of `values`, in one all-reduce."""

@@ -1,9 +1,10 @@
 import numpy as np
+import pytest
 import torch
 
-from model.body import interaction_to_joints
-from motion.features import features_to_joints, joints_to_features
-from motion.root import interaction_vector
+from model.body import foot_contact_loss, interaction_to_joints
+from motion.features import FOOT_CONTACT, features_to_joints, joints_to_features
+from motion.root import INTERACTION_DIM, ROOT_DIM, interaction_vector
 from motion.synth.locomotion import synthesize_locomotion
 
 
@@ -51,3 +52,25 @@ def test_drawn_kinds_follow_the_weights_and_the_condition_holds_the_batch_values
     cond = body_condition(batch, torch.zeros(2, 8), torch.tensor([MASK_KINDS.index("interaction")] * 2))
     torch.testing.assert_close(cond["known"], motion * cond["known_mask"])
     assert cond["known_mask"][1, 3, :5].all() and not cond["known_mask"][1, 5].any()
+
+
+def test_foot_contact_loss_counts_only_planted_labelled_steps_of_valid_frames():
+    def moving(step: float) -> torch.Tensor:
+        vector = torch.zeros(1, 4, INTERACTION_DIM)
+        vector[..., 4] = 1.0  # cos: heading 0; every joint at the pelvis (ric 0)
+        vector[0, :, 0] = step * torch.arange(4.0)
+        return vector
+
+    target = torch.zeros(1, 4, INTERACTION_DIM)
+    contact = slice(ROOT_DIM + FOOT_CONTACT.start, ROOT_DIM + FOOT_CONTACT.stop)
+    target[0, 0, contact] = 1.0  # all four foot joints planted over step 0 -> 1
+    target[0, 2, contact] = 1.0  # step 2 -> 3 ends on padding: not counted
+    valid = torch.tensor([[True, True, True, False]])
+    assert float(foot_contact_loss(moving(0.0), target, valid)) == 0.0
+    assert float(foot_contact_loss(moving(0.1), target, valid)) == pytest.approx(0.01)
+    target[0, 0, contact] = 0.0  # a swinging foot may move
+    assert float(foot_contact_loss(moving(0.1), target, valid)) == 0.0
+    predicted = moving(0.1).requires_grad_(True)
+    target[0, 1, contact] = 1.0
+    foot_contact_loss(predicted, target, valid).backward()
+    assert predicted.grad[0, :, 0].abs().sum() > 0

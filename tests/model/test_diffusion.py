@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from model.diffusion import (TEXT_DROPPED, GaussianDiffusion, classifier_free, cosine_betas, loss_terms,
+from model.diffusion import (TEXT_DROPPED, GaussianDiffusion, classifier_free, cosine_betas, difference_mse, loss_terms,
                              objective_guidance, respaced_timesteps)
 
 
@@ -174,6 +174,20 @@ def test_velocity_loss_compares_frame_differences_of_valid_frames():
     assert float(with_velocity["velocity"]) == pytest.approx((1 + 1) / 2)  # reported unweighted
 
 
+def test_acceleration_loss_penalises_jitter_and_not_a_constant_velocity():
+    diffusion = GaussianDiffusion.cosine(10)
+    x0 = torch.zeros(1, 5, 1)
+    valid = torch.tensor([[True, True, True, True, False]])
+    steady = torch.tensor([[[0.0], [1.0], [2.0], [3.0], [-40.0]]])  # off by a constant velocity; wild on padding
+    jitter = torch.tensor([[[0.0], [1.0], [0.0], [1.0], [40.0]]])
+    terms = [diffusion.training_loss(lambda x, t, c: p, x0, {}, valid, acceleration_weight=2.0) for p in (steady, jitter)]
+    assert float(terms[0]["acceleration"]) == 0.0
+    # second differences -2 and 2 on the two fully valid triples
+    assert float(terms[1]["acceleration"]) == pytest.approx(4.0)
+    assert float(terms[1]["total"]) == pytest.approx(float(terms[1]["mse"]) + 2.0 * 4.0)
+    assert float(difference_mse(jitter, x0, valid, 1)) == pytest.approx(1.0)
+
+
 def _random_loss_case(seed: int) -> tuple[torch.Tensor, dict, torch.Tensor, list]:
     """Random clean motions, a start/goal known_mask, ragged valid frames, and a list that the
     returned denoiser fills with its predictions."""
@@ -230,12 +244,15 @@ def test_training_loss_keys_follow_the_settings():
     x0, cond, valid, _ = _random_loss_case(2)
     model = lambda x, t, c: 0.5 * x
     penalty = lambda x0_hat: x0_hat.abs().mean()
-    for velocity_weight, x0_penalty in ((0.0, None), (2.0, None), (0.0, penalty), (2.0, penalty)):
-        terms = diffusion.training_loss(model, x0, cond, valid, velocity_weight=velocity_weight, x0_penalty=x0_penalty)
-        assert list(terms) == loss_terms(velocity_weight, x0_penalty is not None)
+    for velocity_weight, x0_penalty, acceleration_weight in ((0.0, None, 0.0), (2.0, None, 1.0), (0.0, penalty, 3.0),
+                                                             (2.0, penalty, 0.0)):
+        terms = diffusion.training_loss(model, x0, cond, valid, velocity_weight=velocity_weight, x0_penalty=x0_penalty,
+                                        acceleration_weight=acceleration_weight, penalty_name="foot_contact")
+        assert list(terms) == loss_terms(velocity_weight, "foot_contact" if x0_penalty else None, acceleration_weight)
         assert all(v.ndim == 0 for v in terms.values())
     assert loss_terms() == ["mse", "x0_mse", "known_mse", "total"]
-    assert loss_terms(1.0, True) == ["mse", "x0_mse", "known_mse", "velocity", "collision", "total"]
+    assert loss_terms(1.0, "collision", 2.0) == ["mse", "x0_mse", "known_mse", "velocity", "acceleration",
+                                                 "collision", "total"]
     # Without a known_mask every valid value is free.
     terms = diffusion.training_loss(model, x0, {}, valid, torch.Generator().manual_seed(0))
     assert float(terms["known_mse"]) == 0.0 and torch.equal(terms["x0_mse"], terms["total"])
