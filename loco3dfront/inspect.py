@@ -9,6 +9,20 @@ from contract.tables import LOCO3DFRONT
 from loco3dfront.build import floor_map_from_row
 from loco3dfront.floormap import RoomRasterConfig, rasterize_room
 from loco3dfront.front import read_house
+from loco3dfront.scene import Room
+
+
+def find_room(house_json: Path, future_dir: Path, room_key: str, mirrored: bool = False) -> tuple[Room, dict]:
+    """Room `room_key` (room id or instanceid) of a 3D-FRONT house JSON, mirrored if asked, and
+    the reader's skips. KeyError names the rooms if there is no such room; the reader's
+    HouseFormatError passes through."""
+    house = read_house(house_json, future_dir)
+    rooms = {room.room_id: room for room in house.rooms}
+    rooms.update({room.instance_id: room for room in house.rooms})
+    room = rooms.get(room_key)
+    if room is None:
+        raise KeyError(f"{house_json}: no room {room_key!r}; rooms: {sorted(r.room_id for r in house.rooms)}")
+    return (room.mirrored_room() if mirrored else room), dict(house.skips)
 
 
 def inspect_room(house_json: Path, room_key: str, out: Path, future_dir: Path,
@@ -18,16 +32,9 @@ def inspect_room(house_json: Path, room_key: str, out: Path, future_dir: Path,
     reader's HouseFormatError and MeshLoadError pass through."""
     from loco3dfront.render import draw_room  # noqa: PLC0415 - matplotlib only when drawing
 
-    house = read_house(house_json, future_dir)
-    rooms = {room.room_id: room for room in house.rooms}
-    rooms.update({room.instance_id: room for room in house.rooms})
-    room = rooms.get(room_key)
-    if room is None:
-        raise KeyError(f"{house_json}: no room {room_key!r}; rooms: {sorted(r.room_id for r in house.rooms)}")
-    if mirrored:
-        room = room.mirrored_room()
+    room, skips = find_room(house_json, future_dir, room_key, mirrored)
     draw_room(room, rasterize_room(room, raster), out)
-    return {"room": room.room_id, "png": str(out), "skips": dict(house.skips)}
+    return {"room": room.room_id, "png": str(out), "skips": skips}
 
 
 def inspect_pair(dataset: Path, sample_id: str, out: Path) -> Path:
@@ -39,10 +46,7 @@ def inspect_pair(dataset: Path, sample_id: str, out: Path) -> Path:
     pair = built.row("pairs", sample_id=sample_id)
     room_row = built.row("rooms", room_id=pair["room_id"], mirrored=pair["mirrored"])
     front, future = Path(built.manifest.extra["front"]), Path(built.manifest.extra["future"])
-    house = read_house(front / room_row["house_path"], future)
-    room = next(r for r in house.rooms if r.room_id == pair["room_id"])
-    if pair["mirrored"]:
-        room = room.mirrored_room()
+    room, _ = find_room(front / room_row["house_path"], future, pair["room_id"], pair["mirrored"])
     pairs = built.schema("pairs")
     return draw_pair(
         room, floor_map_from_row(room_row), pairs.array(pair, "joints_world"), pairs.array(pair, "root"),

@@ -125,12 +125,12 @@ def _show_room(args: argparse.Namespace) -> int:
     check_future(future)
     output_file("--out", args.out, (".png",))
     raster = RoomRasterConfig(**values_from(args, RoomRasterConfig))
-    with _drawing_errors():
+    with drawing_errors():
         return _print(inspect_room(args.json, args.room, args.out, future, raster, args.mirrored))
 
 
 @contextmanager
-def _drawing_errors() -> Iterator[None]:
+def drawing_errors() -> Iterator[None]:
     """A row or room that is not there, or a house or mesh that cannot be read: user errors."""
     from loco3dfront.front import HouseFormatError  # noqa: PLC0415
     from loco3dfront.meshes import MeshLoadError  # noqa: PLC0415
@@ -145,7 +145,7 @@ def _drawing_errors() -> Iterator[None]:
 
 def _inspect(args: argparse.Namespace) -> int:
     output_file("--out", args.out, (".png",))
-    with _drawing_errors():
+    with drawing_errors():
         if args.what == "pair":
             from loco3dfront.inspect import inspect_pair  # noqa: PLC0415
 
