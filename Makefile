@@ -26,6 +26,7 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 test: $(STAMP)
+	@bash scripts/ensure_system_libs.sh
 	$(PY) -m pytest -n $(WORKERS) tests
 
 datasets: $(STAMP)

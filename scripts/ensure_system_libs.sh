@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
-# open3d needs the system library libusb-1.0 at import time.
+# System packages the project needs: libusb-1.0 (open3d needs it at import time) and chromium
+# (the viewer's browser test renders the page headless). Quiet and fast when both are there.
 set -euo pipefail
-if ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then
+missing=()
+ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0' || missing+=(libusb-1.0-0)
+command -v chromium >/dev/null 2>&1 || missing+=(chromium)
+if [ ${#missing[@]} -eq 0 ]; then
   exit 0
 fi
 if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
-  echo "installing libusb-1.0-0 (needed by open3d) with apt-get"
-  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 >/dev/null
+  echo "installing ${missing[*]} with apt-get (open3d needs libusb-1.0-0, the viewer test chromium)"
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
 else
-  echo "error: the system library libusb-1.0-0 is missing; open3d cannot import without it." >&2
-  echo "       install it as root, e.g.: sudo apt-get install -y libusb-1.0-0" >&2
+  echo "error: the system packages ${missing[*]} are missing (open3d needs libusb-1.0-0 at import;" >&2
+  echo "       the viewer's browser test needs chromium). Install them as root, e.g.:" >&2
+  echo "       sudo apt-get install -y ${missing[*]}" >&2
   exit 1
 fi
