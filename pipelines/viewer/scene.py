@@ -32,7 +32,7 @@ from sampaug.objects import placed_chair
 GRAY, FLOOR, HIGHLIGHT = (200, 200, 200), (228, 222, 208), (60, 170, 90)
 # Muted furniture colours by 3D-FUTURE super-category (others grey).
 COLOURS = {"Chair": (176, 132, 96), "Sofa": (130, 150, 180), "Table": (160, 120, 90), "Bed": (170, 160, 200),
-           "Cabinet/Shelf/Desk": (150, 140, 120), "Pier/Stool": (190, 150, 110), "Others": (150, 175, 140)}
+           "Cabinet/Shelf/Desk": (150, 140, 120), "Pier/Stool": (190, 150, 110), "Others": (170, 165, 155)}
 MOTION_FILE, REPORT_FILE = "motion.npy", "report.json"
 
 
@@ -104,7 +104,7 @@ def chair_surroundings(future_dir: Path, model_id: str, object_to_world: np.ndar
     return Surroundings(f"{model_id}@{matrix.round(6).tobytes().hex()[:16]}", scene, 0.0)
 
 
-def _source_folder(built: BuiltDataset, key: str, data: Path) -> Path:
+def source_folder(built: BuiltDataset, key: str, data: Path) -> Path:
     """A source folder the build recorded (`manifest.extra[key]`), as written or, when the build
     ran elsewhere, under the data root's `sources/`."""
     recorded = Path(built.manifest.extra[key])
@@ -124,7 +124,7 @@ def _built(data: Path, name: str) -> BuiltDataset | None:
 
 def _pair_room(built: BuiltDataset, data: Path, pair: dict[str, Any]) -> Surroundings:
     room_row = built.row("rooms", room_id=pair["room_id"], mirrored=pair["mirrored"])
-    front, future = _source_folder(built, "front", data), _source_folder(built, "future", data)
+    front, future = source_folder(built, "front", data), source_folder(built, "future", data)
     room, _ = find_room(front / room_row["house_path"], future, pair["room_id"], pair["mirrored"])
     return room_surroundings(room)
 
@@ -151,7 +151,7 @@ def _row_surroundings(built: BuiltDataset, data: Path, row: dict[str, Any], mode
     if built.name == LOCO3DFRONT:
         return _pair_room(built, data, row)
     matrix = row["object_to_world"] if object_to_world is None else object_to_world
-    return chair_surroundings(_source_folder(built, "future", data), model_id or row["model_id"], matrix)
+    return chair_surroundings(source_folder(built, "future", data), model_id or row["model_id"], matrix)
 
 
 def dataset_panel(data: Path, sample_id: str, title: str = "ground truth") -> Panel:
@@ -222,8 +222,9 @@ def _report_path(report: dict[str, Any], folder: Path, *keys: str) -> Path | Non
 
 
 def generate_panel(folder: Path) -> Panel:
-    """The motion of a `generate` output folder, in the room its report names (without a room
-    when `report.json` or its house inputs are missing)."""
+    """The motion of a `generate` output folder, in the room its report names (`inputs.front`,
+    `future`, `room`; the seat `chair` highlighted), without a room when `report.json` or those
+    inputs are missing."""
     folder = Path(folder)
     motion = folder / MOTION_FILE
     if not motion.is_file():
@@ -246,5 +247,7 @@ def generate_panel(folder: Path) -> Panel:
             if not path.exists():
                 raise ViewerInputError(f"{report_file}: inputs.{key} {path} is not there")
         room, _ = find_room(house, future, str(inputs["room"]))
-        surroundings = room_surroundings(room, highlight=str(inputs.get("target") or ""))
+        # `chair` is the seat generate chose (also for --target auto).
+        target = inputs.get("chair") or (inputs.get("target") if inputs.get("target") != "auto" else None)
+        surroundings = room_surroundings(room, highlight=target)
     return Panel(folder.name, text, joints.astype(np.float32), float(report.get("fps", 20.0)), surroundings)

@@ -1,5 +1,6 @@
 """Collecting what the viewer shows: rooms, chairs and motions in the world frame."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -13,6 +14,7 @@ from motion.geometry import transform_points
 from pipelines.viewer.scene import (
     HIGHLIGHT,
     ViewerInputError,
+    source_folder,
     dataset_panel,
     floor_mesh,
     generate_panel,
@@ -139,7 +141,7 @@ def test_a_generate_folder_is_shown_in_the_room_its_report_names(view_data, tmp_
     room_id = _pairs(view_data)[1][0]["room_id"]
     target = next(f.instance_id for f in _room(view_data, room_id).furniture if f.blocks_walking)
     folder, _ = _generate_folder(tmp_path, view_data, {
-        "front": str(house), "future": str(sources / "3D-FUTURE-model"), "room": room_id, "target": target,
+        "front": str(house), "future": str(sources / "3D-FUTURE-model"), "room": room_id, "target": "auto", "chair": target,
         "nav_text": "walk to the chair", "interact_text": "sit down"})
     panel = generate_panel(folder)
     assert panel.text == "walk to the chair / sit down" and panel.joints.shape == (30, 22, 3)
@@ -159,3 +161,12 @@ def test_a_generate_folder_without_room_inputs_is_shown_alone_and_broken_ones_ar
     (folder / "motion.npy").unlink()
     with pytest.raises(ViewerInputError, match="no motion.npy"):
         generate_panel(folder)
+
+
+def testsource_folders_of_a_build_made_elsewhere_are_found_under_the_data_root(view_data, tmp_path):
+    built = open_dataset(view_data / "loco3dfront")
+    moved = dataclasses.replace(built, manifest=dataclasses.replace(
+        built.manifest, extra={**built.manifest.extra, "front": "elsewhere/sources/3D-FRONT", "future": "/gone"}))
+    assert source_folder(moved, "front", view_data) == view_data / "sources" / "3D-FRONT"
+    with pytest.raises(ViewerInputError, match="future folder /gone is not there"):
+        source_folder(moved, "future", tmp_path)
