@@ -51,6 +51,8 @@ def _view(args: argparse.Namespace) -> int:
         output_file("--blind", args.blind, (".json",))
     if args.data is not None:
         input_dir("--data", args.data, what="data root")
+    if args.row is not None and args.sample_id is not None:
+        raise UsageError("--row and --sample-id: give one (both pick the samples row)")
     if not args.sources and (args.data is None or args.sample_id is None):
         raise UsageError("give SOURCE (a generate folder or a samples .parquet) or --data DATA --sample-id ID")
     start = time.perf_counter()

@@ -73,3 +73,4 @@ def test_view_user_errors(capsys, view_data, tmp_path):
     assert_user_error(capsys, ["view", tmp_path / "missing.parquet", "--out", out], "no such file")
     samples = _body_samples(tmp_path, _pair(view_data))
     assert_user_error(capsys, ["view", samples, "--ground-truth", "--out", out], "--ground-truth", "--data")
+    assert_user_error(capsys, ["view", samples, "--row", "0", "--sample-id", "x", "--out", out], "give one")
