@@ -12,7 +12,7 @@ WORKERS ?= 2
 # One BLAS/OpenMP thread per process: builds and benches run their own processes on 2 cores.
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup test datasets bench train clean-data
+.PHONY: setup test datasets bench train evaluator clean-data
 
 setup: $(STAMP)
 
@@ -38,6 +38,10 @@ bench: $(STAMP)
 # stays fast when other jobs share the cores.
 train: $(STAMP)
 	$(PY) -m pipelines train --data $(DATA) --runs $(RUNS) --workers $(WORKERS) --threads $(OMP_NUM_THREADS)
+
+# The text-motion evaluator (FID, R-precision) on both datasets' train splits: RUNS/evaluator.
+evaluator: $(STAMP)
+	$(PY) -m pipelines evaluator --data $(DATA) --runs $(RUNS)
 
 clean-data:
 	rm -rf $(DATA)

@@ -205,6 +205,24 @@ def _evaluate(args: argparse.Namespace) -> int:
     return _print(summarise(scored))
 
 
+def _evaluator(args: argparse.Namespace) -> int:
+    from model.evaluator import CHECKPOINT, METRICS, EvaluatorConfig, EvaluatorNetConfig, EvaluatorTrainConfig  # noqa: PLC0415
+    from model.evaluator_train import train_evaluator  # noqa: PLC0415
+
+    input_dataset("--data", args.data, LOCO3DFRONT)
+    input_dataset("--data", args.data, SAMPAUG)
+    out = output_dir("--runs", args.runs) / "evaluator"
+    cfg = EvaluatorConfig(EvaluatorNetConfig(**values_from(args, EvaluatorNetConfig)),
+                          EvaluatorTrainConfig(**values_from(args, EvaluatorTrainConfig)), args.text_encoder)
+    positive("--steps", cfg.train.steps)
+    if (out / CHECKPOINT).exists():
+        done = json.loads((out / "config.json").read_text()) if (out / METRICS).is_file() else None
+        if done is None or {**done, "text_dim": None} != {**cfg.to_dict(), "text_dim": None}:
+            raise UsageError(f"--runs {out / CHECKPOINT} exists with other settings or unfinished: move it away")
+        return _print(json.loads((out / METRICS).read_text()))
+    return _print(train_evaluator(cfg, args.data, out))
+
+
 def _bench(args: argparse.Namespace) -> int:
     from pipelines.bench import run_benchmarks  # noqa: PLC0415
 
@@ -296,6 +314,17 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     evaluate.add_argument("--samples", type=Path, default=None, help="samples .parquet of `sample` (default: the ground truth)")
     evaluate.add_argument("--per-pair", type=Path, default=None, help="also write the per-pair metrics to this CSV")
     evaluate.set_defaults(run=_evaluate)
+
+    from model.evaluator import EvaluatorNetConfig, EvaluatorTrainConfig  # noqa: PLC0415
+
+    evaluator = commands.add_parser("evaluator", help="train the text-motion evaluator into RUNS/evaluator (make evaluator)")
+    evaluator.add_argument("--data", type=Path, default=Path("data"),
+                           help="data root holding loco3dfront/ and sampaug/ (default: %(default)s)")
+    evaluator.add_argument("--runs", type=Path, default=Path("runs"), help="run folder (default: %(default)s)")
+    evaluator.add_argument("--text-encoder", default="minilm", help="minilm[:dir] | clip:dir | hash[:dim] (default: %(default)s)")
+    add_options(evaluator, EvaluatorNetConfig)
+    add_options(evaluator, EvaluatorTrainConfig)
+    evaluator.set_defaults(run=_evaluator)
 
     bench = commands.add_parser("bench", help="benchmarks, one JSON per stage under --out (make bench)")
     bench.add_argument("--out", type=Path, default=Path("bench"))

@@ -164,3 +164,26 @@ def base_checkpoint_of(data, tmp_path, capsys):
     out = tmp_path / "nav-base"
     assert run(capsys, "train-stage", "--stage", "nav-base", "--data", data, "--out", out, *TINY)[0] == 0
     return out / "last.pt"
+
+
+EVALUATOR_TINY = ["--steps", "2", "--batch-size", "8", "--latent-dim", "8", "--model-dim", "16", "--num-layers", "1",
+                  "--num-heads", "2", "--ff-dim", "16", "--text-hidden", "16", "--retrieval-repeats", "1",
+                  "--text-encoder", "hash:32"]
+
+
+def test_evaluator_trains_into_runs_evaluator_and_a_rerun_reports_it(data, tmp_path, capsys):
+    from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
+
+    assert_user_error(capsys, ["evaluator", "--data", data, "--runs", tmp_path / "runs", *EVALUATOR_TINY],
+                      "--data", "sampaug")
+    root = tmp_path / "data"
+    write_synthetic_dataset(root / "loco3dfront", SyntheticConfig(pairs_per_split=(8, 2, 32), shards_per_split=1))
+    write_synthetic_interactions(root / "sampaug", SyntheticConfig(pairs_per_split=(4, 2, 2)))
+    argv = ["evaluator", "--data", root, "--runs", tmp_path / "runs", *EVALUATOR_TINY]
+    status, out, err = run(capsys, *argv)
+    assert status == 0, err
+    metrics = json.loads(out)
+    assert metrics["test_motions"] == 34 and set(metrics["text_to_motion"]) >= {"R@1", "R@3"}
+    assert json.loads((tmp_path / "runs" / "evaluator" / "metrics.json").read_text()) == metrics
+    assert json.loads(run(capsys, *argv)[1]) == metrics
+    assert_user_error(capsys, [*argv, "--lr", "0.5"], "--runs", "exists with other settings")
