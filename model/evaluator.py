@@ -49,7 +49,7 @@ class EvaluatorNetConfig:
 
     latent_dim: int = 64
     model_dim: int = 128
-    num_layers: int = 3
+    num_layers: int = 2
     num_heads: int = 4
     ff_dim: int = 256
     dropout: float = 0.1
@@ -82,7 +82,7 @@ class EvaluatorTrainConfig:
     """
 
     steps: int = 2000
-    batch_size: int = 64
+    batch_size: int = 32
     lr: float = 3e-4
     weight_decay: float = 1e-4
     lr_schedule: str = "cosine"

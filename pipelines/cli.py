@@ -2,7 +2,7 @@
 
 Data: `datasets`, `build loco3dfront|sampaug`, `synth`, `rooms`, `show-room`, `inspect`,
 `render`, `schema`. Models: `train`, `train-stage`, `sample`, `lift`, `interact`, `evaluate`,
-`evaluate-body`, `bench`. A user error
+`evaluate-body`, `evaluator`, `bench`. A user error
 (a missing or wrong input, an unwritable output, a checkpoint of the wrong stage, a build that
 would be empty) is one line on stderr and exit status 2.
 """

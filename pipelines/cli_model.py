@@ -1,5 +1,5 @@
-"""Commands on models: `train` (make train), `train-stage`, `sample`, `evaluate`, `bench`
-(registered by `pipelines.cli`)."""
+"""Commands on models: `train` (make train), `train-stage`, `sample`, `evaluate`, `evaluator`
+(make evaluator), `bench` (registered by `pipelines.cli`)."""
 
 from __future__ import annotations
 
