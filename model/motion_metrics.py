@@ -3,7 +3,9 @@
 - FID: Fréchet distance between Gaussians fitted to two sets of motion embeddings.
 - R-precision top-k: the test set is shuffled into batches of 32 (the remainder is dropped);
   each motion ranks the batch's 32 texts by Euclidean distance and counts as a hit when its own
-  text is among the k nearest. The mean over `repeats` shuffles; chance is k/32.
+  text is among the k nearest (a tie counts as a hit: exact duplicates, such as one motion
+  placed in several rooms with one caption, do not push each other out). The mean over
+  `repeats` shuffles; chance is k/32.
 - Text-to-motion retrieval R@k (the evaluator's own accuracy): the same with texts as queries and
   motions as candidates.
 - Diversity: the mean distance between the embeddings of `min(300, N)` random pairs (two
