@@ -10,7 +10,8 @@ Keys (stable contract):
 - `stats`: `{name: {count, mean: [...], std: [...]}}` over the stats split (train);
 - `rejects`: `{split: {reason: n}}` from the rejects tables; `counts`: `{split: {key: n}}` from
   the shard function's counters;
-- `config`, `config_hash`, `plan_hash`, `extra`.
+- `config`, `config_hash`, `plan_hash`, `extra` (the builds record there, among others, how
+  items were split: `extra["splits"]` holds the `rule` and its counts).
 
 A build made in stages (rooms, then pairs) also keeps one manifest per finished stage,
 `_manifest.<stage>.json`, which later stages read.

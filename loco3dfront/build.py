@@ -22,13 +22,14 @@ from loco3dfront.front import HouseFormatError, ReadConfig, read_house, room_fil
 from loco3dfront.grid import Grid
 from loco3dfront.meshes import MeshLibrary, MeshLoadError
 from loco3dfront.model_info import ModelInfo, ModelInfoError
+from loco3dfront.motion_splits import MotionSplits, Unlisted, motion_splits
 from loco3dfront.pairs import PairConfig, place_clip
 from loco3dfront.room_types import DEFAULT_ROOM_GROUPS
 from loco3dfront.selection import SelectionConfig, locomotion_reason
 from motion.features import joints_to_features
 from motion.formats.humanml3d import SkipLog, iter_humanml3d
-from motion.mirror import MIRROR_PREFIX
-from motion.seeding import SPLITS, SplitConfig, item_rng, ranked_split
+from motion.seeding import SplitConfig, ranked_split
+
 
 @dataclass(frozen=True)
 class LocoBuildConfig:
@@ -40,6 +41,8 @@ class LocoBuildConfig:
         out: the dataset directory (the pairs stage reads the rooms stage's table from it).
         seed: global seed; every item's generator derives from it and the item id.
         max_motions: keep only the first N motion files (sorted ids) when set (debug runs).
+        unlisted_motions: a motion in none of the HumanML3D folder's split files (train.txt,
+            val.txt, test.txt) is left out and counted ("leave_out") or put in train ("train").
     """
 
     humanml3d: str
@@ -49,6 +52,7 @@ class LocoBuildConfig:
     seed: int = 0
     fps: float = 20.0
     max_motions: int | None = None
+    unlisted_motions: Unlisted = "leave_out"
     motions_per_shard: int = 24
     houses_per_shard: int = 8
     room_groups: tuple[str, ...] = tuple(DEFAULT_ROOM_GROUPS)
@@ -59,12 +63,6 @@ class LocoBuildConfig:
     pairs: PairConfig = PairConfig()
     raster: RoomRasterConfig = RoomRasterConfig()
     reader: ReadConfig = ReadConfig()
-
-
-def assign_split(seed: int, key: str, splits: SplitConfig) -> str:
-    """Deterministic split of an item from its own generator."""
-    u = item_rng(seed, f"split:{key}").random()
-    return "test" if u < splits.test else "val" if u < splits.test + splits.val else "train"
 
 
 # --- stage 1: rooms ---------------------------------------------------------------------------
@@ -147,18 +145,11 @@ def floor_map_from_row(row: dict) -> FloorMap:
 
 # --- stage 2: pairs ---------------------------------------------------------------------------
 
-def motion_items(config: LocoBuildConfig) -> tuple[dict[str, list[str]], int]:
-    """Motion file ids by split, and how many mirrored copies were left out (we mirror)."""
-    ids = sorted(p.stem for p in (Path(config.humanml3d) / "new_joints").glob("*.npy"))
-    present = set(ids)
-    kept = [i for i in ids if not (i.startswith(MIRROR_PREFIX) and i[len(MIRROR_PREFIX):] in present)]
-    mirrored_copies = len(ids) - len(kept)
-    if config.max_motions is not None:
-        kept = kept[: config.max_motions]
-    items: dict[str, list[str]] = {s: [] for s in SPLITS}
-    for motion_id in kept:
-        items[assign_split(config.seed, f"motion:{motion_id}", config.splits)].append(motion_id)
-    return items, mirrored_copies
+def motion_items(config: LocoBuildConfig) -> MotionSplits:
+    """Motion file ids by split (`loco3dfront.motion_splits`: the HumanML3D folder's split
+    files, else a seeded draw)."""
+    return motion_splits(Path(config.humanml3d), config.seed, config.splits, config.max_motions,
+                         config.unlisted_motions)
 
 
 @lru_cache(maxsize=4)

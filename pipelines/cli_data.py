@@ -85,8 +85,10 @@ def _build_sampaug(args: argparse.Namespace) -> int:
     for option, path in (("--smplx-model", args.smplx_model), ("--labels", args.labels)):
         if path is not None:
             input_dir(option, path)
-    if args.annotations is not None:
-        input_file("--annotations", args.annotations, "captions file")
+    for option, path, what in (("--annotations", args.annotations, "captions file"),
+                               ("--test-takes", args.test_takes, "test takes file")):
+        if path is not None:
+            input_file(option, path, what)
     config = SampAugBuildConfig(**values_from(args, SampAugBuildConfig))
     return _print(timed_build(config, _executor(args), args.allow_empty))
 

@@ -24,6 +24,7 @@ PAIRS_SPEC = dict(tables={"pairs": PAIRS, "rejects": REJECTS}, stats_columns=dic
 
 def build_loco3dfront(config: loco.LocoBuildConfig, executor: ExecutorConfig = ExecutorConfig()) -> Manifest:
     """Build (or resume) Loco-3D-FRONT into `config.out`; writes the manifest and `config.json`."""
+    motions = loco.motion_items(config)  # before any work: split files may be inconsistent
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "config.json", to_jsonable(config))
@@ -33,10 +34,10 @@ def build_loco3dfront(config: loco.LocoBuildConfig, executor: ExecutorConfig = E
                              extra=extra, **ROOMS_SPEC)
     room_tasks = plan_shards(loco.house_items(config), config.houses_per_shard, LOCO3DFRONT, config)
     rooms = run_build(room_tasks, loco.build_rooms_shard, out, rooms_spec, executor)
-    items, mirrored_copies = loco.motion_items(config)
-    pairs_spec = DatasetSpec(name=LOCO3DFRONT, stage="pairs",
-                             extra={**extra, "mirrored_copies_left_out": mirrored_copies}, **PAIRS_SPEC)
-    pair_tasks = plan_shards(items, config.motions_per_shard, LOCO3DFRONT, config)
+    pairs_extra = {**extra, "mirrored_copies_left_out": motions.mirrored_copies, "splits": motions.record,
+                   "unlisted_motion_ids": list(motions.unlisted)}
+    pairs_spec = DatasetSpec(name=LOCO3DFRONT, stage="pairs", extra=pairs_extra, **PAIRS_SPEC)
+    pair_tasks = plan_shards(motions.items, config.motions_per_shard, LOCO3DFRONT, config)
     pairs = run_build(pair_tasks, loco.build_pairs_shard, out, pairs_spec, executor)
     return merge_stage_manifests(out, {"rooms": rooms, "pairs": pairs})
 

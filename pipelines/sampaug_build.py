@@ -33,6 +33,7 @@ INTERACTIONS_SPEC = dict(tables={"interactions": INTERACTIONS, "rejects": SAMPAU
 def build_sampaug(config: aug.SampAugBuildConfig, executor: ExecutorConfig = ExecutorConfig()) -> Manifest:
     """Build (or resume) the SAMP augmentation into `config.out`; writes the manifest and
     `config.json`. The manifest's `extra` holds the BPS basis and the chair folder."""
+    items, alternates, splits = aug.take_items(config)  # before any work: a bad test-takes file
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "config.json", to_jsonable(config))
@@ -43,9 +44,9 @@ def build_sampaug(config: aug.SampAugBuildConfig, executor: ExecutorConfig = Exe
                               extra=extra, **CHAIRS_SPEC)
     chair_tasks = plan_shards(aug.chair_items(config), config.chairs_per_shard, SAMPAUG, config)
     chairs = run_build(chair_tasks, aug.build_chairs_shard, out, chairs_spec, executor)
-    items, alternates = aug.take_items(config)
     spec = DatasetSpec(name=SAMPAUG, stage="interactions",
-                       extra={**extra, "alternate_take_files_left_out": alternates}, **INTERACTIONS_SPEC)
+                       extra={**extra, "alternate_take_files_left_out": alternates, "splits": splits},
+                       **INTERACTIONS_SPEC)
     tasks = plan_shards(items, config.takes_per_shard, SAMPAUG, config)
     interactions = run_build(tasks, aug.build_interactions_shard, out, spec, executor)
     return merge_stage_manifests(out, {"chairs": chairs, "interactions": interactions})

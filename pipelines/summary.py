@@ -15,8 +15,9 @@ class EmptyBuildError(RuntimeError):
 
 
 def build_summary(manifest: Manifest, seconds: float, tables: tuple[str, ...]) -> dict:
-    """What a data engineer wants to see after a build: rows of `tables` per split, rejects and
-    counters summed over splits, wall time."""
+    """What a data engineer wants to see after a build: rows of `tables` per split, how the
+    splits were decided (the manifest's `extra["splits"]`), rejects and counters summed over
+    splits, wall time."""
     totals: dict[str, dict[str, int]] = {"rejects": {}, "counts": {}}
     for key, per_split in (("rejects", manifest.rejects), ("counts", manifest.counts)):
         for split_counts in per_split.values():
@@ -25,6 +26,7 @@ def build_summary(manifest: Manifest, seconds: float, tables: tuple[str, ...]) -
     return {
         "dataset": manifest.dataset,
         **{table: {s: manifest.num_rows(table, s) for s in manifest.splits()} for table in tables},
+        **({"splits": manifest.extra["splits"]} if "splits" in manifest.extra else {}),
         "rejects": dict(sorted(totals["rejects"].items())),
         "counts": dict(sorted(totals["counts"].items())),
         "seconds": round(seconds, 1),

@@ -37,6 +37,7 @@ from sampaug.chair_source import SEATING_CATEGORIES, LoadedChair, select_chairs
 from sampaug.fitting import FitConfig, FitResult, fit_chairs
 from sampaug.samples import SampleFrames, canonical_bps, interaction_columns, mirror_object_transform, sample_frames
 from sampaug.segment import Segment, SegmentConfig, cut_segments, detect_phases, read_phase_labels
+from sampaug.take_splits import take_splits
 from sampaug.takes import PICKLE_SUFFIX, find_takes, read_take, take_id_of
 from sampaug.verify import VerifyConfig, VerifyReport, verify_fit
 from sampaug.watertight import ChairRejected
@@ -57,6 +58,9 @@ class SampAugBuildConfig:
             the detected phases of that take.
         annotations: optional caption file (segment id -> captions), which replaces the
             generated captions of the segments it names.
+        test_takes: optional file of take ids (one per line) that form the test split; default:
+            the official TeSMo test takes (chair_mo019, armchair019, highstool019,
+            reebokstep020) that the SAMP folder holds, else a seeded draw.
         chairs_per_group, min_fits_per_group, max_chairs_per_group: chairs are fitted to each
             group of seated events of a take (the seated phases a segment sits in) in batches of
             `chairs_per_group`, until `min_fits_per_group` are accepted or
@@ -70,6 +74,7 @@ class SampAugBuildConfig:
     smplx_model: str | None = None
     labels: str | None = None
     annotations: str | None = None
+    test_takes: str | None = None
     seed: int = 0
     max_takes: int | None = None
     takes_per_shard: int = 1
@@ -119,10 +124,10 @@ def split_chairs(out: str, split: str) -> tuple[str, ...]:
 
 # --- stage 2: interactions --------------------------------------------------------------------
 
-def take_items(config: SampAugBuildConfig) -> tuple[dict[str, list[str]], int]:
-    """Take files (relative to the SAMP folder) by split, and how many alternates were left out:
-    SAMP ships each take as BVH and as SMPL-X pickle; one file per take id is used (the pickle
-    when `smplx_model` is given, else the BVH)."""
+def take_items(config: SampAugBuildConfig) -> tuple[dict[str, list[str]], int, dict]:
+    """Take files (relative to the SAMP folder) by split (`sampaug.take_splits`), how many
+    alternates were left out, and the split rule used: SAMP ships each take as BVH and as SMPL-X
+    pickle; one file per take id is used (the pickle when `smplx_model` is given, else the BVH)."""
     samp = Path(config.samp)
     by_take: dict[str, list[Path]] = {}
     for path in find_takes(samp):
@@ -134,7 +139,9 @@ def take_items(config: SampAugBuildConfig) -> tuple[dict[str, list[str]], int]:
     if config.max_takes is not None:
         names = names[: config.max_takes]
     alternates = sum(len(paths) - 1 for paths in by_take.values())
-    return ranked_split(names, config.seed, "take", config.splits.val, config.splits.test), alternates
+    test_takes = Path(config.test_takes) if config.test_takes else None
+    items, record = take_splits(names, config.seed, config.splits, test_takes)
+    return items, alternates, record
 
 
 def basis(config: SampAugBuildConfig) -> np.ndarray:

@@ -45,6 +45,7 @@ import numpy as np
 from motion.errors import MotionInputError
 from motion.seeding import item_rng
 from motion.skeleton import NUM_JOINTS
+from motion.splits import read_ids
 
 JOINTS_DIR = "new_joints"
 FEATURES_DIR = "new_joint_vecs"
@@ -247,13 +248,7 @@ def read_split(root: Path, split: str) -> list[str]:
     """Ids listed in ``<root>/<split>.txt`` (blank lines ignored)."""
     if split not in SPLITS:
         raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
-    path = Path(root) / f"{split}.txt"
-    try:
-        lines = path.read_text().splitlines()
-    except OSError as error:
-        raise MotionInputError(path, f"cannot read split file: {error.strerror}",
-                               kind="missing_split") from None
-    return [line.strip() for line in lines if line.strip()]
+    return read_ids(Path(root) / f"{split}.txt")
 
 
 def read_normalization(root: Path) -> tuple[np.ndarray, np.ndarray] | None:

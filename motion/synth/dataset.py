@@ -4,6 +4,7 @@ and SAMP-style sitting takes (BVH + JSON sidecar), readable by the project's rea
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -16,11 +17,14 @@ from motion.formats.bvh import write_bvh
 from motion.formats.humanml3d import JOINTS_DIR, Caption, HumanML3DClip, write_humanml3d
 from motion.mirror import mirror_caption, mirror_joints, mirror_motion_id
 from motion.quality import foot_skating_ratio
+from motion.splits import TESMO_SAMP_TEST_TAKES
 from motion.synth.locomotion import synthesize_locomotion
 from motion.synth.paths import FPS
 from motion.synth.sitting import synthesize_sitting_take
 
 HUMANML3D_DIR, SAMP_DIR = "HumanML3D", "SAMP"
+SAMP_OBJECTS = ("armchair", "chair_mo", "highstool", "reebokstep")
+TEST_TAKE_STRIDE = 20
 # Deterministic split by id hash: ~80% train, 5% val, 15% test (mirrors follow their original).
 SPLIT_BOUNDS = (("train", 0.80), ("val", 0.85), ("test", 1.0))
 
@@ -64,8 +68,16 @@ def clip_id(index: int) -> str:
 
 
 def take_id(index: int) -> str:
-    """Sitting take id."""
-    return f"sit{index:03d}"
+    """Sitting take id, named as SAMP names its takes (`<object><number>`): TeSMo's test takes
+    (`motion.splits.TESMO_SAMP_TEST_TAKES`) at indices 2, 22, 42, 62 (SAMP has 4 in 80), so
+    that a source of 3 or more takes has test takes under the default split rule; the other
+    indices cycle through the objects' numbers, skipping the test names."""
+    if index % TEST_TAKE_STRIDE == 2 and index // TEST_TAKE_STRIDE < len(TESMO_SAMP_TEST_TAKES):
+        return TESMO_SAMP_TEST_TAKES[index // TEST_TAKE_STRIDE]
+    others = (f"{obj}{n:03d}" for n in itertools.count(1) for obj in SAMP_OBJECTS)
+    others = (name for name in others if name not in TESMO_SAMP_TEST_TAKES)
+    tests_before = min(len(TESMO_SAMP_TEST_TAKES), (index + TEST_TAKE_STRIDE - 3) // TEST_TAKE_STRIDE)
+    return next(itertools.islice(others, index - tests_before, None))
 
 
 def split_of(motion_id: str) -> str:

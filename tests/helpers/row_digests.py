@@ -20,7 +20,9 @@ import pyarrow.parquet as pq
 
 Row = dict[str, Any]
 # Digests of the test builds (tests/loco3dfront/test_build.py, tests/sampaug/test_build.py) made
-# with schema 1.0, the version before the 2.0 renames.
+# with schema 1.0, the version before the 2.0 renames. The pairs, interactions and rejects were
+# regenerated when the splits changed to HumanML3D's split files and TeSMo's SAMP test takes
+# (same views, same configs); rooms and chairs are still the 1.0 build's.
 SCHEMA_1_0 = Path(__file__).parent.parent / "fixtures" / "rows_schema_1_0.json"
 
 

@@ -10,6 +10,8 @@ import numpy as np
 from loco3dfront.procedural import ProceduralConfig, generate_dataset
 from motion.features import features_to_joints, joints_to_features
 from motion.formats.humanml3d import Caption, HumanML3DClip, write_humanml3d
+from motion.splits import SPLIT_FILES
+from motion.synth.dataset import split_of
 from motion.synth.locomotion import synthesize_locomotion
 
 
@@ -19,16 +21,22 @@ def write_houses(root: Path, houses: int, seed: int = 0) -> tuple[Path, Path]:
     return root / "3D-FRONT", root / "3D-FUTURE-model"
 
 
-def write_locomotion(root: Path, clips: int, seed: int = 0) -> Path:
-    """A HumanML3D folder of synthesized locomotion clips (joints recovered from features)."""
+def write_locomotion(root: Path, clips: int, seed: int = 0,
+                     splits: dict[str, list[str]] | None = None) -> Path:
+    """A HumanML3D folder of synthesized locomotion clips (joints recovered from features),
+    with `all.txt` and the split files `splits` (default: the procedural source's own,
+    `motion.synth.dataset.split_of`; `{}` writes none)."""
     written = []
     for i in range(clips):
         clip = synthesize_locomotion(f"{i:06d}", seed)
         features = joints_to_features(clip.joints)
         written.append(HumanML3DClip(f"{i:06d}", features_to_joints(features), features,
                                      [Caption(t, []) for t in clip.captions], Path("synth")))
+    ids = [c.motion_id for c in written]
+    if splits is None:
+        splits = {name: [i for i in ids if split_of(i) == name] for name in SPLIT_FILES}
     folder = root / "HumanML3D"
-    write_humanml3d(folder, written, {"all": [c.motion_id for c in written]})
+    write_humanml3d(folder, written, {**splits, "all": ids})
     return folder
 
 
@@ -55,6 +63,9 @@ def add_nan_clip(folder: Path, motion_id: str = "999999") -> str:
     np.save(folder / "new_joints" / f"{motion_id}.npy", joints)
     np.save(folder / "new_joint_vecs" / f"{motion_id}.npy", np.zeros((60, 263), np.float32))
     (folder / "texts" / f"{motion_id}.txt").write_text("a person walks forward.#a/DET person/NOUN walk/VERB forward/ADV#0.0#0.0\n")
+    train = folder / SPLIT_FILES["train"]
+    if train.is_file():
+        train.write_text(train.read_text() + f"{motion_id}\n")
     return motion_id
 
 

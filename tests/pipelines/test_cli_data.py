@@ -11,7 +11,7 @@ import pytest
 from motion.formats.bvh import read_bvh
 from motion.formats.humanml3d import read_humanml3d, read_split
 from motion.mirror import mirror_caption
-from motion.synth.dataset import split_of
+from motion.synth.dataset import split_of, take_id
 from motion.synth.sitting import synthesize_sitting_take
 from tests.helpers import sources
 from tests.loco3dfront.fixtures.rooms import MINIMAL_DIR
@@ -52,11 +52,12 @@ def test_humanml3d_folder_reads_back_with_mirrors_and_splits(synth_dir):
 
 
 def test_samp_takes_read_back_as_bvh_with_sidecars(synth_dir):
-    bvh = read_bvh(synth_dir / "SAMP" / "sit000.bvh", target_fps=20)
-    take = synthesize_sitting_take("sit000", 5)
+    name = take_id(0)
+    bvh = read_bvh(synth_dir / "SAMP" / f"{name}.bvh", target_fps=20)
+    take = synthesize_sitting_take(name, 5)
     assert bvh.joints.shape == take.joints.shape
     np.testing.assert_allclose(bvh.joints, take.joints, atol=1e-3)
-    sidecar = json.loads((synth_dir / "SAMP" / "sit000.json").read_text())
+    sidecar = json.loads((synth_dir / "SAMP" / f"{name}.json").read_text())
     assert sidecar == json.loads(json.dumps(take.sidecar))
     assert {p["name"] for p in sidecar["phases"]} >= {"walking", "sitting_down", "seated", "standing_up"}
 
@@ -136,22 +137,24 @@ def test_build_options_reach_the_config_and_executor(monkeypatch, tmp_path, caps
     (tmp_path / "F" / "model_info.json").write_text("[]")
     for folder in ("smplx", "labels"):
         (tmp_path / folder).mkdir()
+    (tmp_path / "test.txt").write_text("armchair001\n")
     monkeypatch.setattr("pipelines.sampaug_build.timed_build", fake_build)
     status, out, _ = run(capsys, "build", "sampaug", "--samp", tmp_path / "SAMP", "--future", tmp_path / "F",
                          "--out", tmp_path / "out", "--smplx-model", tmp_path / "smplx", "--labels", tmp_path / "labels",
                          "--max-takes", 3, "--seed", 7, "--workers", 2, "--backend", "ray", "--chairs-per-group", 4,
-                         "--allow-empty")
+                         "--test-takes", tmp_path / "test.txt", "--allow-empty")
     assert status == 0 and json.loads(out)["dataset"] == "sampaug"
     config, executor = seen["config"], seen["executor"]
     assert config.smplx_model == str(tmp_path / "smplx") and config.labels == str(tmp_path / "labels")
     assert config.annotations is None and config.max_takes == 3 and config.seed == 7
     assert config.chairs_per_group == 4 and seen["allow_empty"] is True
+    assert config.test_takes == str(tmp_path / "test.txt")
     assert executor.backend == "ray" and executor.workers == 2
 
 
 def test_build_user_errors_name_the_option_and_path(tmp_path, capsys):
     front, future = sources.write_houses(tmp_path / "src", houses=1)
-    humanml3d = sources.write_locomotion(tmp_path / "src", clips=1)
+    humanml3d = sources.write_locomotion(tmp_path / "src", clips=1, splits={})
     out = tmp_path / "out"
     loco = ["build", "loco3dfront", "--humanml3d", humanml3d, "--front", front, "--future", future, "--out", out]
     assert_user_error(capsys, ["build", "loco3dfront", "--humanml3d", "/nonexistent", "--front", front,
@@ -163,11 +166,18 @@ def test_build_user_errors_name_the_option_and_path(tmp_path, capsys):
     assert_user_error(capsys, [*loco[:5], tmp_path, *loco[6:]], "--front", "no *.json files")
     assert_user_error(capsys, [*loco[:7], front, *loco[8:]], "--future", "lacks model_info.json")
     assert_user_error(capsys, [*loco, "--workers", 0], "--workers 0: must be > 0")
+    for name in ("train.txt", "test.txt"):
+        (humanml3d / name).write_text("000000\n")
+    assert_user_error(capsys, loco, f"id 000000 is listed in {humanml3d / 'train.txt'} and {humanml3d / 'test.txt'}")
+    assert not out.exists()
     samp = ["build", "sampaug", "--samp", tmp_path, "--future", future, "--out", out]
     assert_user_error(capsys, samp, "--samp", "no takes (*.bvh or *_stageII.pkl)")
     sources.write_sitting_takes(tmp_path / "SAMP", takes=1)
     assert_user_error(capsys, [*samp[:3], tmp_path / "SAMP", *samp[4:], "--labels", tmp_path / "no-labels"],
                       "--labels", "no-labels: no such folder")
+    (tmp_path / "test-takes.txt").write_text(f"{take_id(0)}\nsit999\n")
+    assert_user_error(capsys, [*samp[:3], tmp_path / "SAMP", *samp[4:], "--test-takes", tmp_path / "test-takes.txt"],
+                      "test-takes.txt: lists takes the SAMP folder does not hold: sit999")
     assert_user_error(capsys, ["datasets", "--data", humanml3d / "all.txt"], "--data", "exists and is not a folder")
 
 

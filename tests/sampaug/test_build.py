@@ -14,6 +14,7 @@ from motion.geometry import transform_points
 from motion.mirror import mirror_caption, mirror_joints
 from motion.proxy import BodyProxy
 from motion.root import interaction_vector
+from motion.synth.dataset import take_id
 from pipelines.executor import ExecutorConfig
 from contract.dataset import open_dataset
 from pipelines.sampaug_build import build_sampaug
@@ -160,13 +161,26 @@ def test_bad_chairs_and_takes_are_counted_with_reasons(built, src):
     assert (built / "config.json").is_file()
 
 
+def test_the_default_test_split_is_the_tesmo_test_takes_the_source_holds(built):
+    """The procedural takes are named as SAMP's; the third is TeSMo's test take chair_mo019."""
+    manifest = open_dataset(built).manifest
+    assert manifest.extra["splits"]["rule"] == "tesmo_test_takes"
+    assert manifest.extra["splits"]["test_takes"] == ["chair_mo019"] and manifest.counts["test"]["takes"] == 1
+    # The tiny test split's one chair may fit no segment: its segments are then test rejects.
+    dataset = open_dataset(built)
+    for split in ("train", "val", "test"):
+        items = [r["take_id"] for r in dataset.table("interactions", split).to_pylist()]
+        items += [r["item"] for r in dataset.table("rejects", split).to_pylist()]
+        assert any(i.startswith("chair_mo019") for i in items) == (split == "test"), (split, items)
+
+
 def test_label_and_annotation_files_take_precedence(built, src, tmp_path):
     """The synthesizer's sidecars are valid label files; an annotation file names captions."""
     labels = tmp_path / "labels"
     labels.mkdir()
     for sidecar in Path(src["samp"]).glob("*.json"):
         shutil.copy(sidecar, labels / sidecar.name)
-    first_two = ("sit000", "sit001")
+    first_two = (take_id(0), take_id(1))
     segment_ids = sorted({r["segment_id"] for r in _rows(built, "interactions") if r["take_id"] in first_two})[:2]
     annotations = tmp_path / "captions.json"
     annotations.write_text(json.dumps({sid: ["a person sits on the left of a bench"] for sid in segment_ids}))
@@ -223,9 +237,9 @@ def test_one_file_per_take_when_samp_ships_bvh_and_pickle(tmp_path):
     for name in ("chair_mo001.bvh", "chair_mo001_stageII.pkl", "chair_mo002.bvh"):
         (tmp_path / name).write_bytes(b"")
     config = SampAugBuildConfig(samp=str(tmp_path), future="unused", out="unused")
-    items, alternates = take_items(config)
+    items, alternates, _ = take_items(config)
     assert sorted(sum(items.values(), [])) == ["chair_mo001.bvh", "chair_mo002.bvh"] and alternates == 1
-    items, _ = take_items(dataclasses.replace(config, smplx_model="/models/smplx"))
+    items, _, _ = take_items(dataclasses.replace(config, smplx_model="/models/smplx"))
     assert sorted(sum(items.values(), [])) == ["chair_mo001_stageII.pkl", "chair_mo002.bvh"]
 
 
