@@ -74,8 +74,11 @@ def _flatten_arrays(values: Any, type_: pa.DataType) -> Any:
 def parquet_bytes(table: pa.Table) -> bytes:
     """The table serialised with the fixed, deterministic writer settings."""
     sink = pa.BufferOutputStream()
+    # No dictionary encoding: the big float-list columns never repeat, and trying costs about
+    # 40% of the write time of a pairs shard.
     pq.write_table(table, sink, row_group_size=ROW_GROUP_SIZE, compression=COMPRESSION,
-                   compression_level=COMPRESSION_LEVEL, write_statistics=True, store_schema=True)
+                   compression_level=COMPRESSION_LEVEL, use_dictionary=False, write_statistics=True,
+                   store_schema=True)
     return sink.getvalue().to_pybytes()
 
 

@@ -1,12 +1,14 @@
 """Collision-free placement of a canonical locomotion clip into a room's floor map.
 
 Candidates are every floor-map cell centre as the canonical origin, times `num_yaws` yaw angles.
-The foot test for all translations of one yaw is an FFT correlation of the unsafe-cell mask with
-the clip's foot-cell kernel (a translation is valid when no foot cell of any frame lands on an
-unsafe cell), done for a batch of yaws at once; the survivors are then checked whole-body against
-the 2.5-D obstacle map in vectorised batches, in a seeded random order, and the first valid one
-is the placement. Yaw batches are visited in a seeded random order and the search stops at the
-first batch that yields a placement, so easy rooms cost one batch.
+A room whose safe cells are never as far apart as the clip's feet is refused before any search.
+The foot test for all translations of one yaw ANDs the safe-cell mask shifted by each of the
+clip's foot-cell offsets (a translation is valid when no foot cell of any frame lands on an
+unsafe cell), extreme offsets first and on the shrinking box of origins still valid; the
+survivors are then checked whole-body against the 2.5-D obstacle map in vectorised batches, in
+a seeded random order, and the first valid one is the placement. Yaw batches are visited in a
+seeded random order and the search stops at the first batch that yields a placement, so easy
+rooms cost one batch.
 """
 
 from __future__ import annotations
@@ -14,12 +16,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import fft as sp_fft
+from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial.distance import pdist
 
 from motion.geometry import rigid_transform, rotate_about_y
 from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
 
 _BODY_JOINTS = np.array([j for j in range(NUM_JOINTS) if j not in FOOT_JOINTS])
+_OFFSET_CHUNK = 16
+_FIRST_BODY_BATCH = 8
+_COARSE_STEP = 4
 
 
 @dataclass(frozen=True)
@@ -72,54 +78,83 @@ def feet_stay_on_floor(joints: np.ndarray, config: PlacementConfig) -> str | Non
     return None
 
 
-def _foot_offsets(feet: np.ndarray, yaw: float, resolution: float) -> np.ndarray:
-    """Unique integer (row, col) offsets of the rotated foot points (M, 3) from the origin cell."""
-    rotated = rotate_about_y(feet, yaw)
+def _foot_offsets(feet: np.ndarray, yaws: np.ndarray, resolution: float) -> list[np.ndarray]:
+    """Per yaw, the unique integer (row, col) offsets of the rotated foot points (M, 3) from the
+    origin cell, extreme ones first (they rule out most origins soonest)."""
+    rotated = rotate_about_y(feet[None], np.asarray(yaws)[:, None])
     # A point at offset q from a cell centre lies in the cell floor(q / res + 0.5) away.
-    offsets = np.floor(rotated[:, [2, 0]] / resolution + 0.5).astype(np.int64)
-    return np.unique(offsets, axis=0)
+    offsets = np.floor(rotated[..., [2, 0]] / resolution + 0.5).astype(np.int64)
+    low = offsets.reshape(-1, 2).min(axis=0)
+    rows, cols = (offsets.reshape(-1, 2).max(axis=0) - low + 1)
+    keys = (offsets[..., 0] - low[0]) * cols + (offsets[..., 1] - low[1])
+    keys = np.unique(keys + np.arange(len(yaws))[:, None] * (rows * cols))
+    which, cell = np.divmod(keys, rows * cols)
+    unique = np.stack([cell // cols + low[0], cell % cols + low[1]], axis=-1)
+    result = []
+    for per_yaw in np.split(unique, np.flatnonzero(np.diff(which)) + 1):
+        spread = ((per_yaw - per_yaw.mean(axis=0)) ** 2).sum(axis=1)
+        result.append(per_yaw[np.argsort(-spread, kind="stable")])
+    return result
 
 
 def foot_valid_translations(unsafe: np.ndarray, offsets: list[np.ndarray] | np.ndarray) -> np.ndarray:
     """Origin cells for which no offset lands on an unsafe or outside cell.
 
     Args:
-        unsafe: (H, W) float32, 1 on unsafe cells.
+        unsafe: (H, W), nonzero on unsafe cells.
         offsets: one (K, 2) integer (row, col) offset array, or a list of them (one per yaw).
 
     Returns:
-        (H, W) bool for one offset array, (B, H, W) for a list. One FFT convolution for the
-        batch (map spectrum once, kernels batched in a common box); off-grid cells are unsafe, so
-        an origin is only valid where its own kernel box lies inside the grid.
+        (H, W) bool for one offset array, (B, H, W) for a list. Per offset array, the safe mask
+        shifted by each offset is AND-ed into the origins whose whole offset box lies inside the
+        grid (off-grid cells are unsafe), in chunks: after each chunk the work shrinks to the
+        bounding box of the origins still valid, and stops when none is.
     """
     single = isinstance(offsets, np.ndarray)
     batch = [offsets] if single else offsets
-    height, width = unsafe.shape
+    safe = np.asarray(unsafe) == 0
+    height, width = safe.shape
     valid = np.zeros((len(batch), height, width), dtype=bool)
-    fits = [np.all(o.max(axis=0) - o.min(axis=0) < (height, width)) for o in batch]
-    if not any(fits):
-        return valid[0] if single else valid
-    lo = np.min([o.min(axis=0) for o in batch], axis=0)
-    hi = np.max([o.max(axis=0) for o in batch], axis=0)
-    kh, kw = hi[0] - lo[0] + 1, hi[1] - lo[1] + 1
-    # Correlation = convolution with the flipped kernel.
-    kernels = np.zeros((len(batch), kh, kw), dtype=np.float32)
     for k, o in enumerate(batch):
-        kernels[k, hi[0] - o[:, 0], hi[1] - o[:, 1]] = 1.0
-    shape = (sp_fft.next_fast_len(height + kh - 1, real=True),
-             sp_fft.next_fast_len(width + kw - 1, real=True))
-    spectrum = sp_fft.rfft2(unsafe, shape) * sp_fft.rfft2(kernels, shape, axes=(-2, -1))
-    full = sp_fft.irfft2(spectrum, shape, axes=(-2, -1))
-    # Full-convolution index of origin (r, c) is (r + hi_r, c + hi_c); clipped indices only
-    # occur outside each kernel's in-grid origin box, which is masked below.
-    rows = np.clip(np.arange(height) + hi[0], 0, shape[0] - 1)
-    cols = np.clip(np.arange(width) + hi[1], 0, shape[1] - 1)
-    hits = full[:, rows][:, :, cols]
-    for k, o in enumerate(batch):
-        if fits[k]:
-            (r0, c0), (r1, c1) = -o.min(axis=0), (height, width) - o.max(axis=0)
-            valid[k, r0:r1, c0:c1] = hits[k, r0:r1, c0:c1] < 0.5
+        (r0, c0), (r1, c1) = -o.min(axis=0), (height, width) - o.max(axis=0)
+        if r1 <= r0 or c1 <= c0:
+            continue
+        region = np.ones((r1 - r0, c1 - c0), dtype=bool)
+        for start in range(0, len(o), _OFFSET_CHUNK):
+            for dr, dc in o[start : start + _OFFSET_CHUNK]:
+                region &= safe[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+            rows, cols = np.flatnonzero(region.any(axis=1)), np.flatnonzero(region.any(axis=0))
+            if not len(rows):
+                break
+            region = region[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+            r0, r1, c0, c1 = r0 + rows[0], r0 + rows[-1] + 1, c0 + cols[0], c0 + cols[-1] + 1
+        else:
+            valid[k, r0:r1, c0:c1] = region
     return valid[0] if single else valid
+
+
+def _diameter(points: np.ndarray) -> float:
+    """Largest distance between two of the (M, 2) points (0 for fewer than two): between two
+    convex hull vertices, or any two points when the hull is degenerate (collinear points)."""
+    if len(points) < 2:
+        return 0.0
+    try:
+        points = points[ConvexHull(points).vertices]
+    except QhullError:
+        pass
+    return float(pdist(points).max())
+
+
+def safe_diameter(safe: np.ndarray, resolution: float) -> float:
+    """Largest distance (m) between two safe cell centres: only each row's first and last safe
+    cell can be farthest apart."""
+    rows = np.flatnonzero(safe.any(axis=1))
+    if not len(rows):
+        return -np.inf
+    first = safe[rows].argmax(axis=1)
+    last = safe.shape[1] - 1 - safe[rows, ::-1].argmax(axis=1)
+    cells = np.concatenate([np.stack([rows, first], -1), np.stack([rows, last], -1)])
+    return _diameter(cells.astype(np.float64)) * resolution
 
 
 def _body_collides(
@@ -162,10 +197,13 @@ def place_in_room(
     # A foot anywhere in a cell is within half a diagonal of its centre, where the distance
     # is sampled: the cell threshold is raised so that the true clearance is >= the margin.
     threshold = config.foot_margin + res * np.sqrt(0.5)
-    unsafe = (floor_map.signed_distance < threshold).astype(np.float32)
+    unsafe = floor_map.signed_distance < threshold
     inside_room = floor_map.floor
-    height, width = unsafe.shape
     feet = joints[:, FOOT_JOINTS].reshape(-1, 3)
+    # Two foot points D apart land in safe cells whose centres are >= D - res * sqrt(2) apart:
+    # a room whose safe cells are never that far apart cannot take the clip at any yaw.
+    if safe_diameter(~unsafe, res) < _diameter(feet[:, [0, 2]]) - res * np.sqrt(2.0) - 1e-9:
+        return PlacementFailure("room_too_small", 0, 0)
     step = 2 * np.pi / config.num_yaws
     yaws = rng.uniform(0.0, step) + np.arange(config.num_yaws) * step
     # Batches of neighbouring yaws share a tight kernel box; batches are visited in random order.
@@ -174,7 +212,7 @@ def place_in_room(
     any_foot = False
     for b in rng.permutation(len(batches)):
         batch_yaws = batches[b]
-        valid = foot_valid_translations(unsafe, [_foot_offsets(feet, y, res) for y in batch_yaws])
+        valid = foot_valid_translations(unsafe, _foot_offsets(feet, batch_yaws, res))
         evaluated += int(valid.size)
         candidates = np.argwhere(valid)
         any_foot |= len(candidates) > 0
@@ -194,21 +232,30 @@ def _first_body_free(
     candidates: np.ndarray, rng: np.random.Generator, budget: int, config: PlacementConfig,
 ) -> tuple[tuple[float, float, float] | None, int]:
     """The first foot-valid candidate (yaw index, row, col), in seeded random order, whose whole
-    body is free, checking at most `budget`; with the number of candidates checked."""
+    body is free, checking at most `budget`; with the number of candidates checked.
+
+    Batches grow from `_FIRST_BODY_BATCH` to `config.body_batch` (most rooms take one of the
+    first candidates), and each batch is screened on every `_COARSE_STEP`-th frame first: a
+    candidate colliding there collides, the others get the check on every frame.
+    """
     res = floor_map.resolution
     order = rng.permutation(len(candidates))[: max(0, budget)]
-    checked = 0
-    for start in range(0, len(order), config.body_batch):
-        batch = candidates[order[start : start + config.body_batch]]
+    checked, start, size = 0, 0, min(_FIRST_BODY_BATCH, config.body_batch)
+    while start < len(order):
+        batch = candidates[order[start : start + size]]
+        start, size = start + len(batch), min(2 * size, config.body_batch)
+        checked += len(batch)
         yaw = yaws[batch[:, 0]]
         tx = floor_map.origin[0] + (batch[:, 2] + 0.5) * res
         tz = floor_map.origin[1] + (batch[:, 1] + 0.5) * res
         translation = np.stack([tx, np.zeros_like(tx), tz], axis=-1)[:, None, None]
-        world = rotate_about_y(joints[None], yaw[:, None, None]) + translation
-        collides = _body_collides(world, floor_map, inside_room, config.body_clearance)
-        checked += len(batch)
-        free = np.flatnonzero(~collides)
-        if len(free):
+        free = np.arange(len(batch))
+        for frames in (joints[::_COARSE_STEP], joints):
+            world = rotate_about_y(frames[None], yaw[free, None, None]) + translation[free]
+            free = free[~_body_collides(world, floor_map, inside_room, config.body_clearance)]
+            if not len(free):
+                break
+        else:
             k = free[0]
             return (float(yaw[k]), float(tx[k]), float(tz[k])), checked
     return None, checked

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from contract.manifest import Manifest
+from pipelines.markers import COMPLETE_DIR
 
 
 class EmptyBuildError(RuntimeError):
@@ -43,12 +44,21 @@ def require_rows(summary: dict, table: str, out: Path) -> None:
                           "fix the inputs, or pass --allow-empty to keep an empty dataset")
 
 
+def completed_shards(out: Path) -> int:
+    """Completion markers (all stages) in a dataset folder: the shards a rerun would keep."""
+    return sum(1 for _ in (Path(out) / COMPLETE_DIR).rglob("*-of-*.json"))
+
+
 def timed_summary(build: Callable[[Any, Any], Manifest], config: Any, executor: Any, tables: tuple[str, ...],
                   allow_empty: bool = False) -> dict:
-    """Run `build(config, executor)` and return its summary of `tables`; EmptyBuildError (with
-    the reasons counted) when the first of them got no rows, unless `allow_empty`."""
+    """Run `build(config, executor)` and return its summary of `tables`, with `reused_shards`
+    (shards already complete before it ran, so its seconds are not all fresh work);
+    EmptyBuildError (with the reasons counted) when the first table got no rows, unless
+    `allow_empty`."""
+    reused = 0 if executor.overwrite else completed_shards(Path(config.out))
     start = time.perf_counter()
     summary = build_summary(build(config, executor), time.perf_counter() - start, tables)
+    summary["reused_shards"] = reused
     if not allow_empty:
         require_rows(summary, tables[0], Path(config.out))
     return summary

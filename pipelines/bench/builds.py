@@ -1,14 +1,22 @@
-"""The dataset builds' wall times, as `make datasets` last recorded them, extrapolated to paper scale."""
+"""The dataset builds' wall times extrapolated to paper scale: Loco-3D-FRONT built fresh from
+`make datasets`' sources, the SAMP augmentation as `make datasets` last recorded it."""
 
 from __future__ import annotations
 
 import json
+import tempfile
+import time
 from pathlib import Path
 
+from contract.manifest import manifest_name
+from loco3dfront.build import LocoBuildConfig, house_items, motion_items
 from pipelines.bench.targets import BenchTargets
+from pipelines.executor import ExecutorConfig
+from pipelines.loco3dfront_build import timed_build
 
 DATASETS_SUMMARY = Path("data") / "datasets_summary.json"
-_NOT_BUILT = {"note": "run `make datasets` first; its summary holds the default build's wall time"}
+SOURCES = Path("data") / "sources"
+_NOT_BUILT = {"note": "run `make datasets` first (its sources, and its summary of the SAMP augmentation build)"}
 
 
 def _summary(path: Path, dataset: str) -> dict | None:
@@ -19,19 +27,40 @@ def _summary(path: Path, dataset: str) -> dict | None:
     return report if dataset in report else None
 
 
-def bench_loco3dfront_build(targets: BenchTargets = BenchTargets(), summary: Path = DATASETS_SUMMARY) -> dict:
-    """The default Loco-3D-FRONT build's wall time and the paper scale extrapolated per row."""
-    report = _summary(summary, "loco3dfront")
-    if report is None:
+def bench_loco3dfront_build(targets: BenchTargets = BenchTargets(), sources: Path = SOURCES, motions: int = 48,
+                            workers: int = 2, out: Path | None = None) -> dict:
+    """A fresh Loco-3D-FRONT build of the first `motions` motions of `make datasets`' sources,
+    its stages' wall times and the paper scale extrapolated per house (rooms) and per motion
+    (pairs). It builds into a new temporary folder (or `out`); a build that reused complete
+    shards is reported but not extrapolated."""
+    sources = Path(sources)
+    if not (sources / "HumanML3D").is_dir():
         return dict(_NOT_BUILT)
-    loco = report["loco3dfront"]
-    pairs = sum(loco["pairs"].values())
-    per_row = loco["seconds"] / max(pairs, 1)
-    rows = targets.loco3dfront_paper_rows
-    return {"scale": report["scale"], "pairs": pairs, "build_seconds": loco["seconds"],
-            "datasets_seconds": report["seconds"], "seconds_per_pair_row": per_row,
-            "paper_scale_rows": rows, "paper_scale_estimate_minutes": per_row * rows / 60,
-            "paper_scale_target_minutes": targets.loco3dfront_paper_minutes}
+    with tempfile.TemporaryDirectory(prefix="bench-loco3dfront-") as tmp:
+        target = Path(out) if out is not None else Path(tmp) / "loco3dfront"
+        config = LocoBuildConfig(humanml3d=str(sources / "HumanML3D"), front=str(sources / "3D-FRONT"),
+                                 future=str(sources / "3D-FUTURE-model"), out=str(target), max_motions=motions)
+        start = time.time()
+        summary = timed_build(config, ExecutorConfig(workers=workers, progress=False), allow_empty=True)
+        rooms_seconds = (target / manifest_name("rooms")).stat().st_mtime - start
+        planned = sum(len(ids) for ids in motion_items(config).items.values())
+        houses = sum(len(ids) for ids in house_items(config).values())
+    counts = summary["counts"]
+    report = {"fresh_output": summary["reused_shards"] == 0, "reused_shards": summary["reused_shards"],
+              "workers": workers, "houses": houses, "motions": planned, "pairs": sum(summary["pairs"].values()),
+              "rooms_per_placed_clip": sum(summary["pairs"].values()) / 2 / max(counts.get("clips_placed", 1), 1),
+              "rejects": summary["rejects"], "build_seconds": summary["seconds"],
+              "rooms_seconds": round(rooms_seconds, 1), "pairs_seconds": round(summary["seconds"] - rooms_seconds, 1),
+              "paper_scale_houses": targets.loco3dfront_paper_houses,
+              "paper_scale_motions": targets.loco3dfront_paper_motions,
+              "paper_scale_target_minutes": targets.loco3dfront_paper_minutes}
+    if not report["fresh_output"]:
+        return {**report, "note": "the build resumed complete shards: its time is not all fresh work, "
+                "so no paper-scale estimate (bench into a new folder)"}
+    per_house, per_motion = rooms_seconds / max(houses, 1), report["pairs_seconds"] / max(planned, 1)
+    estimate = per_house * targets.loco3dfront_paper_houses + per_motion * targets.loco3dfront_paper_motions
+    return {**report, "seconds_per_house": per_house, "seconds_per_motion": per_motion,
+            "paper_scale_estimate_minutes": estimate / 60}
 
 
 def bench_sampaug_build(targets: BenchTargets = BenchTargets(), summary: Path = DATASETS_SUMMARY) -> dict:
@@ -40,6 +69,10 @@ def bench_sampaug_build(targets: BenchTargets = BenchTargets(), summary: Path = 
     if report is None:
         return dict(_NOT_BUILT)
     aug = report["sampaug"]
+    if aug.get("reused_shards") != 0:
+        return {"reused_shards": aug.get("reused_shards"),
+                "note": "the last `make datasets` resumed complete SAMP augmentation shards (or did not say): "
+                "its time is not all fresh work, so no paper-scale estimate (rerun it into a new DATA folder)"}
     counts = aug["counts"]
     takes = max(counts.get("takes", 0), 1)
     per_take = aug["seconds"] / takes

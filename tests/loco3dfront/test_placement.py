@@ -2,12 +2,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial.distance import pdist
 from shapely.geometry import Point, box
 
 from loco3dfront.placement import (
     Placement,
     PlacementConfig,
     PlacementFailure,
+    safe_diameter,
     feet_stay_on_floor,
     foot_valid_translations,
     place_in_room,
@@ -68,7 +70,7 @@ def straight_walk(length_m: float, frames: int = 80) -> np.ndarray:
     return joints
 
 
-def test_foot_fft_equals_bruteforce():
+def test_foot_valid_translations_equal_bruteforce():
     rng = np.random.default_rng(0)
     unsafe = (rng.random((30, 40)) < 0.05).astype(np.float32)
     offsets = np.unique(rng.integers(-6, 7, size=(25, 2)), axis=0)
@@ -109,7 +111,21 @@ def test_too_long_clip_fails_with_reason():
     room = grid_map(3.0, [])
     result = place_in_room(straight_walk(6.0), room, np.random.default_rng(0))
     assert isinstance(result, PlacementFailure)
-    assert result.reason == "no_foot_placement"
+    assert result.reason == "room_too_small" and result.candidates_evaluated == 0
+    # Far enough corners, but only 25 cm strips around a table: the search finds no foot place.
+    ring = grid_map(3.0, [(0.25, 0.25, 2.75, 2.75, 0.0, 0.75)])
+    result = place_in_room(straight_walk(2.5), ring, np.random.default_rng(0))
+    assert isinstance(result, PlacementFailure)
+    assert result.reason == "no_foot_placement" and result.candidates_evaluated > 0
+
+
+def testsafe_diameter_is_the_largest_distance_between_safe_cells():
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        safe = rng.random((23, 31)) < 0.1
+        cells = np.argwhere(safe).astype(float)
+        assert np.isclose(safe_diameter(safe, 0.05), pdist(cells).max() * 0.05)
+    assert safe_diameter(np.zeros((4, 4), bool), 0.05) == -np.inf
 
 
 def test_arms_may_pass_over_a_low_table_but_not_through_a_shelf():
