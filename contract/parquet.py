@@ -68,7 +68,15 @@ def _flatten_arrays(values: Any, type_: pa.DataType) -> Any:
     is_list = pa.types.is_list(type_) or pa.types.is_large_list(type_) or pa.types.is_fixed_size_list(type_)
     if not is_list or isinstance(values, (pa.Array, pa.ChunkedArray)):
         return values
-    return [np.ravel(v) if isinstance(v, np.ndarray) else v for v in values]
+    flat = [np.ravel(v) if isinstance(v, np.ndarray) else v for v in values]
+    if pa.types.is_list(type_) and pa.types.is_floating(type_.value_type) and flat and all(
+            isinstance(v, np.ndarray) and v.dtype.kind == "f" for v in flat):
+        # One buffer for the whole column: converting array by array is most of a pairs
+        # shard's conversion time. Float rounding is the same as pyarrow's cast.
+        offsets = np.concatenate([[0], np.cumsum([len(v) for v in flat])]).astype(np.int32)
+        data = np.concatenate(flat).astype(type_.value_type.to_pandas_dtype(), copy=False)
+        return pa.ListArray.from_arrays(pa.array(offsets), pa.array(data), type=type_)
+    return flat
 
 
 def parquet_bytes(table: pa.Table) -> bytes:

@@ -23,7 +23,7 @@ from motion.geometry import rigid_transform, rotate_about_y
 from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
 
 _BODY_JOINTS = np.array([j for j in range(NUM_JOINTS) if j not in FOOT_JOINTS])
-_OFFSET_CHUNK = 16
+_OFFSET_CHUNK = 8  # offsets AND-ed before the first crop; each later chunk is 4 times longer
 _FIRST_BODY_BATCH = 8
 _COARSE_STEP = 4
 
@@ -107,8 +107,8 @@ def foot_valid_translations(unsafe: np.ndarray, offsets: list[np.ndarray] | np.n
     Returns:
         (H, W) bool for one offset array, (B, H, W) for a list. Per offset array, the safe mask
         shifted by each offset is AND-ed into the origins whose whole offset box lies inside the
-        grid (off-grid cells are unsafe), in chunks: after each chunk the work shrinks to the
-        bounding box of the origins still valid, and stops when none is.
+        grid (off-grid cells are unsafe), in growing chunks: after each chunk the work shrinks
+        to the bounding box of the origins still valid, and stops when none is.
     """
     single = isinstance(offsets, np.ndarray)
     batch = [offsets] if single else offsets
@@ -120,9 +120,11 @@ def foot_valid_translations(unsafe: np.ndarray, offsets: list[np.ndarray] | np.n
         if r1 <= r0 or c1 <= c0:
             continue
         region = np.ones((r1 - r0, c1 - c0), dtype=bool)
-        for start in range(0, len(o), _OFFSET_CHUNK):
-            for dr, dc in o[start : start + _OFFSET_CHUNK]:
+        pairs, start, size = o.tolist(), 0, _OFFSET_CHUNK
+        while start < len(pairs):
+            for dr, dc in pairs[start : start + size]:
                 region &= safe[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+            start, size = start + size, 4 * size
             rows, cols = np.flatnonzero(region.any(axis=1)), np.flatnonzero(region.any(axis=0))
             if not len(rows):
                 break
