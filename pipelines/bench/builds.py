@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import json
+import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -27,6 +29,13 @@ def _summary(path: Path, dataset: str) -> dict | None:
     return report if dataset in report else None
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process and its finished children (the pool's workers):
+    on a shared machine, the work done, whatever the wall time."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def bench_loco3dfront_build(targets: BenchTargets = BenchTargets(), sources: Path = SOURCES, motions: int = 48,
                             workers: int = 2, out: Path | None = None) -> dict:
     """A fresh Loco-3D-FRONT build of the first `motions` motions of `make datasets`' sources,
@@ -40,9 +49,10 @@ def bench_loco3dfront_build(targets: BenchTargets = BenchTargets(), sources: Pat
         target = Path(out) if out is not None else Path(tmp) / "loco3dfront"
         config = LocoBuildConfig(humanml3d=str(sources / "HumanML3D"), front=str(sources / "3D-FRONT"),
                                  future=str(sources / "3D-FUTURE-model"), out=str(target), max_motions=motions)
-        start = time.time()
+        load, cpu, start = os.getloadavg()[0], _cpu_seconds(), time.time()
         summary = timed_build(config, ExecutorConfig(workers=workers, progress=False), allow_empty=True)
         rooms_seconds = (target / manifest_name("rooms")).stat().st_mtime - start
+        cpu = _cpu_seconds() - cpu
         planned = sum(len(ids) for ids in motion_items(config).items.values())
         houses = sum(len(ids) for ids in house_items(config).values())
     counts = summary["counts"]
@@ -51,6 +61,7 @@ def bench_loco3dfront_build(targets: BenchTargets = BenchTargets(), sources: Pat
               "rooms_per_placed_clip": sum(summary["pairs"].values()) / 2 / max(counts.get("clips_placed", 1), 1),
               "rejects": summary["rejects"], "build_seconds": summary["seconds"],
               "rooms_seconds": round(rooms_seconds, 1), "pairs_seconds": round(summary["seconds"] - rooms_seconds, 1),
+              "cpu_seconds": round(cpu, 1), "load_average_before": load,
               "paper_scale_houses": targets.loco3dfront_paper_houses,
               "paper_scale_motions": targets.loco3dfront_paper_motions,
               "paper_scale_target_minutes": targets.loco3dfront_paper_minutes}

@@ -20,7 +20,7 @@ def test_loco3dfront_is_built_fresh_and_a_resumed_build_is_not_extrapolated(tmp_
     sources.write_locomotion(tmp_path, clips=3, seed=2)
     fresh = bench_loco3dfront_build(TARGETS, tmp_path, motions=3, workers=1)
     assert fresh["fresh_output"] and fresh["reused_shards"] == 0 and fresh["motions"] == 3
-    assert fresh["rooms_seconds"] > 0 and fresh["pairs_seconds"] > 0
+    assert fresh["rooms_seconds"] > 0 and fresh["pairs_seconds"] > 0 and fresh["cpu_seconds"] > 0
     assert fresh["paper_scale_estimate_minutes"] == pytest.approx(
         (fresh["seconds_per_house"] * 10 + fresh["seconds_per_motion"] * 100) / 60)
     out = tmp_path / "kept"
