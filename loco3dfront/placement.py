@@ -56,7 +56,8 @@ class Placement:
 
 @dataclass(frozen=True)
 class PlacementFailure:
-    """No valid candidate in this room."""
+    """No valid candidate in this room (`candidates_evaluated`: those ruled out, every one of a
+    room refused as too small)."""
 
     reason: str
     candidates_evaluated: int
@@ -205,7 +206,7 @@ def place_in_room(
     # Two foot points D apart land in safe cells whose centres are >= D - res * sqrt(2) apart:
     # a room whose safe cells are never that far apart cannot take the clip at any yaw.
     if safe_diameter(~unsafe, res) < _diameter(feet[:, [0, 2]]) - res * np.sqrt(2.0) - 1e-9:
-        return PlacementFailure("room_too_small", 0, 0)
+        return PlacementFailure("room_too_small", config.num_yaws * unsafe.size, 0)
     step = 2 * np.pi / config.num_yaws
     yaws = rng.uniform(0.0, step) + np.arange(config.num_yaws) * step
     # Batches of neighbouring yaws share a tight kernel box; batches are visited in random order.

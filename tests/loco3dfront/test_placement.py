@@ -111,7 +111,8 @@ def test_too_long_clip_fails_with_reason():
     room = grid_map(3.0, [])
     result = place_in_room(straight_walk(6.0), room, np.random.default_rng(0))
     assert isinstance(result, PlacementFailure)
-    assert result.reason == "room_too_small" and result.candidates_evaluated == 0
+    assert result.reason == "room_too_small" and result.body_checks == 0
+    assert result.candidates_evaluated == PlacementConfig().num_yaws * 60 * 60  # all ruled out at once
     # Far enough corners, but only 25 cm strips around a table: the search finds no foot place.
     ring = grid_map(3.0, [(0.25, 0.25, 2.75, 2.75, 0.0, 0.75)])
     result = place_in_room(straight_walk(2.5), ring, np.random.default_rng(0))
