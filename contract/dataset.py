@@ -62,6 +62,20 @@ class BuiltDataset:
             return pa.schema(fields, metadata=arrow.metadata).empty_table()
         return pa.concat_tables(parts)
 
+    def source_folder(self, key: str, data_root: Path | None = None) -> Path:
+        """A source folder the build recorded (`manifest.extra[key]`, e.g. "future"): as recorded
+        (relative paths are relative to where the build ran), else, when the data moved or the
+        build ran elsewhere, `<data root>/sources/<its name>` (data root: the dataset folder's
+        parent unless given). DatasetError naming both when neither is there."""
+        if key not in self.manifest.extra:
+            raise DatasetError(f"{self.manifest_path}: records no {key!r} source folder")
+        recorded = Path(self.manifest.extra[key])
+        fallback = Path(data_root if data_root is not None else self.root.parent) / "sources" / recorded.name
+        for candidate in (recorded, fallback):
+            if candidate.is_dir():
+                return candidate
+        raise DatasetError(f"{self.manifest_path}: its {key} folder {recorded} is not there (nor {fallback})")
+
     def iter_batches(self, table: str, split: str | None, columns: Sequence[str]) -> Iterator[tuple[Path, pa.RecordBatch]]:
         """`columns` of the table's shards one row group at a time, with the file each came from."""
         return iter_table_batches(self.paths(table, split), self.schema(table), columns)

@@ -45,7 +45,7 @@ def inspect_pair(dataset: Path, sample_id: str, out: Path) -> Path:
     built = open_dataset(dataset, LOCO3DFRONT)
     pair = built.row("pairs", sample_id=sample_id)
     room_row = built.row("rooms", room_id=pair["room_id"], mirrored=pair["mirrored"])
-    front, future = Path(built.manifest.extra["front"]), Path(built.manifest.extra["future"])
+    front, future = built.source_folder("front"), built.source_folder("future")
     room, _ = find_room(front / room_row["house_path"], future, pair["room_id"], pair["mirrored"])
     pairs = built.schema("pairs")
     return draw_pair(

@@ -31,6 +31,12 @@ class DenoiserConfig:
             the positional encoding is that of the gaps, and the head predicts the offset from
             the interpolation (see `model.denoiser.MotionEmbedding`). False is MDM's absolute
             frame index and x0 head.
+        frames_per_token: consecutive frames one transformer token stands for. Above 1 the
+            frames of a token are concatenated into its input, and the head predicts one value
+            per token, linearly interpolated between token centres to every frame: the predicted
+            x0 is smooth by construction (a per-frame head leaves a frame-to-frame jitter that the
+            x0 MSE barely penalises), and the transformer runs on that many times fewer tokens.
+            1 is MDM's one token per frame.
     """
 
     feature_dim: int = 5
@@ -43,6 +49,7 @@ class DenoiserConfig:
     max_frames: int = 196
     text_drop_prob: float = 0.1
     known_relative: bool = False
+    frames_per_token: int = 1
 
 
 @dataclass
@@ -143,6 +150,8 @@ class TrainConfig:
             differences, normalised units) added to the x0 MSE.
         acceleration_weight: weight of the same loss on second differences, which makes the
             frame-to-frame jitter of x0 cost (see `GaussianDiffusion.training_loss`).
+        root_weight: body stages: MSE weight of the 5 absolute-root channels relative to the 263
+            features; the goal errors are the root's, which at weight 1 is 2% of the loss.
         foot_contact_weight: body stages: weight of MDM's foot-contact loss (mean squared
             velocity, m/frame, of the predicted foot joints at the frames where the ground truth's
             contact labels hold them planted; `model.body.foot_contact_loss`).
@@ -170,6 +179,7 @@ class TrainConfig:
     known_weight: float = 1.0
     velocity_weight: float = 0.0
     acceleration_weight: float = 0.0
+    root_weight: float = 1.0
     foot_contact_weight: float = 0.0
     collision_weight: float = 0.0
     mask_weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
@@ -243,14 +253,15 @@ def _small() -> RunConfig:
     """Trains on 2 CPU cores in minutes (`make train`)."""
     return RunConfig(
         denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
-                                known_relative=True),
+                                known_relative=True, frames_per_token=4),
         floor_crop=FloorCropConfig(size=128, resolution=0.1),
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
         object=ObjectConfig(basis_points=256, hidden_dim=128),
         diffusion=DiffusionConfig(sample_steps=50),
         train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
                           ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
-                          known_weight=20.0, collision_weight=20.0),
+                          known_weight=20.0, collision_weight=20.0, root_weight=20.0,
+                          foot_contact_weight=10.0),
     )
 
 

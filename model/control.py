@@ -10,7 +10,7 @@ import copy
 import torch
 from torch import nn
 
-from model.denoiser import PREFIX_TOKENS, MotionDenoiser
+from model.denoiser import PREFIX_TOKENS, MotionDenoiser, frames_to_tokens
 
 
 class ControlBranch(nn.Module):
@@ -27,7 +27,8 @@ class ControlBranch(nn.Module):
         # The copies train even when the base they come from is frozen.
         self.branch_embedding = copy.deepcopy(base.embedding).requires_grad_(True)
         self.branch_layers = copy.deepcopy(base.layers).requires_grad_(True)
-        self.signal_in = nn.Linear(signal_dim, latent)
+        self.frames_per_token = base.cfg.frames_per_token
+        self.signal_in = nn.Linear(self.frames_per_token * signal_dim, latent)
         self.zero_linears = nn.ModuleList(nn.Linear(latent, latent) for _ in base.layers)
         for linear in self.zero_linears:
             nn.init.zeros_(linear.weight)
@@ -36,6 +37,7 @@ class ControlBranch(nn.Module):
     def residuals(self, xt: torch.Tensor, t: torch.Tensor, cond: dict, signal: torch.Tensor) -> list[torch.Tensor]:
         """The per-layer residuals into the base for frame signal (B, N, signal_dim)."""
         h, padding, _ = self.branch_embedding(xt, t, cond)
+        signal = frames_to_tokens(signal * cond["valid"][..., None], self.frames_per_token)
         h = torch.cat([h[:, :PREFIX_TOKENS], h[:, PREFIX_TOKENS:] + self.signal_in(signal)], dim=1)
         out = []
         for layer, zero in zip(self.branch_layers, self.zero_linears):

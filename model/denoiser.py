@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from model.config import DenoiserConfig
@@ -63,6 +64,36 @@ def known_anchor(cond: dict) -> tuple[torch.Tensor, torch.Tensor]:
     return anchor, gaps.to(known.dtype)
 
 
+def frames_to_tokens(frames: torch.Tensor, frames_per_token: int) -> torch.Tensor:
+    """(B, N, C) -> (B, ceil(N / k), k * C): each token the concatenation of its k frames, the
+    last token's missing frames zero."""
+    batch, num_frames, channels = frames.shape
+    missing = -num_frames % frames_per_token
+    if missing:
+        frames = torch.cat([frames, frames.new_zeros(batch, missing, channels)], dim=1)
+    return frames.reshape(batch, -1, frames_per_token * channels)
+
+
+def tokens_to_frames(values: torch.Tensor, frames_per_token: int, num_frames: int,
+                     valid_tokens: torch.Tensor | None = None) -> torch.Tensor:
+    """(B, T, D) values at the token centres -> (B, num_frames, D), linearly interpolated between
+    neighbouring centres (held before the first centre and after the last valid one, so padding
+    never reaches a valid frame; `valid_tokens` (B, T) bool, a prefix of each row)."""
+    if frames_per_token == 1:
+        return values[:, :num_frames]
+    if valid_tokens is not None:
+        last = (valid_tokens.sum(dim=1) - 1).clamp(min=0)
+        index = torch.minimum(torch.arange(values.shape[1], device=values.device)[None], last[:, None])
+        values = values.gather(1, index[..., None].expand_as(values))
+    frames = F.interpolate(values.transpose(1, 2), scale_factor=frames_per_token, mode="linear", align_corners=False)
+    return frames.transpose(1, 2)[:, :num_frames]
+
+
+def token_valid(valid: torch.Tensor, frames_per_token: int) -> torch.Tensor:
+    """(B, N) frame validity -> (B, T): a token is valid when any of its frames is."""
+    return frames_to_tokens(valid[..., None].to(torch.uint8), frames_per_token).bool().any(dim=-1)
+
+
 class MotionEmbedding(nn.Module):
     """Tokens `[timestep, text, frames...]` with positional encoding, and the padding mask.
 
@@ -70,6 +101,10 @@ class MotionEmbedding(nn.Module):
     values at that frame and its frame gaps to the previous and next known frames, and its
     positional encoding is that of those two gaps (half the channels each) instead of its index:
     a frame then sees directly how far it is from the start and the goal it must meet.
+
+    With `cfg.frames_per_token` k > 1 the (valid) frames' inputs are concatenated k at a time
+    into one token (`frames_to_tokens`) and a token takes the positional encoding of its first
+    frame.
 
     Args:
         cfg: sizes.
@@ -81,7 +116,7 @@ class MotionEmbedding(nn.Module):
         d = cfg.latent_dim
         self.cfg = cfg
         relative_dim = cfg.feature_dim + 2 if cfg.known_relative else 0
-        self.frame_in = nn.Linear(2 * cfg.feature_dim + relative_dim + extra_frame_dim, d)
+        self.frame_in = nn.Linear(cfg.frames_per_token * (2 * cfg.feature_dim + relative_dim + extra_frame_dim), d)
         self.time_mlp = nn.Sequential(nn.Linear(d, d), nn.SiLU(), nn.Linear(d, d))
         self.text_in = nn.Linear(cfg.text_dim, d)
         self.null_text = nn.Parameter(torch.zeros(cfg.text_dim))
@@ -91,16 +126,21 @@ class MotionEmbedding(nn.Module):
 
     def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict, extra: torch.Tensor | None = None
                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
-        """Tokens (B, 2 + N, d), padding mask (B, 2 + N) and the known-value anchor (B, N, D),
-        None unless `cfg.known_relative`."""
+        """Tokens (B, 2 + T, d) (T = N frames / `cfg.frames_per_token`, rounded up), padding
+        mask (B, 2 + T) and the known-value anchor (B, N, D), None unless `cfg.known_relative`."""
         frames = [impose(xt, cond), cond["known_mask"]]
         batch, num_frames = xt.shape[:2]
-        positions = self.positions[: PREFIX_TOKENS + num_frames].expand(batch, -1, -1)
+        stride = self.cfg.frames_per_token
+        num_tokens = -(-num_frames // stride)
+        positions = self.positions[: PREFIX_TOKENS + num_tokens].expand(batch, -1, -1)
         anchor = None
         if self.cfg.known_relative:
             anchor, gaps = known_anchor(cond)
+            # "No known frame on that side" as max_frames, not this batch's padded length.
+            gaps = torch.where(gaps >= num_frames, float(self.cfg.max_frames), gaps)
             frames += [anchor, gaps / self.cfg.max_frames]
             half = positions.shape[-1] // 2
+            gaps = gaps[:, ::stride]
             positions = torch.cat([positions[:, :PREFIX_TOKENS], torch.cat(
                 [sinusoidal_encoding(gaps[..., 0], half), sinusoidal_encoding(gaps[..., 1], half)], dim=-1)], dim=1)
         if extra is not None:
@@ -112,11 +152,11 @@ class MotionEmbedding(nn.Module):
         tokens = torch.cat([
             self.time_mlp(sinusoidal_encoding(t, self.positions.shape[1]))[:, None],
             self.text_in(text)[:, None],
-            self.frame_in(torch.cat(frames, dim=-1)),
+            self.frame_in(frames_to_tokens(torch.cat(frames, dim=-1) * cond["valid"][..., None], stride)),
         ], dim=1)
         tokens = self.dropout(tokens + positions)
         prefix_valid = torch.ones(batch, PREFIX_TOKENS, dtype=torch.bool, device=xt.device)
-        padding = ~torch.cat([prefix_valid, cond["valid"]], dim=1)
+        padding = ~torch.cat([prefix_valid, token_valid(cond["valid"], stride)], dim=1)
         return tokens, padding, anchor
 
 
@@ -132,7 +172,8 @@ def encoder_layers(cfg: DenoiserConfig) -> nn.ModuleList:
 class MotionDenoiser(nn.Module):
     """Predicts x0 (B, N, D) from x_t; optional per-layer residuals (ControlNet) and per-frame
     extra features (TRACE-style single network). With `cfg.known_relative` the head predicts the
-    offset of x0 from the interpolation of the known values (see `MotionEmbedding`)."""
+    offset of x0 from the interpolation of the known values (see `MotionEmbedding`); with
+    `cfg.frames_per_token` > 1 it predicts one value per token, interpolated to the frames."""
 
     def __init__(self, cfg: DenoiserConfig, extra_frame_dim: int = 0) -> None:
         super().__init__()
@@ -148,7 +189,8 @@ class MotionDenoiser(nn.Module):
             h = layer(h, src_key_padding_mask=padding)
             if residuals is not None:
                 h = h + residuals[i]
-        out = self.head(h[:, PREFIX_TOKENS:])
+        out = tokens_to_frames(self.head(h[:, PREFIX_TOKENS:]), self.cfg.frames_per_token, xt.shape[1],
+                               ~padding[:, PREFIX_TOKENS:])
         return out if anchor is None else anchor + out
 
     def prepare(self, cond: dict) -> dict:

@@ -124,7 +124,8 @@ class GaussianDiffusion:
                       generator: torch.Generator | None = None, known_weight: float = 1.0,
                       x0_penalty: Callable[[torch.Tensor], torch.Tensor] | None = None,
                       velocity_weight: float = 0.0, penalty_weight: float = 1.0, acceleration_weight: float = 0.0,
-                      penalty_name: str = "collision") -> dict[str, torch.Tensor]:
+                      penalty_name: str = "collision", channel_weight: torch.Tensor | None = None
+                      ) -> dict[str, torch.Tensor]:
         """The loss terms of the denoiser's prediction at a uniform random step, as named 0-d tensors.
 
         MSEs are in normalised units (the data's per-channel standardisation); `x0_penalty` in
@@ -132,7 +133,8 @@ class GaussianDiffusion:
         `loss_terms` order:
 
         - "mse": the masked MSE that is optimised, sum(w * (x0_hat - x0)^2) / sum(w) with
-          w = valid * (1 + (known_weight - 1) * known_mask): the w-weighted mean of the next two.
+          w = valid * (1 + (known_weight - 1) * known_mask) * channel_weight: the w-weighted
+          mean of the next two.
         - "x0_mse": the MSE over the free (not imposed) valid values.
         - "known_mse": the MSE over the imposed valid values (`cond["known_mask"]`, e.g. start
           and goal); 0 without a known_mask.
@@ -155,6 +157,8 @@ class GaussianDiffusion:
                 the MSE with weight `penalty_weight`.
             velocity_weight, acceleration_weight: weights of the difference losses.
             penalty_name: the key of the penalty's term.
+            channel_weight: (D,) weight of each channel in the MSE (None: all 1), e.g. more on
+                the absolute root that 5 of the body's 268 channels would otherwise barely move.
         """
         t = torch.randint(0, self.num_steps, (x0.shape[0],), generator=generator, device=x0.device)
         noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
@@ -164,6 +168,8 @@ class GaussianDiffusion:
         weight = valid_values
         if known_weight != 1.0 and "known_mask" in cond:
             weight = weight * (1.0 + (known_weight - 1.0) * cond["known_mask"].to(x0.dtype))
+        if channel_weight is not None:
+            weight = weight * channel_weight.to(device=x0.device, dtype=x0.dtype)
         weight = weight.expand_as(x0)
         mse = (squared * weight).sum() / weight.sum().clamp(min=1.0)
         terms = {"mse": mse.detach()}

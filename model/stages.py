@@ -52,6 +52,7 @@ class StageData:
         penalty: batch -> a scalar objective of the predicted x0, or None.
         penalty_weight: its weight in the loss (0: no penalty).
         penalty_name: its loss term's name (the floor "collision", the body's "foot_contact").
+        channel_weight: (D,) MSE weight of each channel, or None (all 1).
         basis: the BPS points an object branch reads, or None.
     """
 
@@ -66,6 +67,7 @@ class StageData:
     penalty_weight: float = 0.0
     penalty_name: str = "collision"
     basis: torch.Tensor | None = None
+    channel_weight: torch.Tensor | None = None
 
 
 def check_stage(cfg: RunConfig) -> None:
@@ -116,7 +118,7 @@ def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | 
         return body_condition(batch, text, kinds)
 
     return StageData(dataset, dataset.lengths, body_collate, "motion", dataset.mean, dataset.std, condition,
-                     *_foot_contact(cfg, dataset.mean, dataset.std))
+                     *_foot_contact(cfg, dataset.mean, dataset.std), channel_weight=_root_weight(cfg))
 
 
 def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
@@ -131,7 +133,15 @@ def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
                 "bps_center": batch["bps_center"]}
 
     return StageData(dataset, dataset.lengths, object_collate, "motion", dataset.mean, dataset.std, condition,
-                     *_foot_contact(cfg, dataset.mean, dataset.std), basis=torch.from_numpy(dataset.basis))
+                     *_foot_contact(cfg, dataset.mean, dataset.std), basis=torch.from_numpy(dataset.basis),
+                     channel_weight=_root_weight(cfg))
+
+
+def _root_weight(cfg: RunConfig) -> torch.Tensor:
+    """(268,) channel weights of the body stages: `root_weight` on the absolute root."""
+    weight = torch.ones(INTERACTION_DIM)
+    weight[:ROOT_DIM] = cfg.train.root_weight
+    return weight
 
 
 def _foot_contact(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor

@@ -234,7 +234,8 @@ class Trainer:
         tc = self.cfg.train
         return self.diffusion.training_loss(self.wrapped, batch[self.data.x0_key], cond, batch["valid"], generator,
                                             tc.known_weight, self.data.penalty(batch), tc.velocity_weight,
-                                            self.penalty_weight, tc.acceleration_weight, self.data.penalty_name)
+                                            self.penalty_weight, tc.acceleration_weight, self.data.penalty_name,
+                                            self.data.channel_weight)
 
     def _mean_over_ranks(self, values: np.ndarray) -> np.ndarray:
         """The mean over ranks of each entry of `values`, in one all-reduce."""

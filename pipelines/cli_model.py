@@ -178,7 +178,7 @@ def _evaluate_body(args: argparse.Namespace) -> int:
         if unknown:
             raise UsageError(f"--samples {args.samples}: {len(unknown)} samples are no rows of {dataset.root}, "
                              f"e.g. {unknown[0]!r}")
-        per_sample = body_metrics.interaction_metrics(samples, rows, dataset.manifest.extra["future"])
+        per_sample = body_metrics.interaction_metrics(samples, rows, str(dataset.source_folder("future")))
         summary = body_metrics.summarise_interactions(per_sample)
     if args.per_sample is not None:
         per_sample.to_csv(args.per_sample, index=False)

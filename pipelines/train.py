@@ -243,7 +243,7 @@ def _body_metrics(cfg: TrainPipelineConfig, data: Path, runs: Path) -> dict:
     rows = sampaug.table("interactions", split, columns=["sample_id", "num_frames", "root", "joints_world", "model_id",
                                                          "object_to_world", "goal_root"]).to_pylist()
     by_id = {r["sample_id"]: r for r in rows}
-    future = sampaug.manifest.extra["future"]
+    future = str(sampaug.source_folder("future"))
     interaction = {"ground_truth": body_metrics.summarise_interactions(body_metrics.interaction_metrics(rows, by_id, future))}
     for stage in BODY:
         samples = read_table_file(samples_path(runs, stage, split), INTERACTION_SAMPLES).to_pylist()

@@ -72,7 +72,7 @@ def inspect_sample(dataset: Path, sample_id: str, out: Path) -> Path:
     row = built.row("interactions", sample_id=sample_id)
     table = built.schema("interactions")
     transform = table.array(row, "object_to_world").astype(np.float64)
-    mesh = placed_chair(built.manifest.extra["future"], row["model_id"], transform)
+    mesh = placed_chair(built.source_folder("future"), row["model_id"], transform)
     joints = table.array(row, "joints_world").astype(np.float64)
     seated = row["seated_frames"]
     frame = seated[len(seated) // 2] if seated else 0

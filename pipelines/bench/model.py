@@ -1,4 +1,5 @@
-"""Benchmark of the model on CPU: loader, training per stage, sampling time per trajectory.
+"""Benchmark of the model on CPU: loader, training per stage, sampling time per trajectory, and
+the same for the full-body stages (training samples/s, seconds per interaction motion).
 
 Each function returns a dict.
 """
@@ -13,13 +14,16 @@ import torch
 from torch.utils.data import DataLoader
 
 from contract.dataset import dataset_dir
-from contract.tables import LOCO3DFRONT
+from contract.dataset import open_dataset
+from contract.tables import LOCO3DFRONT, SAMPAUG
 from model.checkpoint import model_from_checkpoint
-from model.config import RunConfig, preset
+from model.body_sampling import BodySampleConfig, generate_bodies
+from model.config import RunConfig, preset, with_stage
 from model.data import NavPairDataset, StepBatchSampler, collate
 from model.diffusion import GaussianDiffusion, classifier_free
 from model.nav import nav_condition, uses_floor_map
-from model.synthetic import SyntheticConfig, write_synthetic_dataset
+from model.interact import interaction_request
+from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
 from model.text import build_text_encoder
 from model.train import Trainer
 from pipelines.bench.targets import BenchTargets
@@ -48,13 +52,13 @@ def loader_throughput(data: Path, cfg: RunConfig, batches: int = 20) -> dict:
             "loader_samples_per_s": batches * cfg.train.batch_size / (time.perf_counter() - start)}
 
 
-def train_throughput(data: Path, cfg: RunConfig, run_dir: Path, steps: int = 5) -> dict:
-    """Training samples/s of nav-base and of nav-scene (ControlNet branch on that base) on the
-    data root `data`, trained into `run_dir/nav-base` and `run_dir/nav-scene`."""
+def train_throughput(data: Path, cfg: RunConfig, run_dir: Path, steps: int = 5,
+                     stages: tuple[str, str] = ("nav-base", "nav-scene")) -> dict:
+    """Training samples/s of a base stage and of the stage trained on it (nav-scene's ControlNet
+    branch, or the body-object branch) on the data root `data`, trained into `run_dir/<stage>`."""
     result = {}
-    for stage in ("nav-base", "nav-scene"):
-        stage_cfg = RunConfig.from_dict(cfg.to_dict())
-        stage_cfg.stage, stage_cfg.scene.branch = stage, "controlnet"
+    for stage in stages:
+        stage_cfg = with_stage(RunConfig.from_dict(cfg.to_dict()), stage)
         stage_cfg.train.steps, stage_cfg.train.log_every = steps, steps
         trainer = Trainer(stage_cfg, data, Path(run_dir) / stage)
         start = time.perf_counter()
@@ -106,4 +110,37 @@ def run_all(data: Path | None = None, config: str = "small", text_encoder: str =
     result["loader_over_training"] = result["loader_samples_per_s"] / fastest
     result["loader_over_training_target"] = targets.loader_over_training
     result["loader_at_least_5x_training"] = result["loader_over_training"] >= targets.loader_over_training
+    return result
+
+
+def body_sampling_time(checkpoint: Path, data: Path, step_counts: tuple[int, ...] = (1000, 100, 50)) -> dict:
+    """Seconds per interaction motion (batch of one, classifier-free guidance, the object branch
+    recomputing B^n at every step) at each step count, for the first row of `data`'s
+    SAMP augmentation."""
+    trained = model_from_checkpoint(checkpoint)
+    row = open_dataset(dataset_dir(data, SAMPAUG), SAMPAUG).table("interactions").slice(0, 1).to_pylist()[0]
+    request = interaction_request(row, trained.config.object.basis_points)
+    text = build_text_encoder(trained.config.text_encoder)
+    result = {"body_frames": int(row["num_frames"])}
+    for steps in step_counts:
+        start = time.perf_counter()
+        generate_bodies(trained, [request], BodySampleConfig(sample_steps=steps, device="cpu"), text)
+        result[f"body_sample_s_per_motion_{steps}_steps"] = time.perf_counter() - start
+    return result
+
+
+def run_body(config: str = "small", text_encoder: str = "minilm", train_steps: int = 5) -> dict:
+    """Full-body numbers for one preset on synthetic Loco-3D-FRONT pairs and SAMP augmentation
+    rows: body-base and body-object training samples/s, body-object seconds per motion."""
+    cfg = preset(config)
+    cfg.text_encoder = text_encoder
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / "data"
+        toy = SyntheticConfig(pairs_per_split=(4 * cfg.train.batch_size, 6, 6))
+        write_synthetic_dataset(data / LOCO3DFRONT, toy)
+        write_synthetic_interactions(data / SAMPAUG, toy, cfg.object.basis_points)
+        result = {"config": config, "batch_size": cfg.train.batch_size, "threads": torch.get_num_threads()}
+        run = Path(tmp) / "runs"
+        result.update(train_throughput(data, cfg, run, train_steps, ("body-base", "body-object")))
+        result.update(body_sampling_time(run / "body-object" / "last.pt", data))
     return result

@@ -57,6 +57,12 @@ def bench_model(targets: BenchTargets) -> dict:
     return run_all(None, "small", "hash", targets=targets)
 
 
+def bench_body_model(targets: BenchTargets) -> dict:
+    from pipelines.bench.model import run_body  # noqa: PLC0415
+
+    return run_body("small", "hash")
+
+
 BENCHMARKS: dict[str, Callable[[BenchTargets], dict]] = {
     "motion": bench_motion,
     "rooms": bench_rooms,
@@ -65,6 +71,7 @@ BENCHMARKS: dict[str, Callable[[BenchTargets], dict]] = {
     "fitting": bench_fitting,
     "sampaug_build": bench_sampaug_build,
     "model": bench_model,
+    "body_model": bench_body_model,
 }
 
 

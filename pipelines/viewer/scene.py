@@ -107,12 +107,10 @@ def chair_surroundings(future_dir: Path, model_id: str, object_to_world: np.ndar
 def source_folder(built: BuiltDataset, key: str, data: Path) -> Path:
     """A source folder the build recorded (`manifest.extra[key]`), as written or, when the build
     ran elsewhere, under the data root's `sources/`."""
-    recorded = Path(built.manifest.extra[key])
-    for candidate in (recorded, Path(data) / "sources" / recorded.name):
-        if candidate.is_dir():
-            return candidate
-    raise ViewerInputError(f"{built.manifest_path}: its {key} folder {recorded} is not there "
-                           f"(nor {Path(data) / 'sources' / recorded.name})")
+    try:
+        return built.source_folder(key, data)
+    except DatasetError as error:
+        raise ViewerInputError(str(error)) from None
 
 
 def _built(data: Path, name: str) -> BuiltDataset | None:

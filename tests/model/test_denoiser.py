@@ -2,7 +2,7 @@ import pytest
 import torch
 
 from model.config import DenoiserConfig
-from model.denoiser import MotionDenoiser, impose, known_anchor
+from model.denoiser import PREFIX_TOKENS, MotionDenoiser, impose, known_anchor
 from model.diffusion import TEXT_DROPPED
 
 
@@ -14,23 +14,46 @@ def _cond(batch: int, frames: int, lengths: list[int], dim: int = 5) -> dict:
     return {"text": torch.randn(batch, 16), "known": known, "known_mask": mask, "valid": valid}
 
 
-def _net(known_relative: bool = False) -> MotionDenoiser:
+def _net(known_relative: bool = False, frames_per_token: int = 1) -> MotionDenoiser:
     torch.manual_seed(0)
     return MotionDenoiser(DenoiserConfig(latent_dim=32, num_layers=2, num_heads=4, ff_dim=64, text_dim=16,
-                                         known_relative=known_relative)).eval()
+                                         known_relative=known_relative, frames_per_token=frames_per_token)).eval()
 
 
-@pytest.mark.parametrize("known_relative", [False, True])
-def test_output_shape_and_padding_does_not_leak(known_relative):
-    net = _net(known_relative)
-    cond = _cond(2, 10, [6, 10])
+@pytest.mark.parametrize("known_relative,frames_per_token", [(False, 1), (True, 1), (False, 4), (True, 3)])
+def test_output_shape_and_padding_does_not_leak(known_relative, frames_per_token):
+    net = _net(known_relative, frames_per_token)
+    cond = _cond(2, 10, [5, 10])
     xt = torch.randn(2, 10, 5)
     t = torch.tensor([3, 700])
     out = net(xt, t, cond)
     assert out.shape == (2, 10, 5)
     xt_changed = xt.clone()
-    xt_changed[0, 6:] = 50.0  # only padding of sample 0
-    torch.testing.assert_close(net(xt_changed, t, cond)[0, :6], out[0, :6], atol=1e-5, rtol=0)
+    xt_changed[0, 5:] = 50.0  # only padding of sample 0
+    torch.testing.assert_close(net(xt_changed, t, cond)[0, :5], out[0, :5], atol=1e-5, rtol=0)
+    # Padded to more frames (as sampling pads to max_frames), the valid frames are unchanged.
+    longer = {**cond, "known": torch.cat([cond["known"], torch.zeros(2, 6, 5)], dim=1),
+              "known_mask": torch.cat([cond["known_mask"], torch.zeros(2, 6, 5)], dim=1),
+              "valid": torch.arange(16)[None] < torch.tensor([[5], [10]])}
+    padded = net(torch.cat([xt, torch.randn(2, 6, 5)], dim=1), t, longer)
+    torch.testing.assert_close(padded[0, :5], out[0, :5], atol=1e-5, rtol=0)
+    torch.testing.assert_close(padded[1, :10], out[1, :10], atol=1e-5, rtol=0)
+
+
+def test_tokens_of_several_frames_give_a_piecewise_linear_output_between_token_centres():
+    net = _net(True, 4)
+    cond = _cond(1, 24, [24])
+    with torch.no_grad():
+        out = net(torch.randn(1, 24, 5), torch.tensor([400]), cond) - known_anchor(cond)[0]
+    second = out.diff(n=2, dim=1)[0].abs().amax(dim=-1)
+    # Token centres at frames 1.5, 5.5, ...: the offset bends only between frames 4j+1 and 4j+2.
+    bends = torch.zeros(22, dtype=torch.bool)
+    bends[torch.arange(0, 22, 4)] = True
+    bends |= bends.roll(1)
+    assert float(second[~bends].max()) < 1e-5 < float(second[bends].max())
+    # One value per token: the transformer runs on ceil(24 / 4) = 6 frame tokens.
+    tokens, padding, _ = net.embedding(torch.randn(1, 24, 5), torch.tensor([400]), cond)
+    assert tokens.shape[1] == PREFIX_TOKENS + 6 and padding.shape == (1, PREFIX_TOKENS + 6)
 
 
 @pytest.mark.parametrize("known_relative", [False, True])

@@ -256,3 +256,15 @@ def test_training_loss_keys_follow_the_settings():
     # Without a known_mask every valid value is free.
     terms = diffusion.training_loss(model, x0, {}, valid, torch.Generator().manual_seed(0))
     assert float(terms["known_mse"]) == 0.0 and torch.equal(terms["x0_mse"], terms["total"])
+
+
+def test_channel_weight_scales_each_channel_in_the_optimised_mse_only():
+    diffusion = GaussianDiffusion.cosine(10)
+    x0 = torch.zeros(1, 2, 2)
+    valid = torch.ones(1, 2, dtype=torch.bool)
+    prediction = torch.tensor([[[1.0, 0.0], [1.0, 0.0]]])  # wrong in channel 0 only
+    plain = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid)
+    weighted = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, channel_weight=torch.tensor([3.0, 1.0]))
+    assert float(plain["mse"]) == pytest.approx(0.5)
+    assert float(weighted["mse"]) == pytest.approx(3.0 * 2 / (3.0 * 2 + 2))
+    assert float(weighted["x0_mse"]) == float(plain["x0_mse"])  # diagnostics stay unweighted
