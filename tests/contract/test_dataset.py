@@ -125,3 +125,20 @@ def test_dataset_dir_explains_a_missing_build_and_a_dataset_folder_given_as_data
         dataset_dir(tmp_path / "nowhere", "loco3dfront")
     with pytest.raises(DatasetError, match="is a dataset folder: pass the folder that holds it"):
         dataset_dir(built, "loco3dfront")
+
+
+def test_source_folder_as_recorded_else_under_the_data_roots_sources(built, tmp_path):
+    recorded = tmp_path / "elsewhere" / "3D-FUTURE-model"
+    recorded.mkdir(parents=True)
+    data = tmp_path / "data"
+    data.mkdir()
+    moved = _copy(built, data / "fake", extra={"future": str(recorded)})
+    dataset = open_dataset(moved, contract=FAKE)
+    assert dataset.source_folder("future") == recorded
+    recorded.rmdir()  # the build's folder is gone: the copy under the data root's sources/ is used
+    with pytest.raises(DatasetError, match="future folder .* is not there"):
+        dataset.source_folder("future")
+    (data / "sources" / "3D-FUTURE-model").mkdir(parents=True)
+    assert dataset.source_folder("future") == data / "sources" / "3D-FUTURE-model"
+    with pytest.raises(DatasetError, match="records no 'front' source folder"):
+        dataset.source_folder("front")
