@@ -13,6 +13,7 @@ from __future__ import annotations
 import torch
 
 from motion.features import RIC
+from motion.proxy import BodyProxy
 from motion.root import INTERACTION_DIM, ROOT_DIM
 from motion.skeleton import NUM_JOINTS
 
@@ -74,3 +75,23 @@ def body_condition(batch: dict, text: torch.Tensor, kinds: torch.Tensor) -> dict
     motion = batch["motion"]
     mask = known_masks(kinds, batch["length"], motion.shape[1]).to(motion.dtype)
     return {"text": text, "known": motion * mask, "known_mask": mask, "valid": batch["valid"]}
+
+
+def proxy_points(joints: torch.Tensor, proxy: BodyProxy | None = None) -> torch.Tensor:
+    """(..., P, 3) body-surface points of `motion.proxy.BodyProxy` (default: the average adult)
+    posed on joints (..., 22, 3), in torch and differentiable: `BodyProxy.pose` for tensors
+    (bone frames, then the proxy's linear map from them to the points)."""
+    proxy = proxy or BodyProxy.default()
+    bones = torch.as_tensor(proxy.bones, device=joints.device)
+    start, end = joints[..., bones[:, 0], :], joints[..., bones[:, 1], :]
+    bone = end - start
+    axis = bone / bone.norm(dim=-1, keepdim=True).clamp(min=1e-9)
+    ref = joints[..., bones[:, 2], :] - joints[..., bones[:, 3], :]
+    ref = ref - (ref * axis).sum(-1, keepdim=True) * axis
+    up = torch.tensor([0.0, 1.0, 0.0], dtype=joints.dtype, device=joints.device)
+    weak = ref.norm(dim=-1, keepdim=True) < 1e-3
+    ref = torch.where(weak, up - axis[..., 1:2] * axis, ref)
+    e2 = ref / ref.norm(dim=-1, keepdim=True).clamp(min=1e-9)
+    frames = torch.stack([start, bone, e2, torch.cross(axis, e2, dim=-1)], dim=-2).flatten(-3, -2)
+    weights = torch.as_tensor(proxy.weights, dtype=joints.dtype, device=joints.device)
+    return torch.einsum("pk,...kc->...pc", weights, frames)

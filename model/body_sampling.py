@@ -7,7 +7,7 @@ absolute root (`model.body.interaction_to_joints`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +16,7 @@ import torch
 from model.body import interaction_to_joints
 from model.checkpoint import TrainedModel
 from model.diffusion import GaussianDiffusion, classifier_free
+from model.guidance import Objective, x0_guidance
 from model.sample import generators
 from model.text import TextEncoder
 from motion.root import INTERACTION_DIM
@@ -62,10 +63,16 @@ class GeneratedBody:
     joints: np.ndarray
 
 
+GuidanceTerms = Callable[[Sequence[BodyRequest], int], list[tuple[float, Objective]]]
+
+
 @torch.no_grad()
 def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg: BodySampleConfig,
-                    text_encoder: TextEncoder) -> list[GeneratedBody]:
-    """The motions of `requests`, in order, from a body-base or body-object checkpoint."""
+                    text_encoder: TextEncoder, guidance: GuidanceTerms | None = None) -> list[GeneratedBody]:
+    """The motions of `requests`, in order, from a body-base or body-object checkpoint.
+
+    `guidance(chunk, num_frames)` gives the weighted objectives (`model.guidance`, on 268-d
+    vectors in metres padded to `num_frames`) of each batch of requests: test-time guidance."""
     run = trained.config
     diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.sample_steps or run.diffusion.sample_steps)
     scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
@@ -88,8 +95,9 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
                 "known_mask": mask, "valid": valid}
         for name in chunk[0].extra:
             cond[name] = torch.from_numpy(np.stack([r.extra[name] for r in chunk]).astype(np.float32)).to(cfg.device)
+        hook = None if guidance is None else x0_guidance(guidance(chunk, known.shape[1]), mean, std)
         sample, _ = diffusion.sample_with_prediction(denoiser, tuple(known.shape), model.prepare(cond), known=known,
-                                                     known_mask=mask, device=cfg.device,
+                                                     known_mask=mask, device=cfg.device, x0_guidance=hook,
                                                      generator=generators(cfg.seed, [r.sample_id for r in chunk]))
         vectors = sample * std + mean
         joints = interaction_to_joints(vectors).cpu().numpy()

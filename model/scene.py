@@ -43,12 +43,18 @@ class FloorMapEncoder(nn.Module):
         return self.out(x)
 
 
+def pelvis_floor_depth(distance: torch.Tensor, root: torch.Tensor, floor_map: FloorCropConfig) -> torch.Tensor:
+    """(B, N) how far (m) each pelvis of `root` (B, N, 5, canonical metres) lies off the walkable
+    floor, read bilinearly from the crops' `outside_distance` maps (B, 1, S, S); differentiable
+    in the pelvis xz."""
+    return sample_grid(distance, root[..., [0, 2]], floor_map)[..., 0]
+
+
 def floor_penetration(distance: torch.Tensor, root: torch.Tensor, valid: torch.Tensor,
                       floor_map: FloorCropConfig) -> torch.Tensor:
-    """Mean over valid frames of how far (m) each pelvis of `root` (B, N, 5, canonical metres)
-    lies off the walkable floor, read bilinearly from the crops' `outside_distance` maps
-    (B, 1, S, S): the paper's collision objective J_c, differentiable in the pelvis xz."""
-    depth = sample_grid(distance, root[..., [0, 2]], floor_map)[..., 0]
+    """Mean over the valid frames of the batch of `pelvis_floor_depth`: the paper's collision
+    objective J_c (the trainer's penalty)."""
+    depth = pelvis_floor_depth(distance, root, floor_map)
     weight = valid.to(depth.dtype)
     return (depth * weight).sum() / weight.sum().clamp(min=1.0)
 

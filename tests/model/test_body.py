@@ -51,3 +51,16 @@ def test_drawn_kinds_follow_the_weights_and_the_condition_holds_the_batch_values
     cond = body_condition(batch, torch.zeros(2, 8), torch.tensor([MASK_KINDS.index("interaction")] * 2))
     torch.testing.assert_close(cond["known"], motion * cond["known_mask"])
     assert cond["known_mask"][1, 3, :5].all() and not cond["known_mask"][1, 5].any()
+
+
+def test_proxy_points_equal_the_numpy_proxy_and_differentiate():
+    from model.body import proxy_points
+    from motion.proxy import BodyProxy
+    from motion.skeleton import target_skeleton_positions
+
+    joints = np.stack([target_skeleton_positions(), target_skeleton_positions() + [0.3, 0.0, 0.1]])
+    torch_joints = torch.tensor(joints, requires_grad=True)
+    points = proxy_points(torch_joints)
+    np.testing.assert_allclose(points.detach().numpy(), BodyProxy.default().pose(joints), atol=1e-9)
+    points[..., 1].sum().backward()
+    assert torch.isfinite(torch_joints.grad).all() and torch_joints.grad.abs().sum() > 0

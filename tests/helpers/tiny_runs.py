@@ -1,0 +1,20 @@
+"""A RUNS folder as `make train` writes it (nav-base, nav-scene, body-base, body-object), of
+tiny models trained for a step or two on the synthetic datasets, for tests of commands that
+read trained runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def train_tiny_runs(data_root: Path, runs: Path) -> Path:
+    """Train the four stages into `runs` on `data_root` (loco3dfront/ and sampaug/); returns `runs`."""
+    from model.config import with_stage
+    from model.train import train
+    from tests.model.conftest import _tiny_config
+
+    for stage in ("nav-base", "nav-scene", "body-base", "body-object"):
+        cfg = with_stage(_tiny_config(stage), stage)
+        cfg.object.basis_points, cfg.object.hidden_dim, cfg.train.steps = 16, 16, 2
+        train(cfg, data_root, runs / stage)
+    return runs

@@ -1,0 +1,37 @@
+import numpy as np
+import pytest
+
+from model.goals import NoApproachError, approach
+from model.paths import WalkGrid
+from motion.geometry import rigid_transform
+from sampaug.chairs import KINDS, build_chair, sample_chair_spec
+from sampaug.seat import find_seat
+
+
+def _room_with(kind: str, yaw: float, blocked_front: bool = False):
+    mesh, _ = build_chair(sample_chair_spec(np.random.default_rng(0), KINDS[kind]))
+    to_world = rigid_transform(yaw, [2.0, 0.0, 2.0])
+    seat = find_seat(mesh.copy().apply_transform(to_world), to_world, 0.0)
+    walkable = np.ones((40, 40), dtype=bool)
+    walkable[16:24, 16:24] = False  # the chair's footprint
+    if blocked_front:
+        walkable[:, 24:] = False
+    return seat, WalkGrid(walkable, 0.1, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("kind", ["dining", "arm", "sofa", "office"])
+def test_goal_in_front_and_seated_pose_facing_away_from_the_back(kind):
+    seat, grid = _room_with(kind, np.pi / 2)  # the seat faces +x
+    goal, seated = approach(seat, grid, np.array([0.5, 0.5]))
+    assert goal.position[0] > 2.3 and grid.free(goal.position[[0, 2]], 0.2)
+    assert abs(np.sin(goal.yaw) + 1) < 0.5  # the goal faces the chair (-x)
+    assert abs(seated.yaw - np.pi / 2) < 1e-6 and abs(seated.position[1] - seat.height - 0.2) < 1e-9
+
+
+def test_a_stool_may_be_approached_from_any_side_and_a_blocked_front_is_refused():
+    seat, grid = _room_with("stool", np.pi / 2, blocked_front=True)
+    goal, seated = approach(seat, grid, np.array([0.5, 0.5]))
+    assert goal.position[0] < 2.0 or abs(goal.position[2] - 2.0) > 0.3
+    chair, grid = _room_with("dining", np.pi / 2, blocked_front=True)
+    with pytest.raises(NoApproachError, match="no free floor"):
+        approach(chair, grid, np.array([0.5, 0.5]))

@@ -1,0 +1,90 @@
+import numpy as np
+import torch
+import trimesh
+
+from model.config import FloorCropConfig
+from model.diffusion import objective_guidance
+from model.guidance import (floor_collision_objective, interaction_goal_objective, nav_goal_objective,
+                            penetration_objective, world_chair_sdf, x0_guidance)
+from model.lift import lifting_known
+from motion.features import RIC
+from motion.root import INTERACTION_DIM, ROOT_DIM
+
+
+def _descends(objective, x: torch.Tensor, step: float = 1e-2) -> tuple[float, float]:
+    """The objective before and after one gradient step on x."""
+    x = x.clone().requires_grad_(True)
+    before = objective(x).sum()
+    grad, = torch.autograd.grad(before, x)
+    return float(before.detach()), float(objective(x - step * grad).sum().detach())
+
+
+def test_nav_goal_gradient_moves_the_last_frame_towards_the_goal():
+    root = torch.zeros(1, 10, 5)
+    root[..., 3] = 1.0
+    goal = torch.tensor([[2.0, 0.9, 1.0, 1.0, 0.0]])
+    x = root.clone().requires_grad_(True)
+    grad, = torch.autograd.grad(nav_goal_objective(goal, torch.tensor([7]))(x).sum(), x)
+    assert grad[0, 6, 0] < 0 and grad[0, 6, 2] < 0  # descent increases x and z
+    assert torch.count_nonzero(grad[0, 7:]) == 0 and torch.count_nonzero(grad[0, :6]) == 0
+
+
+def test_interaction_goal_gradient_points_at_the_goal():
+    vector = torch.zeros(1, 4, INTERACTION_DIM)
+    goal = torch.tensor([[0.5, 0.6, 1.0, 0.0, 1.0]])
+    before, after = _descends(interaction_goal_objective(goal, torch.tensor([4])), vector)
+    assert after < before
+
+
+def test_collision_gradient_pushes_the_pelvis_back_onto_the_floor():
+    crop = FloorCropConfig(size=20, resolution=0.1, center_x=0.0, center_z=0.0)
+    walkable = torch.ones(20, 20)
+    walkable[:, 12:] = 0.0  # blocked for x > 0.2
+    from model.floormap import outside_distance
+
+    distance = outside_distance(walkable, 0.1)[None, None]
+    root = torch.zeros(1, 3, 5)
+    root[0, :, 0] = torch.tensor([0.0, 0.5, 0.6])
+    objective = floor_collision_objective(distance, torch.ones(1, 3, dtype=torch.bool), crop)
+    x = root.clone().requires_grad_(True)
+    value = objective(x)
+    grad, = torch.autograd.grad(value.sum(), x)
+    assert value.item() > 0.2
+    assert grad[0, 0, 0] == 0 and grad[0, 1, 0] > 0 and grad[0, 2, 0] > 0  # descent lowers x
+
+
+def test_penetration_gradient_lifts_a_body_out_of_a_box():
+    box = trimesh.creation.box((1.0, 0.5, 1.0))
+    box.apply_translation([0.0, 0.25, 0.0])  # a 0.5 m block on the floor
+    sdf = world_chair_sdf(box, resolution=24)
+    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
+    vector = torch.from_numpy(known)[None]
+    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
+        np.tile(_standing_ric(), (3, 1)).astype(np.float32))  # a standing body, pelvis at 0.6 m
+    objective = penetration_objective(sdf, torch.eye(4)[None], torch.ones(1, 3, dtype=torch.bool))
+    x = vector.clone().requires_grad_(True)
+    value = objective(x)
+    grad, = torch.autograd.grad(value.sum(), x)
+    assert value.item() > 0
+    assert grad[0, :, 1].sum() < 0  # descent raises the pelvis
+    before, after = _descends(objective, vector, 0.5)
+    assert after < before
+
+
+def _standing_ric() -> np.ndarray:
+    from motion.skeleton import target_skeleton_positions
+
+    joints = target_skeleton_positions()
+    ric = joints[1:] - joints[0] * [1, 0, 1]
+    ric[:, 1] += 0.6 - joints[0, 1]
+    return ric.reshape(1, -1)
+
+
+def test_x0_guidance_weights_terms_and_skips_zero_weights():
+    mean, std = torch.zeros(2), torch.ones(2)
+    assert x0_guidance([(0.0, lambda x: x.sum((1, 2)))], mean, std) is None
+    hook = x0_guidance([(2.0, lambda x: (x ** 2).sum((1, 2)))], mean, std)
+    reference = objective_guidance(lambda x: 2.0 * (x ** 2).sum((1, 2)), 1.0)
+    xt = torch.randn(1, 3, 2, requires_grad=True)
+    t = torch.tensor([5])
+    assert torch.allclose(hook(xt * 2.0, xt, t), reference(xt * 2.0, xt, t))
