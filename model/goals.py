@@ -53,15 +53,15 @@ def _rotated(v: np.ndarray, angle: float) -> np.ndarray:
     return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
 
 
-def approach(seat: Seat, grid: WalkGrid, start_xz: np.ndarray, margin: float = 0.2,
+def approach(seat: Seat, grid: WalkGrid, reachable: np.ndarray, margin: float = 0.2,
              pelvis_height: float = 0.9) -> tuple[Pose, Pose]:
     """(navigation goal, seated pose): the nearest free cell (clearance `margin`) in front of the
-    seat, within 60 degrees of straight ahead and reachable from `start_xz`, facing the seat.
+    seat, within 60 degrees of straight ahead and in the `reachable` cells (H, W) bool (e.g.
+    `grid.reachable(start)`), facing the seat.
 
     Raises:
         NoApproachError: no such cell on any side one may sit facing.
     """
-    reachable = grid.reachable(start_xz)
     for forward in seat_forwards(seat):
         front = seat.centre + seat.edge(forward) * forward
         for distance in APPROACH_DISTANCES:

@@ -74,15 +74,17 @@ def penetration_objective(sdf: GridSDFBatch, canonical_to_world: torch.Tensor, v
     (m) they lie inside the chair, the points posed on the joints of the interaction vectors
     and moved to the world by each sample's `canonical_to_world` (B, 4, 4)."""
     weight = valid.to(torch.float32)
+    used = int(valid.sum(-1).max())  # frames past every sample's end need no points
 
     def objective(vector: torch.Tensor) -> torch.Tensor:
+        vector, w = vector[:, :used], weight[:, :used]
         points = proxy_points(interaction_to_joints(vector))  # (B, N, P, 3)
         matrix = canonical_to_world.to(vector)
         world = points @ matrix[:, None, :3, :3].transpose(-1, -2) + matrix[:, None, None, :3, 3]
         batch, frames, count, _ = world.shape
         distance, _ = sdf.sample(world.reshape(1, -1, 3).to(sdf.volumes.dtype))
         depth = torch.relu(-distance).reshape(batch, frames, count).mean(-1)
-        w = weight.to(depth)
+        w = w.to(depth)
         return (depth * w).sum(-1) / w.sum(-1).clamp(min=1.0)
 
     return objective

@@ -2,7 +2,7 @@
 
 Data: `datasets`, `build loco3dfront|sampaug`, `synth`, `rooms`, `show-room`, `inspect`,
 `render`, `schema`. Models: `train`, `train-stage`, `sample`, `lift`, `interact`, `evaluate`,
-`evaluate-body`, `bench`. A user error
+`evaluate-body`, `bench`, `generate`. A user error
 (a missing or wrong input, an unwritable output, a checkpoint of the wrong stage, a build that
 would be empty) is one line on stderr and exit status 2.
 """
@@ -39,13 +39,14 @@ class OneLineErrors(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with one subcommand per task."""
-    from pipelines import cli_data, cli_model  # noqa: PLC0415
+    from pipelines import cli_data, cli_generate, cli_model  # noqa: PLC0415
 
     parser = OneLineErrors(prog="python -m pipelines", description=__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
     cli_data.add_commands(commands)
     cli_model.add_commands(commands)
+    cli_generate.add_commands(commands)
     return parser
 
 

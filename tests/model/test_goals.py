@@ -22,7 +22,7 @@ def _room_with(kind: str, yaw: float, blocked_front: bool = False):
 @pytest.mark.parametrize("kind", ["dining", "arm", "sofa", "office"])
 def test_goal_in_front_and_seated_pose_facing_away_from_the_back(kind):
     seat, grid = _room_with(kind, np.pi / 2)  # the seat faces +x
-    goal, seated = approach(seat, grid, np.array([0.5, 0.5]))
+    goal, seated = approach(seat, grid, grid.reachable(np.array([0.5, 0.5])))
     assert goal.position[0] > 2.3 and grid.free(goal.position[[0, 2]], 0.2)
     assert abs(np.sin(goal.yaw) + 1) < 0.5  # the goal faces the chair (-x)
     assert abs(seated.yaw - np.pi / 2) < 1e-6 and abs(seated.position[1] - seat.height - 0.2) < 1e-9
@@ -30,8 +30,8 @@ def test_goal_in_front_and_seated_pose_facing_away_from_the_back(kind):
 
 def test_a_stool_may_be_approached_from_any_side_and_a_blocked_front_is_refused():
     seat, grid = _room_with("stool", np.pi / 2, blocked_front=True)
-    goal, seated = approach(seat, grid, np.array([0.5, 0.5]))
+    goal, seated = approach(seat, grid, grid.reachable(np.array([0.5, 0.5])))
     assert goal.position[0] < 2.0 or abs(goal.position[2] - 2.0) > 0.3
     chair, grid = _room_with("dining", np.pi / 2, blocked_front=True)
     with pytest.raises(NoApproachError, match="no free floor"):
-        approach(chair, grid, np.array([0.5, 0.5]))
+        approach(chair, grid, grid.reachable(np.array([0.5, 0.5])))

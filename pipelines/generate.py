@@ -1,0 +1,234 @@
+"""`python -m pipelines generate`: a room, a seat and two sentences -> one whole-body motion in
+the room's world frame that walks to the seat and sits on it.
+
+Stages: navigation (nav-scene root trajectory from the start to a goal in front of the seat,
+guided by J_g and J_c and optionally blended towards the route), lifting (body-base in-paints
+the body along it), interaction (body-object, or body-base, from the last lifted pose to the
+seated pelvis, guided by J_g and J_p); the interaction's first frame is the last lifted frame,
+so the joined motion has `N_nav + N_interaction - 1` frames.
+
+Output folder (read by `python -m pipelines view`):
+
+    motion.npy     (N, 22, 3) float32 joints, HumanML3D order, world frame (metres, y up)
+    features.npy   (N, 263) float32 HumanML3D features of the stages, joined
+    motion.bvh     the joints through the SMPL-skeleton BVH writer (20 fps)
+    topdown.png    floor map, furniture, route, trajectory coloured by time, seat, start
+    motion.mp4     3-D view of the skeleton among the furniture (motion.gif without ffmpeg)
+    report.json    inputs, seed, seconds per stage (model_loading apart), frame ranges, metrics
+    config.json    the resolved GenerateConfig
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from contract.atomic import atomic_write_json
+from model.body_metrics import watertight_chair
+from model.body_sampling import BodySampleConfig, generate_bodies
+from model.checkpoint import TrainedModel, model_from_checkpoint
+from model.floormap import RoomMap, crop_floor_map
+from model.guidance import interaction_goal_objective, penetration_objective, world_chair_sdf
+from model.interact import interaction_request
+from model.lift import lift
+from model.navigate import NavGuidance, NavRequest, sample_navigation
+from model.paths import FPS, frames_for, resample_path
+from model.text import build_text_encoder
+from motion.geometry import rigid_transform, transform_points, wrap_to_pi
+from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
+from pipelines.checks import UsageError, input_file
+from pipelines.generate_outputs import metrics, write_outputs, write_video
+from pipelines.generate_scene import Scene, prepare_scene
+from sampaug.samples import canonical_bps
+
+NAV_STAGES = ("nav-scene", "nav-base")
+INTERACTION_STAGES = ("body-object", "body-base")
+
+
+@dataclass
+class GenerateConfig:
+    """One generated motion.
+
+    Args:
+        runs: the folder `make train` wrote (nav-scene or nav-base, body-base, body-object).
+        front: the 3D-FRONT house JSON.
+        future: the 3D-FUTURE-model folder.
+        room: room id `<house stem>_<room instanceid>`.
+        target: the seat's room-child `instanceid` (e.g. furniture/3), or auto (the nearest seat).
+        start: X,Z,YAW (metres, metres, degrees; yaw 0 faces +z) or auto (far from the seat).
+        nav_text: the walking instruction.
+        interact_text: the sitting instruction.
+        out: output folder.
+        steps: respaced denoising steps of every stage.
+        seed: global seed of the noise.
+        path: astar (a shortest route with clearance) or a CSV of x,z points.
+        blend: trajectory blending s (1: the model alone, 0: the route).
+        margin: clearance (m) kept from furniture by the route, the start and the goal.
+        interaction_frames: frames of the sitting-down stage.
+        nav_goal_weight: J_g on the navigation (0: off).
+        collision_weight: J_c on the navigation (0: off).
+        interaction_goal_weight: J_g on the interaction (0: off).
+        penetration_weight: J_p on the interaction (0: off).
+        guidance_scale: classifier-free guidance (None: each checkpoint's).
+        video: write the 3-D animation.
+        threads: torch CPU threads (None: torch's default).
+    """
+
+    runs: Path
+    front: Path
+    future: Path
+    room: str
+    nav_text: str
+    interact_text: str
+    out: Path
+    target: str = "auto"
+    start: str = "auto"
+    steps: int = 50
+    seed: int = 0
+    path: str = "astar"
+    blend: float = 1.0
+    margin: float = 0.2
+    interaction_frames: int = 120
+    nav_goal_weight: float = 30.0
+    collision_weight: float = 1000.0
+    interaction_goal_weight: float = 1000.0
+    penetration_weight: float = 10.0
+    guidance_scale: float | None = None
+    video: bool = True
+    threads: int | None = None
+
+
+def _checkpoint(runs: Path, stages: tuple[str, ...]) -> Path:
+    for stage in stages:
+        if (runs / stage / "last.pt").is_file():
+            return runs / stage / "last.pt"
+    raise UsageError(f"--runs {runs}: no {' or '.join(f'{s}/last.pt' for s in stages)}")
+
+
+def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
+    """The checkpoints and the scene of `cfg`, or a `UsageError` before any model loads."""
+    input_file("--front", cfg.front, "3D-FRONT house JSON")
+    if not Path(cfg.future).is_dir():
+        raise UsageError(f"--future {cfg.future}: no such folder (3D-FUTURE-model)")
+    if cfg.steps <= 0 or cfg.interaction_frames < 2:
+        raise UsageError("--steps must be > 0 and --interaction-frames >= 2")
+    if not 0.0 <= cfg.blend <= 1.0:
+        raise UsageError(f"--blend {cfg.blend}: must be in [0, 1]")
+    checkpoints = {"navigation": _checkpoint(cfg.runs, NAV_STAGES), "lifting": _checkpoint(cfg.runs, ("body-base",)),
+                   "interaction": _checkpoint(cfg.runs, INTERACTION_STAGES)}
+    scene = prepare_scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
+                          cfg.path, cfg.margin, 196)
+    return checkpoints, scene
+
+
+def _root(position_c: np.ndarray, yaw: float) -> np.ndarray:
+    return np.array([position_c[0], position_c[1], position_c[2], np.cos(yaw), np.sin(yaw)], np.float32)
+
+
+def _navigate(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(canonical_to_world, root, predicted root) of the navigation stage."""
+    run = trained.config
+    to_world = rigid_transform(scene.start.yaw, scene.start.position)
+    to_canonical = np.linalg.inv(to_world)
+    height = float(trained.mean[1])
+    goal = transform_points(to_canonical, scene.nav_goal.position * [1, 0, 1] + [0, scene.start.position[1], 0])
+    frames = frames_for(scene.route, scene.speed, run.denoiser.max_frames)
+    route = transform_points(to_canonical, np.insert(resample_path(scene.route, frames), 1, 0.0, axis=1))[:, [0, 2]]
+    fm = scene.floor_map
+    room_map = RoomMap(torch.from_numpy(fm.walkable.astype(np.uint8)), fm.resolution, *fm.origin)
+    request = NavRequest("generate", cfg.nav_text, _root([0.0, height, 0.0], 0.0),
+                         _root([goal[0], height, goal[2]], wrap_to_pi(scene.nav_goal.yaw - scene.start.yaw)), frames,
+                         crop_floor_map(room_map, to_world, run.floor_crop), route, cfg.blend)
+    root, predicted = sample_navigation(trained, request, text, NavGuidance(cfg.nav_goal_weight, cfg.collision_weight),
+                                        cfg.steps, cfg.guidance_scale, cfg.seed)
+    return to_world, root, predicted
+
+
+def _interact(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text, nav_to_world: np.ndarray,
+              last_root: np.ndarray, last_features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(canonical_to_world, (F, 268) vectors, (F, 22, 3) canonical joints) of the interaction,
+    which starts from the last lifted frame."""
+    heading = float(root_to_heading(last_root))
+    to_world = nav_to_world @ rigid_transform(heading, [last_root[0], 0.0, last_root[2]])
+    seated = transform_points(np.linalg.inv(to_world), scene.seated.position)
+    start_yaw = scene.start.yaw + heading
+    frames = cfg.interaction_frames
+    row = {"sample_id": "generate", "texts": [cfg.interact_text], "num_frames": frames,
+           "start_interaction": np.concatenate([[0.0, last_root[1], 0.0, 0.0, 1.0], last_features]).astype(np.float32),
+           "goal_root": _root(seated, wrap_to_pi(scene.seated.yaw - start_yaw))}
+    basis_points = None
+    if trained.config.stage == "body-object":
+        basis = trained.model.basis.cpu().numpy()
+        model_mesh = watertight_chair(str(cfg.future), scene.chair.model_id)
+        row["bps_object"], row["bps_center"] = canonical_bps(basis, model_mesh, scene.chair.to_world, to_world)
+        basis_points = len(basis)
+    request = interaction_request(row, basis_points)
+    goal = torch.from_numpy(request.known[-1, :ROOT_DIM])[None]
+    sdf = world_chair_sdf(scene.chair_mesh)
+    matrix = torch.from_numpy(to_world.astype(np.float32))[None]
+
+    def terms(chunk, num_frames):
+        valid = torch.arange(num_frames)[None] < frames
+        return [(cfg.interaction_goal_weight, interaction_goal_objective(goal, torch.tensor([frames]))),
+                (cfg.penetration_weight, penetration_objective(sdf, matrix, valid))]
+
+    body = generate_bodies(trained, [request], BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu"),
+                           text, terms)[0]
+    return to_world, body.vectors, body.joints
+
+
+def generate(cfg: GenerateConfig) -> dict:
+    """Run the three stages and write the output folder; returns the report."""
+    seconds: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        seconds[name] = round(now - clock, 3)
+        clock = now
+
+    checkpoints, scene = check_inputs(cfg)
+    if cfg.threads is not None:
+        torch.set_num_threads(cfg.threads)
+    lap("scene")
+    models = {name: model_from_checkpoint(path) for name, path in checkpoints.items()}
+    encoders = {name: build_text_encoder(m.config.text_encoder) for name, m in models.items()}
+    lap("model_loading")
+    nav_to_world, root, predicted = _navigate(cfg, scene, models["navigation"], encoders["navigation"])
+    lap("navigation")
+    lifted = lift(models["lifting"], ["generate"], [cfg.nav_text], [root],
+                  BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu"), encoders["lifting"])[0]
+    lap("lifting")
+    int_to_world, vectors, int_joints = _interact(cfg, scene, models["interaction"], encoders["interaction"],
+                                                  nav_to_world, root[-1], lifted.features[-1])
+    lap("interaction")
+    joints = np.concatenate([transform_points(nav_to_world, lifted.joints), transform_points(int_to_world, int_joints)[1:]])
+    features = np.concatenate([lifted.features, vectors[1:, ROOT_DIM:INTERACTION_DIM]])
+    n_nav = len(root)
+    ranges = {"navigation": [0, n_nav], "lifting": [0, n_nav], "interaction": [n_nav - 1, len(joints)]}
+    report = {
+        "inputs": {**{k: str(v) if isinstance(v, Path) else v for k, v in dataclasses.asdict(cfg).items()},
+                   "chair": scene.chair.instance_id, "chair_model": scene.chair.model_id,
+                   "start_pose": [*map(float, scene.start.position), float(np.degrees(scene.start.yaw))],
+                   "checkpoints": {k: str(v) for k, v in checkpoints.items()},
+                   "stages": {k: m.config.stage for k, m in models.items()}},
+        "seed": cfg.seed, "fps": FPS, "num_frames": len(joints), "frame_ranges": ranges,
+        "metrics": metrics(scene, joints, transform_points(nav_to_world, np.insert(predicted[:, [0, 2]], 1, 0.0, axis=1)),
+                           lifted.joints, root, n_nav),
+    }
+    write_outputs(cfg, scene, joints.astype(np.float32), features.astype(np.float32))
+    lap("writing")
+    if cfg.video:
+        write_video(scene, joints, cfg.out)
+        lap("video")
+    stages = ("navigation", "lifting", "interaction")
+    report["seconds"] = {**seconds, "stages_total": round(sum(seconds[k] for k in stages), 3),
+                         "total_without_model_loading": round(sum(v for k, v in seconds.items() if k != "model_loading"), 3)}
+    atomic_write_json(Path(cfg.out) / "report.json", report)
+    return report
