@@ -62,17 +62,18 @@ def floor_collision_objective(distance: torch.Tensor, valid: torch.Tensor, crop:
     return objective
 
 
-def world_chair_sdf(mesh: trimesh.Trimesh, resolution: int = 48, padding: float = 0.3) -> GridSDFBatch:
-    """The differentiable signed-distance grid (negative inside) of a watertight, world-placed
-    chair mesh, built once from the exact distance (`sampaug.sdf`)."""
-    sdf: ChairSDF = compute_chair_sdf(mesh, "chair", resolution, padding)
-    return GridSDFBatch.from_chairs([sdf])
+def world_chair_sdf(meshes: Sequence[trimesh.Trimesh], resolution: int = 48, padding: float = 0.3) -> GridSDFBatch:
+    """The differentiable signed-distance grids (negative inside) of watertight, world-placed
+    chair meshes, built once from the exact distance (`sampaug.sdf`)."""
+    sdfs: list[ChairSDF] = [compute_chair_sdf(mesh, f"chair{i}", resolution, padding) for i, mesh in enumerate(meshes)]
+    return GridSDFBatch.from_chairs(sdfs)
 
 
 def penetration_objective(sdf: GridSDFBatch, canonical_to_world: torch.Tensor, valid: torch.Tensor) -> Objective:
     """J_p: per sample, the mean over the body-proxy points of the valid frames of how deep
-    (m) they lie inside the chair, the points posed on the joints of the interaction vectors
-    and moved to the world by each sample's `canonical_to_world` (B, 4, 4)."""
+    (m) they lie inside its chair, the points posed on the joints of the interaction vectors
+    and moved to the world by each sample's `canonical_to_world` (B, 4, 4); `sdf` holds one
+    chair for all samples or one per sample."""
     weight = valid.to(torch.float32)
     used = int(valid.sum(-1).max())  # frames past every sample's end need no points
 
@@ -82,7 +83,7 @@ def penetration_objective(sdf: GridSDFBatch, canonical_to_world: torch.Tensor, v
         matrix = canonical_to_world.to(vector)
         world = points @ matrix[:, None, :3, :3].transpose(-1, -2) + matrix[:, None, None, :3, 3]
         batch, frames, count, _ = world.shape
-        distance, _ = sdf.sample(world.reshape(1, -1, 3).to(sdf.volumes.dtype))
+        distance, _ = sdf.sample(world.reshape(len(sdf.model_ids), -1, 3).to(sdf.volumes.dtype))
         depth = torch.relu(-distance).reshape(batch, frames, count).mean(-1)
         w = w.to(depth)
         return (depth * w).sum(-1) / w.sum(-1).clamp(min=1.0)

@@ -7,12 +7,15 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import trimesh
 
 from contract.dataset import open_dataset
 from contract.parquet import write_table_file
 from contract.tables import INTERACTION_SAMPLES, INTERACTIONS, SAMPAUG
 from model.body import MASK_KINDS, known_masks
-from model.body_sampling import BodyRequest, BodySampleConfig, generate_bodies
+from model.body_metrics import watertight_chair
+from model.body_sampling import BodyRequest, BodySampleConfig, GuidanceTerms, generate_bodies
+from model.guidance import interaction_goal_objective, penetration_objective, world_chair_sdf
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.text import TextEncoder, build_text_encoder
 from motion.geometry import transform_points
@@ -40,14 +43,42 @@ def interaction_request(row: dict, basis_points: int | None) -> BodyRequest:
     return BodyRequest(row["sample_id"], row["texts"][0], known, mask, extra)
 
 
+def interaction_guidance(rows: list[dict], goal_weight: float, penetration_weight: float,
+                         chairs: dict[str, trimesh.Trimesh]) -> GuidanceTerms:
+    """Test-time guidance of the rows' interactions: J_g towards each row's goal pelvis and J_p
+    against its chair (`chairs`: watertight world-placed meshes by sample id)."""
+    by_id = {row["sample_id"]: row for row in rows}
+
+    def terms(chunk: list[BodyRequest], num_frames: int) -> list:
+        lengths = torch.tensor([len(r.known) for r in chunk])
+        goal = torch.stack([torch.from_numpy(r.known[-1, :ROOT_DIM]) for r in chunk])
+        valid = torch.arange(num_frames)[None] < lengths[:, None]
+        used = [(goal_weight, interaction_goal_objective(goal, lengths))]
+        if penetration_weight > 0:
+            to_world = torch.stack([torch.from_numpy(INTERACTIONS.array(by_id[r.sample_id], "canonical_to_world")
+                                                     .astype(np.float32)) for r in chunk])
+            sdf = world_chair_sdf([chairs[r.sample_id] for r in chunk])
+            used.append((penetration_weight, penetration_objective(sdf, to_world, valid)))
+        return used
+
+    return terms
+
+
+def placed_chairs(rows: list[dict], future_dir: str) -> dict[str, trimesh.Trimesh]:
+    """The watertight chair of each row, placed in its world (`object_to_world`)."""
+    return {row["sample_id"]: watertight_chair(future_dir, row["model_id"]).copy().apply_transform(
+        INTERACTIONS.array(row, "object_to_world")) for row in rows}
+
+
 def sample_interactions(trained: TrainedModel, rows: list[dict], cfg: BodySampleConfig,
-                        text_encoder: TextEncoder) -> list[dict]:
-    """`model.interaction_samples` rows answering the SAMP augmentation `rows`."""
+                        text_encoder: TextEncoder, guidance: GuidanceTerms | None = None) -> list[dict]:
+    """`model.interaction_samples` rows answering the SAMP augmentation `rows`, optionally with
+    test-time guidance (`interaction_guidance`)."""
     stage = trained.config.stage
     if stage not in BODY_STAGES:
         raise ValueError(f"interactions need a body-base or body-object checkpoint, got {stage}")
     basis_points = trained.config.object.basis_points if stage == "body-object" else None
-    bodies = generate_bodies(trained, [interaction_request(r, basis_points) for r in rows], cfg, text_encoder)
+    bodies = generate_bodies(trained, [interaction_request(r, basis_points) for r in rows], cfg, text_encoder, guidance)
     samples = []
     for body, row in zip(bodies, rows):
         vectors = body.vectors
@@ -63,11 +94,18 @@ def sample_interactions(trained: TrainedModel, rows: list[dict], cfg: BodySample
 
 
 def interactions_to_parquet(checkpoint: Path, dataset: Path, split: str, out: Path, cfg: BodySampleConfig,
-                            limit: int | None = None, text_encoder: TextEncoder | None = None) -> Path:
+                            limit: int | None = None, text_encoder: TextEncoder | None = None,
+                            goal_weight: float = 0.0, penetration_weight: float = 0.0) -> Path:
     """Generate the interactions of the rows of `split` of the SAMP augmentation folder
-    `dataset` (the first `limit` in shard order) and write `model.interaction_samples` to `out`."""
+    `dataset` (the first `limit` in shard order) and write `model.interaction_samples` to `out`;
+    positive weights switch on the test-time guidance terms J_g and J_p."""
     trained = model_from_checkpoint(checkpoint)
-    rows = open_dataset(dataset, SAMPAUG).table("interactions", split, columns=COLUMNS).to_pylist()[:limit]
+    source = open_dataset(dataset, SAMPAUG)
+    rows = source.table("interactions", split, columns=COLUMNS).to_pylist()[:limit]
     encoder = text_encoder or build_text_encoder(trained.config.text_encoder)
-    write_table_file(Path(out), sample_interactions(trained, rows, cfg, encoder), INTERACTION_SAMPLES)
+    guidance = None
+    if goal_weight > 0 or penetration_weight > 0:
+        chairs = placed_chairs(rows, source.manifest.extra["future"]) if penetration_weight > 0 else {}
+        guidance = interaction_guidance(rows, goal_weight, penetration_weight, chairs)
+    write_table_file(Path(out), sample_interactions(trained, rows, cfg, encoder, guidance), INTERACTION_SAMPLES)
     return Path(out)

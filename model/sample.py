@@ -14,6 +14,7 @@ from contract.tables import NAV_SAMPLES
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.data import NavPairDataset, collate
 from model.diffusion import GaussianDiffusion, classifier_free
+from model.guidance import floor_collision_objective, nav_goal_objective, x0_guidance
 from model.nav import nav_condition, uses_floor_map
 from model.text import TextEncoder, build_text_encoder
 from motion.seeding import item_seed_sequence
@@ -29,6 +30,9 @@ class SampleConfig:
         guidance_scale: classifier-free guidance (None = the checkpoint's).
         batch_size: trajectories per forward pass.
         seed: global seed; each pair's noise comes from (seed, sample_id).
+        goal_weight: test-time goal guidance J_g on the last frame (0: off; the paper: 30).
+        collision_weight: test-time floor collision guidance J_c (0: off; the paper: 1000; needs
+            a scene checkpoint's floor maps).
         device: where the network runs ("cuda" when available by default).
     """
 
@@ -38,6 +42,8 @@ class SampleConfig:
     guidance_scale: float | None = None
     batch_size: int = 32
     seed: int = 0
+    goal_weight: float = 0.0
+    collision_weight: float = 0.0
     device: str = "cuda" if torch.cuda.is_available() else "cpu"
 
 
@@ -65,8 +71,14 @@ def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: Sam
                         pad_to=run.denoiser.max_frames)
         batch = {k: v.to(cfg.device) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
         cond = model.prepare(nav_condition(batch, text.encode(batch["texts"]).to(cfg.device)))
+        goal = batch["goal"] * trained.std.to(cfg.device) + trained.mean.to(cfg.device)
+        terms = [(cfg.goal_weight, nav_goal_objective(goal, batch["length"]))]
+        if "floor_distance" in batch:
+            terms.append((cfg.collision_weight, floor_collision_objective(batch["floor_distance"], batch["valid"],
+                                                                          run.floor_crop)))
         outputs = diffusion.sample_with_prediction(
             denoiser, tuple(batch["root"].shape), cond, known=cond["known"], known_mask=cond["known_mask"],
+            x0_guidance=x0_guidance(terms, trained.mean.to(cfg.device), trained.std.to(cfg.device)),
             generator=generators(cfg.seed, batch["sample_ids"]), device=cfg.device)
         root, predicted = ((x.cpu() * trained.std + trained.mean).numpy().astype(np.float32)
                            for x in outputs)
@@ -84,8 +96,9 @@ def sample_to_parquet(checkpoint: Path, data: Path, out: Path, cfg: SampleConfig
     """Load `checkpoint`, sample the pairs of `cfg.split` under `data`, write `out` (Parquet)."""
     trained = model_from_checkpoint(checkpoint)
     run = trained.config
-    dataset = NavPairDataset(data, cfg.split, run.floor_crop if uses_floor_map(run) else None,
-                             run.denoiser.max_frames, cfg.seed, (trained.mean, trained.std))
+    dataset = NavPairDataset(data, cfg.split, run.floor_crop if uses_floor_map(run) or cfg.collision_weight else None,
+                             run.denoiser.max_frames, cfg.seed, (trained.mean, trained.std),
+                             floor_distance=bool(cfg.collision_weight))
     with torch.no_grad():
         table = sample_trajectories(trained, dataset, cfg, text or build_text_encoder(run.text_encoder))
     write_table_file(Path(out), table, NAV_SAMPLES)

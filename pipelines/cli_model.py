@@ -156,7 +156,10 @@ def _interact(args: argparse.Namespace) -> int:
     cfg = BodySampleConfig(**values_from(args, BodySampleConfig))
     positive("--limit", args.limit)
     positive("--sample-steps", cfg.sample_steps)
-    return _print(str(interactions_to_parquet(args.checkpoint, dataset, args.split, args.out, cfg, args.limit)))
+    positive("--goal-weight", args.goal_weight, allow_zero=True)
+    positive("--penetration-weight", args.penetration_weight, allow_zero=True)
+    return _print(str(interactions_to_parquet(args.checkpoint, dataset, args.split, args.out, cfg, args.limit,
+                                              goal_weight=args.goal_weight, penetration_weight=args.penetration_weight)))
 
 
 def _evaluate_body(args: argparse.Namespace) -> int:
@@ -281,6 +284,9 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     interact.add_argument("--limit", type=int, default=None, help="the first N rows only")
     interact.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.interaction_samples)")
     add_options(interact, BodySampleConfig, skip=("device",))
+    interact.add_argument("--goal-weight", type=float, default=0.0, help="test-time goal guidance J_g (paper: 1000)")
+    interact.add_argument("--penetration-weight", type=float, default=0.0,
+                          help="test-time chair penetration guidance J_p (paper: 10)")
     interact.set_defaults(run=_interact)
 
     body = commands.add_parser("evaluate-body", help="metrics of lifted bodies or interactions (goal, penetration, skating)")

@@ -33,8 +33,7 @@ from model.body_metrics import watertight_chair
 from model.body_sampling import BodySampleConfig, generate_bodies
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.floormap import RoomMap, crop_floor_map
-from model.guidance import interaction_goal_objective, penetration_objective, world_chair_sdf
-from model.interact import interaction_request
+from model.interact import interaction_guidance, interaction_request
 from model.lift import lift
 from model.navigate import NavGuidance, NavRequest, sample_navigation
 from model.paths import FPS, frames_for, resample_path
@@ -167,18 +166,11 @@ def _interact(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text, na
         model_mesh = watertight_chair(str(cfg.future), scene.chair.model_id)
         row["bps_object"], row["bps_center"] = canonical_bps(basis, model_mesh, scene.chair.to_world, to_world)
         basis_points = len(basis)
-    request = interaction_request(row, basis_points)
-    goal = torch.from_numpy(request.known[-1, :ROOT_DIM])[None]
-    sdf = world_chair_sdf(scene.chair_mesh)
-    matrix = torch.from_numpy(to_world.astype(np.float32))[None]
-
-    def terms(chunk, num_frames):
-        valid = torch.arange(num_frames)[None] < frames
-        return [(cfg.interaction_goal_weight, interaction_goal_objective(goal, torch.tensor([frames]))),
-                (cfg.penetration_weight, penetration_objective(sdf, matrix, valid))]
-
-    body = generate_bodies(trained, [request], BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu"),
-                           text, terms)[0]
+    row["canonical_to_world"] = to_world.ravel()
+    guidance = interaction_guidance([row], cfg.interaction_goal_weight, cfg.penetration_weight,
+                                    {row["sample_id"]: scene.chair_mesh})
+    body = generate_bodies(trained, [interaction_request(row, basis_points)],
+                           BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu"), text, guidance)[0]
     return to_world, body.vectors, body.joints
 
 

@@ -56,7 +56,7 @@ def test_collision_gradient_pushes_the_pelvis_back_onto_the_floor():
 def test_penetration_gradient_lifts_a_body_out_of_a_box():
     box = trimesh.creation.box((1.0, 0.5, 1.0))
     box.apply_translation([0.0, 0.25, 0.0])  # a 0.5 m block on the floor
-    sdf = world_chair_sdf(box, resolution=24)
+    sdf = world_chair_sdf([box], resolution=24)
     known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
     vector = torch.from_numpy(known)[None]
     vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(

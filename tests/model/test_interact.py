@@ -39,3 +39,17 @@ def test_interactions_start_at_the_start_pose_and_end_on_the_goal_pelvis(body_ro
                                    INTERACTIONS.array(row, "start_interaction")[5:], atol=1e-4)
         assert sample["model_id"] == row["model_id"]
         np.testing.assert_allclose(INTERACTION_SAMPLES.array(sample, "joints")[:, 0], root[:, :3], atol=1e-5)
+
+
+def test_guided_interactions_keep_their_constraints_and_change_the_motion(body_root, object_checkpoint, tmp_path):
+    def run(name, **weights):
+        out = interactions_to_parquet(object_checkpoint, body_root / "sampaug", "test", tmp_path / f"{name}.parquet",
+                                      BodySampleConfig(sample_steps=3), limit=2, text_encoder=HashingTextEncoder(384),
+                                      **weights)
+        return {s["sample_id"]: INTERACTION_SAMPLES.array(s, "root") for s in read_table_file(out, INTERACTION_SAMPLES).to_pylist()}
+
+    plain, guided = run("plain"), run("guided", goal_weight=1000.0, penetration_weight=10.0)
+    for sample_id, root in guided.items():
+        assert np.isfinite(root).all()
+        np.testing.assert_allclose(root[[0, -1]], plain[sample_id][[0, -1]], atol=1e-4)
+        assert not np.allclose(root[1:-1], plain[sample_id][1:-1])

@@ -53,3 +53,16 @@ def test_samples_are_seeded_per_pair(nav_data, scene_checkpoint, tmp_path):
     alone, batched = run(1, 1), run(3, 3)
     (sample_id, root), = alone.items()
     np.testing.assert_allclose(batched[sample_id], root, atol=1e-4)
+
+
+def test_guided_sampling_keeps_start_and_goal_and_changes_the_prediction(nav_data, scene_checkpoint, tmp_path):
+    def run(name, *weights):
+        out = tmp_path / f"{name}.parquet"
+        assert main(["sample", "--checkpoint", str(scene_checkpoint), "--data", str(nav_data.parent), "--limit", "2",
+                     "--sample-steps", "3", "--out", str(out), *weights]) == 0
+        return {r["sample_id"]: np.asarray(r["root_predicted"]).reshape(-1, 5) for r in pq.read_table(out).to_pylist()}
+
+    plain = run("plain")
+    guided = run("guided", "--goal-weight", "30", "--collision-weight", "1000")
+    assert plain.keys() == guided.keys()
+    assert all(np.isfinite(guided[k]).all() and not np.allclose(guided[k], plain[k]) for k in plain)
