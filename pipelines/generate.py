@@ -60,6 +60,8 @@ class GenerateConfig:
         room: room id `<house stem>_<room instanceid>`.
         target: the seat's room-child `instanceid` (e.g. furniture/3), or auto (the nearest seat).
         start: X,Z,YAW (metres, metres, degrees; yaw 0 faces +z) or auto (far from the seat).
+        nav_goal: the navigation goal X,Z,YAW, or auto (free floor in front of the seat).
+        sit_pose: the seated pelvis X,Y,Z,YAW (world metres, degrees), or auto (from the seat).
         nav_text: the walking instruction.
         interact_text: the sitting instruction.
         out: output folder.
@@ -87,6 +89,8 @@ class GenerateConfig:
     out: Path
     target: str = "auto"
     start: str = "auto"
+    nav_goal: str = "auto"
+    sit_pose: str = "auto"
     steps: int = 50
     seed: int = 0
     path: str = "astar"
@@ -121,7 +125,7 @@ def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
     checkpoints = {"navigation": _checkpoint(cfg.runs, NAV_STAGES), "lifting": _checkpoint(cfg.runs, ("body-base",)),
                    "interaction": _checkpoint(cfg.runs, INTERACTION_STAGES)}
     scene = prepare_scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
-                          cfg.path, cfg.margin, 196)
+                          cfg.path, cfg.margin, 196, cfg.nav_goal, cfg.sit_pose)
     return checkpoints, scene
 
 

@@ -14,7 +14,7 @@ from loco3dfront.front import HouseFormatError, read_house
 from loco3dfront.meshes import MeshLoadError
 from loco3dfront.scene import FurnitureInstance, Room
 from model.body_metrics import watertight_chair
-from model.goals import NoApproachError, Pose, approach, heading_yaw
+from model.goals import NoApproachError, Pose, approach, heading_yaw, seat_forwards, sitting_pose
 from model.paths import FPS, PathError, WalkGrid, read_path_csv, shortest_path, walking_speed
 from pipelines.checks import UsageError
 from sampaug.chair_source import SEATING_CATEGORIES
@@ -63,16 +63,20 @@ def _seat_of(item: FurnitureInstance, room: Room, future: Path) -> tuple[trimesh
         raise UsageError(f"--target {item.instance_id}: {item.category or item.model_id} has no seat: {error}") from None
 
 
-def _parse_start(text: str) -> tuple[float, float, float] | None:
+def parse_pose(option: str, text: str, names: str) -> tuple[float, ...] | None:
+    """`auto` -> None, else the comma-separated numbers `names` (e.g. X,Z,YAW; yaw in degrees,
+    returned in radians, last)."""
     if text == "auto":
         return None
     try:
-        x, z, yaw = (float(v) for v in text.split(","))
+        values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise UsageError(f"--start {text}: expected X,Z,YAW (metres, metres, degrees) or auto") from None
-    if not np.isfinite([x, z, yaw]).all():
-        raise UsageError(f"--start {text}: not finite")
-    return x, z, np.radians(yaw)
+        values = []
+    if len(values) != len(names.split(",")):
+        raise UsageError(f"{option} {text}: expected {names} (metres, yaw in degrees) or auto")
+    if not np.isfinite(values).all():
+        raise UsageError(f"{option} {text}: not finite")
+    return (*values[:-1], float(np.radians(values[-1])))
 
 
 def _auto_start(grid: WalkGrid, reachable: np.ndarray, seat: Seat, margin: float, reach: float) -> np.ndarray:
@@ -87,8 +91,10 @@ def _auto_start(grid: WalkGrid, reachable: np.ndarray, seat: Seat, margin: float
 
 
 def prepare_scene(front: Path, future: Path, room_id: str, target: str, start: str, nav_text: str,
-                  interact_text: str, path: str, margin: float, max_frames: int) -> Scene:
-    """Read and check the request's inputs; every problem is a `UsageError` naming it."""
+                  interact_text: str, path: str, margin: float, max_frames: int, nav_goal: str = "auto",
+                  sit_pose: str = "auto") -> Scene:
+    """Read and check the request's inputs; every problem is a `UsageError` naming it.
+    `nav_goal` (X,Z,YAW) and `sit_pose` (X,Y,Z,YAW) replace the poses found from the seat."""
     for option, text in (("--nav-text", nav_text), ("--interact-text", interact_text)):
         if not text.strip():
             raise UsageError(f"{option}: the text is empty")
@@ -98,7 +104,9 @@ def prepare_scene(front: Path, future: Path, room_id: str, target: str, start: s
             user_path = read_path_csv(Path(path))
         except PathError as error:
             raise UsageError(f"--path {error}") from None
-    start_pose = _parse_start(start)
+    start_pose = parse_pose("--start", start, "X,Z,YAW")
+    goal_pose = parse_pose("--nav-goal", nav_goal, "X,Z,YAW")
+    seated_pose = parse_pose("--sit-pose", sit_pose, "X,Y,Z,YAW")
     room = _room(front, future, room_id)
     floor_map = rasterize_room(room)
     x0, z0 = floor_map.origin
@@ -124,21 +132,29 @@ def prepare_scene(front: Path, future: Path, room_id: str, target: str, start: s
                              f"(seats: {', '.join(i.instance_id for i in seats) or 'none'})")
     chair_mesh, seat = _seat_of(chair, room, future)
     reachable = grid.reachable(np.array(start_pose[:2])) if start_pose else grid.walkable
-    try:
-        nav_goal, seated = approach(seat, grid, reachable, margin)
-    except NoApproachError as error:
-        raise UsageError(f"--target {chair.instance_id}: {error}") from None
+    if goal_pose is None:
+        try:
+            goal, seated = approach(seat, grid, reachable, margin)
+        except NoApproachError as error:
+            raise UsageError(f"--target {chair.instance_id}: {error}") from None
+    else:
+        if not grid.free(np.array(goal_pose[:2])) or not reachable[grid.cell(np.array(goal_pose[:2]))]:
+            raise UsageError(f"--nav-goal {nav_goal}: not on walkable floor that the start can reach")
+        goal = Pose(np.array([goal_pose[0], 0.9, goal_pose[1]]), goal_pose[2])
+        seated = sitting_pose(seat, seat_forwards(seat)[0])
+    if seated_pose is not None:
+        seated = Pose(np.array(seated_pose[:3]), seated_pose[3])
     speed = walking_speed(nav_text)
     if start_pose is None:
-        xz = _auto_start(grid, grid.reachable(nav_goal.position[[0, 2]]), seat, margin,
+        xz = _auto_start(grid, grid.reachable(goal.position[[0, 2]]), seat, margin,
                          0.8 * speed * (max_frames - 1) / FPS)
-        start_pose = (xz[0], xz[1], heading_yaw(nav_goal.position[[0, 2]] - xz))
+        start_pose = (xz[0], xz[1], heading_yaw(goal.position[[0, 2]] - xz))
     start_xz = np.array(start_pose[:2])
     try:
-        route = shortest_path(grid, start_xz, nav_goal.position[[0, 2]], margin) if user_path is None else \
-            np.concatenate([start_xz[None], user_path, nav_goal.position[None, [0, 2]]])
+        route = shortest_path(grid, start_xz, goal.position[[0, 2]], margin) if user_path is None else \
+            np.concatenate([start_xz[None], user_path, goal.position[None, [0, 2]]])
     except PathError as error:
         raise UsageError(f"--start {start}: {error}") from None
     return Scene(room, floor_map, grid, chair, chair_mesh, seat,
                  Pose(np.array([start_pose[0], room.floor_height, start_pose[1]]), float(start_pose[2])),
-                 nav_goal, seated, route, speed)
+                 goal, seated, route, speed)

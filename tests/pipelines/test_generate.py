@@ -81,6 +81,8 @@ def test_generate_follows_a_user_path_with_blend_zero(runs, house, tmp_path, cap
     ({"--interact-text": ""}, ["--interact-text", "empty"]),
     ({"--start": "-50,-50,0"}, ["--start -50,-50,0", "not on the walkable floor"]),
     ({"--start": "1,2"}, ["--start 1,2", "X,Z,YAW"]),
+    ({"--nav-goal": "-50,-50,0"}, ["--nav-goal -50,-50,0", "not on walkable floor"]),
+    ({"--sit-pose": "1,2,3"}, ["--sit-pose 1,2,3", "X,Y,Z,YAW"]),
 ])
 def test_generate_refuses_bad_inputs_before_loading_a_model(house, tmp_path, capsys, change, fragments):
     runs = _unloadable_runs(tmp_path)  # loading any model would fail with another error
