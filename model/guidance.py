@@ -70,8 +70,9 @@ def world_chair_sdf(meshes: Sequence[trimesh.Trimesh], resolution: int = 48, pad
 
 
 def penetration_objective(sdf: GridSDFBatch, canonical_to_world: torch.Tensor, valid: torch.Tensor) -> Objective:
-    """J_p: per sample, the mean over the body-proxy points of the valid frames of how deep
-    (m) they lie inside its chair, the points posed on the joints of the interaction vectors
+    """J_p: per sample, the mean over the valid frames of the summed depths (m) of the
+    body-proxy points inside its chair (a sum, so that a few penetrating points among hundreds
+    still weigh), the points posed on the joints of the interaction vectors
     and moved to the world by each sample's `canonical_to_world` (B, 4, 4); `sdf` holds one
     chair for all samples or one per sample."""
     weight = valid.to(torch.float32)
@@ -84,7 +85,7 @@ def penetration_objective(sdf: GridSDFBatch, canonical_to_world: torch.Tensor, v
         world = points @ matrix[:, None, :3, :3].transpose(-1, -2) + matrix[:, None, None, :3, 3]
         batch, frames, count, _ = world.shape
         distance, _ = sdf.sample(world.reshape(len(sdf.model_ids), -1, 3).to(sdf.volumes.dtype))
-        depth = torch.relu(-distance).reshape(batch, frames, count).mean(-1)
+        depth = torch.relu(-distance).reshape(batch, frames, count).sum(-1)
         w = w.to(depth)
         return (depth * w).sum(-1) / w.sum(-1).clamp(min=1.0)
 
