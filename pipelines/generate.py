@@ -73,7 +73,8 @@ class GenerateConfig:
         interaction_frames: frames of the sitting-down stage.
         nav_goal_weight: J_g on the navigation (0: off).
         collision_weight: J_c on the navigation (0: off).
-        interaction_goal_weight: J_g on the interaction (0: off).
+        interaction_goal_weight: J_g on the interaction (0: off; the paper's 1000 overshoots with
+            these models: the arrival error of 8 test rows went from 0.21 to 1.42 m, 100 gave 0.17 m).
         penetration_weight: J_p on the interaction (0: off).
         guidance_scale: classifier-free guidance (None: each checkpoint's).
         video: write the 3-D animation.
@@ -99,7 +100,7 @@ class GenerateConfig:
     interaction_frames: int = 120
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
-    interaction_goal_weight: float = 1000.0
+    interaction_goal_weight: float = 100.0
     penetration_weight: float = 10.0
     guidance_scale: float | None = None
     video: bool = True
