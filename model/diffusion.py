@@ -241,14 +241,23 @@ class GaussianDiffusion:
 
 
 def classifier_free(model: Denoiser, scale: float) -> Denoiser:
-    """out = uncond + s * (cond - uncond); uncond sets `cond[TEXT_DROPPED]` for every sample."""
+    """out = uncond + s * (cond - uncond); uncond sets `cond[TEXT_DROPPED]` for every sample.
+
+    Both halves run as one forward pass of twice the batch: every tensor of `cond` whose first
+    dimension is the batch is repeated (the rest is passed as is), which halves the per-step
+    overhead of small batches (one motion at a time in `generate`)."""
     if scale == 1.0:
         return model
 
     def guided(xt: torch.Tensor, t: torch.Tensor, cond: dict) -> torch.Tensor:
-        dropped = torch.ones(xt.shape[0], dtype=torch.bool, device=xt.device)
-        uncond = model(xt, t, {**cond, TEXT_DROPPED: dropped})
-        return uncond + scale * (model(xt, t, cond) - uncond)
+        batch = xt.shape[0]
+        doubled = {key: torch.cat([value, value]) if isinstance(value, torch.Tensor) and value.ndim
+                   and value.shape[0] == batch else value for key, value in cond.items()}
+        kept = cond.get(TEXT_DROPPED, torch.zeros(batch, dtype=torch.bool, device=xt.device))
+        doubled[TEXT_DROPPED] = torch.cat([kept, torch.ones(batch, dtype=torch.bool, device=xt.device)])
+        both = model(torch.cat([xt, xt]), torch.cat([t, t]), doubled)
+        conditional, unconditional = both[:batch], both[batch:]
+        return unconditional + scale * (conditional - unconditional)
 
     return guided
 

@@ -104,3 +104,14 @@ def test_known_relative_head_predicts_the_offset_from_the_start_goal_interpolati
         start, goal = cond["known"][i, 0], cond["known"][i, length - 1]
         line = start + (goal - start) * (torch.arange(length)[:, None] / (length - 1))
         torch.testing.assert_close(out[i, :length], line)
+
+
+def test_classifier_free_in_one_doubled_batch_equals_two_passes():
+    from model.diffusion import classifier_free
+
+    net = _net(True, 4)
+    cond = _cond(2, 10, [6, 10])
+    xt, t = torch.randn(2, 10, 5), torch.tensor([3, 700])
+    uncond = net(xt, t, {**cond, TEXT_DROPPED: torch.ones(2, dtype=torch.bool)})
+    expected = uncond + 2.5 * (net(xt, t, cond) - uncond)
+    torch.testing.assert_close(classifier_free(net, 2.5)(xt, t, cond), expected, atol=1e-5, rtol=1e-5)

@@ -86,13 +86,16 @@ def test_prediction_is_the_models_final_x0_before_imposition():
 
 def test_classifier_free_guidance_combines_cond_and_uncond():
     def model(xt, t, cond):
-        dropped = cond.get(TEXT_DROPPED)
-        value = 1.0 if dropped is not None and bool(dropped.all()) else 3.0
-        return torch.full_like(xt, value)
+        dropped = cond.get(TEXT_DROPPED, torch.zeros(len(xt), dtype=torch.bool))
+        # conditional: the sample's own text value plus its x_t; unconditional: 1
+        value = torch.where(dropped[:, None, None], torch.tensor(1.0), cond["text"][:, None, None] + xt)
+        return value.expand_as(xt)
 
     guided = classifier_free(model, 2.5)
-    out = guided(torch.zeros(2, 3, 1), torch.zeros(2, dtype=torch.long), {})
-    torch.testing.assert_close(out, torch.full((2, 3, 1), 1.0 + 2.5 * (3.0 - 1.0)))
+    xt, text = torch.zeros(2, 3, 1), torch.tensor([3.0, 5.0])
+    out = guided(xt, torch.zeros(2, dtype=torch.long), {"text": text, "scalar": torch.tensor(7.0), "name": "x"})
+    expected = 1.0 + 2.5 * (text - 1.0)
+    torch.testing.assert_close(out, expected[:, None, None].expand(2, 3, 1))
     assert classifier_free(model, 1.0) is model
 
 
