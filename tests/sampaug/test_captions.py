@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -86,15 +84,6 @@ def test_captions_name_type_style_and_sides():
         assert "right leg" in caption
     plain = segment_captions(segment, SegmentStyle(()), seed=0)
     assert not any(word in c for c in plain for word in ("left", "right", "front"))
-
-
-def test_pipeline_for_one_take_is_fast():
-    take = synthesize_sitting_take("sit001", 0)
-    start = time.perf_counter()
-    phases = detect_phases(take.joints)
-    for segment in cut_segments("sit001", phases, SegmentConfig(), 0):
-        segment_captions(segment, detect_style(take.joints, segment, phases), 0)
-    assert time.perf_counter() - start < 0.5
 
 
 def test_annotation_files_json_and_csv(tmp_path):

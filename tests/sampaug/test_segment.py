@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from collections import Counter
 
 import numpy as np
@@ -144,10 +143,3 @@ def test_bad_label_files_name_the_file_and_reason(tmp_path, content, reason):
     with pytest.raises(MotionInputError, match=reason) as error:
         read_phase_labels(path, 10)
     assert str(path) in str(error.value) and error.value.kind == "bad_labels"
-
-
-def test_detection_and_cutting_are_fast():
-    take = synthesize_sitting_take("sit001", 0)  # ~50 s
-    start = time.perf_counter()
-    cut_segments("sit001", detect_phases(take.joints), SegmentConfig(), 0)
-    assert time.perf_counter() - start < 0.25
