@@ -37,6 +37,11 @@ class DenoiserConfig:
             x0 is smooth by construction (a per-frame head leaves a frame-to-frame jitter that the
             x0 MSE barely penalises), and the transformer runs on that many times fewer tokens.
             1 is MDM's one token per frame.
+        token_interpolation: how token values become frames when frames_per_token > 1: "linear"
+            between token centres, or "cubic" (B-spline control points: continuous acceleration).
+        min_period: shortest period, in frames, of the frames' positional encoding (0: all of
+            them): shorter sinusoids are left out, since a briefly trained network passes their
+            pseudo-random variation from frame to frame straight into x0 as jitter.
     """
 
     feature_dim: int = 5
@@ -50,6 +55,8 @@ class DenoiserConfig:
     text_drop_prob: float = 0.1
     known_relative: bool = False
     frames_per_token: int = 1
+    token_interpolation: Literal["linear", "cubic"] = "linear"
+    min_period: float = 0.0
 
 
 @dataclass
@@ -253,7 +260,8 @@ def _small() -> RunConfig:
     """Trains on 2 CPU cores in minutes (`make train`)."""
     return RunConfig(
         denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
-                                known_relative=True, frames_per_token=4),
+                                known_relative=True, frames_per_token=4,
+                                token_interpolation="cubic", min_period=16.0),
         floor_crop=FloorCropConfig(size=128, resolution=0.1),
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
         object=ObjectConfig(basis_points=256, hidden_dim=128),

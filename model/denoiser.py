@@ -19,12 +19,14 @@ from model.diffusion import TEXT_DROPPED
 PREFIX_TOKENS = 2  # timestep, text
 
 
-def sinusoidal_encoding(position: torch.Tensor, dim: int) -> torch.Tensor:
-    """(..., dim) sine/cosine encoding of "Attention is all you need" at (...) positions."""
+def sinusoidal_encoding(position: torch.Tensor, dim: int, min_period: float = 0.0) -> torch.Tensor:
+    """(..., dim) sine/cosine encoding of "Attention is all you need" at (...) positions; the
+    sinusoids whose period is shorter than `min_period` (in position units) are zero."""
     freq = torch.exp(torch.arange(0, dim, 2, dtype=torch.float32, device=position.device)
                      * (-math.log(10000.0) / dim))
     angle = position.to(torch.float32)[..., None] * freq
-    return torch.stack([torch.sin(angle), torch.cos(angle)], dim=-1).flatten(-2)
+    keep = (2 * math.pi / freq >= min_period).to(torch.float32)
+    return (torch.stack([torch.sin(angle), torch.cos(angle)], dim=-1) * keep[:, None]).flatten(-2)
 
 
 def impose(xt: torch.Tensor, cond: dict) -> torch.Tensor:
@@ -74,19 +76,35 @@ def frames_to_tokens(frames: torch.Tensor, frames_per_token: int) -> torch.Tenso
     return frames.reshape(batch, -1, frames_per_token * channels)
 
 
+def cubic_bspline(u: torch.Tensor) -> torch.Tensor:
+    """The uniform cubic B-spline kernel (support [-2, 2], sums to 1 over integer shifts)."""
+    u = u.abs()
+    return torch.where(u < 1, 2 / 3 - u ** 2 + u ** 3 / 2, torch.where(u < 2, (2 - u) ** 3 / 6, torch.zeros_like(u)))
+
+
 def tokens_to_frames(values: torch.Tensor, frames_per_token: int, num_frames: int,
-                     valid_tokens: torch.Tensor | None = None) -> torch.Tensor:
-    """(B, T, D) values at the token centres -> (B, num_frames, D), linearly interpolated between
-    neighbouring centres (held before the first centre and after the last valid one, so padding
-    never reaches a valid frame; `valid_tokens` (B, T) bool, a prefix of each row)."""
+                     valid_tokens: torch.Tensor | None = None, interpolation: str = "linear") -> torch.Tensor:
+    """(B, T, D) values at the token centres -> (B, num_frames, D): "linear" interpolation between
+    neighbouring centres, or a "cubic" B-spline with the values as control points (continuous
+    acceleration); the values are held before the first centre and after the last valid one, so
+    padding never reaches a valid frame (`valid_tokens` (B, T) bool, a prefix of each row)."""
     if frames_per_token == 1:
         return values[:, :num_frames]
     if valid_tokens is not None:
         last = (valid_tokens.sum(dim=1) - 1).clamp(min=0)
         index = torch.minimum(torch.arange(values.shape[1], device=values.device)[None], last[:, None])
         values = values.gather(1, index[..., None].expand_as(values))
-    frames = F.interpolate(values.transpose(1, 2), scale_factor=frames_per_token, mode="linear", align_corners=False)
-    return frames.transpose(1, 2)[:, :num_frames]
+    if interpolation == "linear":
+        frames = F.interpolate(values.transpose(1, 2), scale_factor=frames_per_token, mode="linear",
+                               align_corners=False)
+        return frames.transpose(1, 2)[:, :num_frames]
+    if interpolation != "cubic":
+        raise ValueError(f"unknown token interpolation {interpolation!r} (linear or cubic)")
+    padded = torch.cat([values[:, :1], values[:, :1], values, values[:, -1:], values[:, -1:]], dim=1)
+    centres = frames_per_token * torch.arange(-2, values.shape[1] + 2, device=values.device) + (frames_per_token - 1) / 2
+    frames = torch.arange(num_frames, device=values.device, dtype=values.dtype)
+    weight = cubic_bspline((frames[:, None] - centres[None]) / frames_per_token).to(values.dtype)
+    return torch.einsum("nj,bjd->bnd", weight, padded)
 
 
 def token_valid(valid: torch.Tensor, frames_per_token: int) -> torch.Tensor:
@@ -120,7 +138,7 @@ class MotionEmbedding(nn.Module):
         self.time_mlp = nn.Sequential(nn.Linear(d, d), nn.SiLU(), nn.Linear(d, d))
         self.text_in = nn.Linear(cfg.text_dim, d)
         self.null_text = nn.Parameter(torch.zeros(cfg.text_dim))
-        self.register_buffer("positions", sinusoidal_encoding(torch.arange(cfg.max_frames + PREFIX_TOKENS), d),
+        self.register_buffer("positions", sinusoidal_encoding(torch.arange(PREFIX_TOKENS), d),
                              persistent=False)
         self.dropout = nn.Dropout(cfg.dropout)
 
@@ -132,7 +150,10 @@ class MotionEmbedding(nn.Module):
         batch, num_frames = xt.shape[:2]
         stride = self.cfg.frames_per_token
         num_tokens = -(-num_frames // stride)
-        positions = self.positions[: PREFIX_TOKENS + num_tokens].expand(batch, -1, -1)
+        # Frame token j at the position of its first frame (MDM: index j + 2 after the prefix).
+        frame_positions = sinusoidal_encoding(PREFIX_TOKENS + stride * torch.arange(num_tokens, device=xt.device),
+                                              self.positions.shape[1], self.cfg.min_period)
+        positions = torch.cat([self.positions[:PREFIX_TOKENS], frame_positions]).expand(batch, -1, -1)
         anchor = None
         if self.cfg.known_relative:
             anchor, gaps = known_anchor(cond)
@@ -142,7 +163,8 @@ class MotionEmbedding(nn.Module):
             half = positions.shape[-1] // 2
             gaps = gaps[:, ::stride]
             positions = torch.cat([positions[:, :PREFIX_TOKENS], torch.cat(
-                [sinusoidal_encoding(gaps[..., 0], half), sinusoidal_encoding(gaps[..., 1], half)], dim=-1)], dim=1)
+                [sinusoidal_encoding(gaps[..., 0], half, self.cfg.min_period),
+                 sinusoidal_encoding(gaps[..., 1], half, self.cfg.min_period)], dim=-1)], dim=1)
         if extra is not None:
             frames.append(extra)
         text = cond["text"]
@@ -190,7 +212,7 @@ class MotionDenoiser(nn.Module):
             if residuals is not None:
                 h = h + residuals[i]
         out = tokens_to_frames(self.head(h[:, PREFIX_TOKENS:]), self.cfg.frames_per_token, xt.shape[1],
-                               ~padding[:, PREFIX_TOKENS:])
+                               ~padding[:, PREFIX_TOKENS:], self.cfg.token_interpolation)
         return out if anchor is None else anchor + out
 
     def prepare(self, cond: dict) -> dict:

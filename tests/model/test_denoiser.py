@@ -115,3 +115,28 @@ def test_classifier_free_in_one_doubled_batch_equals_two_passes():
     uncond = net(xt, t, {**cond, TEXT_DROPPED: torch.ones(2, dtype=torch.bool)})
     expected = uncond + 2.5 * (net(xt, t, cond) - uncond)
     torch.testing.assert_close(classifier_free(net, 2.5)(xt, t, cond), expected, atol=1e-5, rtol=1e-5)
+
+
+def test_cubic_token_interpolation_keeps_constants_and_ramps_and_bends_less_than_linear():
+    from model.denoiser import tokens_to_frames
+
+    ones = torch.ones(1, 6, 2)
+    torch.testing.assert_close(tokens_to_frames(ones, 4, 24, interpolation="cubic"), torch.ones(1, 24, 2))
+    ramp = (4 * torch.arange(6.0) + 1.5)[None, :, None]  # values at the token centres
+    inner = tokens_to_frames(ramp, 4, 24, interpolation="cubic")[0, 6:18, 0]
+    torch.testing.assert_close(inner, torch.arange(6.0, 18.0))  # B-splines reproduce straight lines
+    rough = torch.randn(1, 6, 3, generator=torch.Generator().manual_seed(0))
+    bend = {kind: tokens_to_frames(rough, 4, 24, interpolation=kind).diff(n=2, dim=1).abs().mean()
+            for kind in ("linear", "cubic")}
+    assert bend["cubic"] < 0.7 * bend["linear"]
+    with pytest.raises(ValueError, match="unknown token interpolation"):
+        tokens_to_frames(rough, 4, 24, interpolation="spline")
+
+
+def test_short_period_sinusoids_are_left_out_of_the_encoding():
+    from model.denoiser import sinusoidal_encoding
+
+    full, limited = sinusoidal_encoding(torch.arange(10.0), 16), sinusoidal_encoding(torch.arange(10.0), 16, 16.0)
+    periods = 2 * torch.pi / torch.exp(torch.arange(0, 16, 2) * (-torch.log(torch.tensor(10000.0)) / 16))
+    kept = (periods >= 16).repeat_interleave(2)
+    assert torch.equal(limited[:, kept], full[:, kept]) and not limited[:, ~kept].any() and (~kept).any()
