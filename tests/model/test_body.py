@@ -74,3 +74,16 @@ def test_foot_contact_loss_counts_only_planted_labelled_steps_of_valid_frames():
     target[0, 1, contact] = 1.0
     foot_contact_loss(predicted, target, valid).backward()
     assert predicted.grad[0, :, 0].abs().sum() > 0
+
+
+def test_proxy_points_equal_the_numpy_proxy_and_differentiate():
+    from model.body import proxy_points
+    from motion.proxy import BodyProxy
+    from motion.skeleton import target_skeleton_positions
+
+    joints = np.stack([target_skeleton_positions(), target_skeleton_positions() + [0.3, 0.0, 0.1]])
+    torch_joints = torch.tensor(joints, requires_grad=True)
+    points = proxy_points(torch_joints)
+    np.testing.assert_allclose(points.detach().numpy(), BodyProxy.default().pose(joints), atol=1e-9)
+    points[..., 1].sum().backward()
+    assert torch.isfinite(torch_joints.grad).all() and torch_joints.grad.abs().sum() > 0
