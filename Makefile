@@ -7,12 +7,13 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 DATA   ?= data
 RUNS   ?= runs
+REPORTS ?= reports
 SCALE  ?= default
 WORKERS ?= 2
 # One BLAS/OpenMP thread per process: builds and benches run their own processes on 2 cores.
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup test datasets bench train evaluator clean-data
+.PHONY: setup test datasets bench train evaluator eval clean-data
 
 setup: $(STAMP)
 
@@ -43,6 +44,10 @@ train: $(STAMP)
 # The text-motion evaluator (FID, R-precision) on both datasets' train splits: RUNS/evaluator.
 evaluator: $(STAMP)
 	$(PY) -m pipelines evaluator --data $(DATA) --runs $(RUNS)
+
+# The paper's Tables 1, 2, 4 (after make train and make evaluator): REPORTS/tables.md, tables.json, figures/.
+eval: $(STAMP)
+	$(PY) -m pipelines eval --data $(DATA) --runs $(RUNS) --reports $(REPORTS) --workers $(WORKERS)
 
 clean-data:
 	rm -rf $(DATA)

@@ -2,7 +2,7 @@
 
 Data: `datasets`, `build loco3dfront|sampaug`, `synth`, `rooms`, `show-room`, `inspect`,
 `render`, `schema`. Models: `train`, `train-stage`, `sample`, `lift`, `interact`, `evaluate`,
-`evaluate-body`, `evaluator`, `bench`, `generate`. Viewing: `view`. A user error
+`evaluate-body`, `evaluator`, `eval`, `bench`, `generate`. Viewing: `view`. A user error
 (a missing or wrong input, an unwritable output, a checkpoint of the wrong stage, a build that
 would be empty) is one line on stderr and exit status 2.
 """
@@ -39,7 +39,7 @@ class OneLineErrors(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with one subcommand per task."""
-    from pipelines import cli_data, cli_generate, cli_model, cli_view  # noqa: PLC0415
+    from pipelines import cli_data, cli_eval, cli_generate, cli_model, cli_view  # noqa: PLC0415
 
     parser = OneLineErrors(prog="python -m pipelines", description=__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -48,6 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     cli_model.add_commands(commands)
     cli_view.add_commands(commands)
     cli_generate.add_commands(commands)
+    cli_eval.add_commands(commands)
     return parser
 
 

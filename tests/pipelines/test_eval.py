@@ -1,0 +1,103 @@
+"""`make eval` on tiny procedural data: tiny runs of the four stages and a tiny evaluator."""
+
+import json
+import shutil
+
+import pytest
+import torch
+
+from model.evaluator import EvaluatorConfig, EvaluatorNetConfig, EvaluatorTrainConfig
+from model.evaluator_train import train_evaluator
+from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
+from pipelines.cli import main
+from pipelines.eval import EvalConfig, run_eval
+from pipelines.eval_report import mean_interval
+from tests.helpers.tiny_runs import train_tiny_runs
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    """A data root with 32 test pairs and 32 test interactions, the four tiny stages, the
+    single-branch row's run folder (a copy of nav-scene: the row reads whatever RUNS holds) and
+    a tiny evaluator."""
+    torch.set_num_threads(1)
+    root = tmp_path_factory.mktemp("eval")
+    data = root / "data"
+    write_synthetic_dataset(data / "loco3dfront", SyntheticConfig(pairs_per_split=(8, 2, 32), shards_per_split=1))
+    write_synthetic_interactions(data / "sampaug", SyntheticConfig(pairs_per_split=(6, 2, 32)))
+    runs = train_tiny_runs(data, root / "runs")
+    shutil.copytree(runs / "nav-scene", runs / "nav-scene-single")
+    cfg = EvaluatorConfig(EvaluatorNetConfig(latent_dim=16, model_dim=32, num_layers=1, num_heads=2, ff_dim=64,
+                                             text_hidden=64, dropout=0.0, max_frames=80),
+                          EvaluatorTrainConfig(steps=2, batch_size=32, warmup_steps=1, retrieval_repeats=1),
+                          text_encoder="hash:64")
+    train_evaluator(cfg, data, runs / "evaluator")
+    return data, runs
+
+
+def _rows(result, table):
+    return {row["row"]: row for row in result["tables"][table]}
+
+
+def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
+    data, runs = setup
+    reports = tmp_path / "reports"
+    cfg = EvalConfig(seeds=2, sample_steps=2, workers=1, repeats=2, figure_pairs=2)
+    result = run_eval(data, runs, reports, cfg, "test")
+    assert json.loads((reports / "tables.json").read_text()) == result
+    nav = _rows(result, "table1_navigation")
+    assert nav["nav-scene-guided"]["status"] == "run" and nav["nav-scene-single"]["status"] == "run"
+    one_stage = nav["nav-scene-one-stage"]
+    assert one_stage["status"] == "not run" and "no checkpoint" in one_stage["reason"]
+    assert "--one-stage" in one_stage["train_command"]
+    for key in ("nav-base", "nav-scene", "nav-base-guided"):
+        row = nav[key]
+        assert row["samples"] == 32 and row["seeds"] == [0, 1] and "--sample-steps 2" in row["command"]
+        assert set(row["metrics"]) >= {"position_error_m", "collision_ratio", "fid", "r_precision_top3", "diversity",
+                                       "foot_skating_ratio"}
+        assert len(row["metrics"]["fid"]["per_seed"]) == 2
+    assert "--goal-weight 30.0" in nav["nav-base-guided"]["command"]
+    assert nav["ground-truth-nav"]["metrics"]["position_error_m"]["mean"] == pytest.approx(0.0, abs=1e-5)
+    interaction = _rows(result, "table2_interaction")
+    assert interaction["body-object-guided"]["status"] == "run"
+    assert "--penetration-weight 10.0" in interaction["body-object-guided"]["command"]
+    assert 0.0 <= interaction["body-base"]["metrics"]["penetration_ratio"]["mean"] <= 1.0
+    ablations = _rows(result, "table4_ablations")
+    assert all(row["status"] == "not run" for row in ablations.values())
+    assert set(result["sanity"]) == {"table1_navigation", "table2_interaction"}
+    markdown = (reports / "tables.md").read_text()
+    assert "not run: no checkpoint" in markdown and "R-prec. top-3" in markdown
+    assert (reports / "figures" / "topdown.png").stat().st_size > 0
+    cached = reports / "samples" / "nav-scene" / "seed-1-lift.parquet"
+    stamp = cached.stat().st_mtime_ns
+    again = run_eval(data, runs, reports, cfg, "test")
+    assert again["tables"] == result["tables"] and cached.stat().st_mtime_ns == stamp
+
+
+def test_changed_settings_resample_the_rows(setup, tmp_path):
+    data, runs = setup
+    reports = tmp_path / "reports"
+    cfg = EvalConfig(seeds=1, sample_steps=2, workers=1, repeats=1, limit=32, figure_pairs=1)
+    run_eval(data, runs, reports, cfg, "test")
+    cached = reports / "samples" / "body-base" / "seed-0.parquet"
+    stamp = cached.stat().st_mtime_ns
+    cfg.sample_steps = 3
+    result = run_eval(data, runs, reports, cfg, "test")
+    assert cached.stat().st_mtime_ns != stamp
+    assert json.loads((reports / "samples" / "body-base" / "settings.json").read_text())["sample_steps"] == 3
+    assert _rows(result, "table2_interaction")["body-base"]["metrics"]["fid"]["ci95"] is None
+
+
+def test_mean_interval_is_the_student_t_interval():
+    summary = mean_interval([1.0, 2.0, 3.0])
+    assert summary["mean"] == 2.0
+    assert summary["ci95"] == pytest.approx([2.0 - 4.302653 / 3 ** 0.5, 2.0 + 4.302653 / 3 ** 0.5], rel=1e-5)
+
+
+def test_cli_refuses_missing_runs_and_a_small_limit(setup, tmp_path, capsys):
+    data, runs = setup
+    assert main(["eval", "--data", str(data), "--runs", str(tmp_path / "none"), "--reports", str(tmp_path / "r")]) == 2
+    assert "nav-base/last.pt" in capsys.readouterr().err
+    assert main(["eval", "--data", str(data), "--runs", str(runs), "--reports", str(tmp_path / "r"),
+                 "--limit", "8"]) == 2
+    assert "R-precision needs at least 32" in capsys.readouterr().err
