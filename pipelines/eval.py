@@ -22,6 +22,7 @@ import logging
 import shutil
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -253,15 +254,24 @@ class Scorer:
             "foot_skating_ratio"]
         return metrics
 
-    def interaction(self, samples: list[dict], seed: int, truth: bool = False) -> dict[str, float]:
-        """Table 2's metrics of interaction samples (or, with `truth`, of the ground-truth rows)."""
+    def _geometry(self, samples: list[dict]) -> dict[str, float]:
         summary = body_metrics.summarise_interactions(
             body_metrics.interaction_metrics(samples, self.interaction_by_id, self.future))
-        metrics = {name: summary[name] for name in ("position_error_m", "orientation_error_rad", "height_error_m",
-                                                    "penetration_m", "penetration_ratio", "foot_skating_ratio")}
-        metrics.update(self._truth_text_metrics(samples, seed) if truth else
-                       self._text_metrics(samples, self.interaction_truth, seed))
-        return metrics
+        return {name: summary[name] for name in ("position_error_m", "orientation_error_rad", "height_error_m",
+                                                 "penetration_m", "penetration_ratio", "foot_skating_ratio")}
+
+    @cached_property
+    def _truth_geometry(self) -> dict[str, float]:
+        """The ground truth's goal errors, penetration and skating (the same for every seed)."""
+        return self._geometry(self.interaction_truth)
+
+    def interaction(self, samples: list[dict], seed: int) -> dict[str, float]:
+        """Table 2's metrics of one seed of interaction samples."""
+        return {**self._geometry(samples), **self._text_metrics(samples, self.interaction_truth, seed)}
+
+    def interaction_ground_truth(self, seed: int) -> dict[str, float]:
+        """Table 2's metrics of the ground-truth rows (`_truth_text_metrics` for FID etc.)."""
+        return {**self._truth_geometry, **self._truth_text_metrics(self.interaction_truth, seed)}
 
 
 def _nav_metrics(summary: dict) -> dict[str, float]:
@@ -276,7 +286,7 @@ def score_row(row: Row, scorer: Scorer, cache: SampleCache, cfg: EvalConfig) -> 
     if row.kind == NAV_GROUND_TRUTH:
         return [scorer.nav_ground_truth(s) for s in seeds], len(scorer.nav_truth)
     if row.kind == INTERACTION_GROUND_TRUTH:
-        return [scorer.interaction(scorer.interaction_truth, s, True) for s in seeds], len(scorer.interaction_truth)
+        return [scorer.interaction_ground_truth(s) for s in seeds], len(scorer.interaction_truth)
     if row.kind == "nav":
         return [scorer.nav(cache.path(row, s), cache.path(row, s, True), s) for s in seeds], \
             pq.read_metadata(cache.path(row, 0)).num_rows

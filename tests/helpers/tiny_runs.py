@@ -7,8 +7,9 @@ from __future__ import annotations
 from pathlib import Path
 
 
-def train_tiny_runs(data_root: Path, runs: Path) -> Path:
-    """Train the four stages into `runs` on `data_root` (loco3dfront/ and sampaug/); returns `runs`."""
+def train_tiny_runs(data_root: Path, runs: Path, **denoiser) -> Path:
+    """Train the four stages into `runs` on `data_root` (loco3dfront/ and sampaug/), with the
+    `model.config.DenoiserConfig` overrides `denoiser`; returns `runs`."""
     from model.config import with_stage
     from model.train import train
     from tests.model.conftest import _tiny_config
@@ -16,5 +17,7 @@ def train_tiny_runs(data_root: Path, runs: Path) -> Path:
     for stage in ("nav-base", "nav-scene", "body-base", "body-object"):
         cfg = with_stage(_tiny_config(stage), stage)
         cfg.object.basis_points, cfg.object.hidden_dim, cfg.train.steps = 16, 16, 2
+        for name, value in denoiser.items():
+            setattr(cfg.denoiser, name, value)
         train(cfg, data_root, runs / stage)
     return runs

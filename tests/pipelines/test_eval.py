@@ -10,23 +10,24 @@ from model.evaluator import EvaluatorConfig, EvaluatorNetConfig, EvaluatorTrainC
 from model.evaluator_train import train_evaluator
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
 from pipelines.cli import main
-from pipelines.eval import EvalConfig, run_eval
+from pipelines.eval import EvalConfig, SampleCache, run_eval
 from pipelines.eval_report import mean_interval
+from pipelines.eval_rows import table_rows
 from tests.helpers.tiny_runs import train_tiny_runs
 
 
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
-    """A data root with 32 test pairs and 32 test interactions, the four tiny stages, the
-    single-branch row's run folder (a copy of nav-scene: the row reads whatever RUNS holds) and
-    a tiny evaluator."""
+    """A data root with 32 short test pairs and 32 test interactions, the four tiny stages and a
+    tiny evaluator."""
     torch.set_num_threads(1)
     root = tmp_path_factory.mktemp("eval")
     data = root / "data"
-    write_synthetic_dataset(data / "loco3dfront", SyntheticConfig(pairs_per_split=(8, 2, 32), shards_per_split=1))
-    write_synthetic_interactions(data / "sampaug", SyntheticConfig(pairs_per_split=(6, 2, 32)))
-    runs = train_tiny_runs(data, root / "runs")
-    shutil.copytree(runs / "nav-scene", runs / "nav-scene-single")
+    short = {"min_frames": 20, "max_frames": 30}
+    write_synthetic_dataset(data / "loco3dfront", SyntheticConfig(pairs_per_split=(8, 2, 32), shards_per_split=1,
+                                                                  **short))
+    write_synthetic_interactions(data / "sampaug", SyntheticConfig(pairs_per_split=(6, 2, 32), **short))
+    runs = train_tiny_runs(data, root / "runs", max_frames=32, known_relative=False)
     cfg = EvaluatorConfig(EvaluatorNetConfig(latent_dim=16, model_dim=32, num_layers=1, num_heads=2, ff_dim=64,
                                              text_hidden=64, dropout=0.0, max_frames=80),
                           EvaluatorTrainConfig(steps=2, batch_size=32, warmup_steps=1, retrieval_repeats=1),
@@ -46,7 +47,7 @@ def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     result = run_eval(data, runs, reports, cfg, "test")
     assert json.loads((reports / "tables.json").read_text()) == result
     nav = _rows(result, "table1_navigation")
-    assert nav["nav-scene-guided"]["status"] == "run" and nav["nav-scene-single"]["status"] == "run"
+    assert nav["nav-scene-guided"]["status"] == "run"
     one_stage = nav["nav-scene-one-stage"]
     assert one_stage["status"] == "not run" and "no checkpoint" in one_stage["reason"]
     assert "--one-stage" in one_stage["train_command"]
@@ -74,18 +75,29 @@ def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     assert again["tables"] == result["tables"] and cached.stat().st_mtime_ns == stamp
 
 
-def test_changed_settings_resample_the_rows(setup, tmp_path):
+def test_changed_settings_or_weights_drop_a_rows_cached_samples(setup, tmp_path):
     data, runs = setup
-    reports = tmp_path / "reports"
-    cfg = EvalConfig(seeds=1, sample_steps=2, workers=1, repeats=1, limit=32, figure_pairs=1)
-    run_eval(data, runs, reports, cfg, "test")
-    cached = reports / "samples" / "body-base" / "seed-0.parquet"
-    stamp = cached.stat().st_mtime_ns
+    runs_copy = tmp_path / "runs"
+    shutil.copytree(runs / "body-base", runs_copy / "body-base")
+    row = next(r for r in table_rows(runs_copy)["table2_interaction"] if r.key == "body-base")
+    cfg = EvalConfig(seeds=2, sample_steps=2)
+    cache = SampleCache(tmp_path / "reports", runs_copy, cfg)
+    assert cache.prepare(row) == [0, 1]
+    cache.path(row, 0).write_bytes(b"stand-in")
+    assert cache.prepare(row) == [1]
     cfg.sample_steps = 3
-    result = run_eval(data, runs, reports, cfg, "test")
-    assert cached.stat().st_mtime_ns != stamp
-    assert json.loads((reports / "samples" / "body-base" / "settings.json").read_text())["sample_steps"] == 3
-    assert _rows(result, "table2_interaction")["body-base"]["metrics"]["fid"]["ci95"] is None
+    assert cache.prepare(row) == [0, 1] and not cache.path(row, 0).exists()
+    cache.path(row, 0).write_bytes(b"stand-in")
+    (runs_copy / "body-base" / "last.pt").write_bytes(b"other weights")
+    assert cache.prepare(row) == [0, 1]
+
+
+def test_an_extra_checkpoint_in_runs_turns_its_rows_on(setup, tmp_path):
+    data, runs = setup
+    shutil.copytree(runs / "nav-scene", tmp_path / "nav-scene-single")
+    rows = {r.key: r for r in table_rows(tmp_path)["table1_navigation"]}
+    assert rows["nav-scene-single"].not_run is None and rows["nav-scene-single-guided"].guided
+    assert rows["nav-scene-one-stage"].not_run == f"no checkpoint {tmp_path / 'nav-scene-one-stage' / 'last.pt'}"
 
 
 def test_mean_interval_is_the_student_t_interval():
