@@ -45,9 +45,7 @@ class Row:
 def train_command(runs: Path, data: Path, run: str) -> str:
     """The `train-stage` command that trains the extra checkpoint RUNS/`run`."""
     stage, flag = EXTRA_RUNS[run]
-    base = f" --base {runs}/nav-base/last.pt" if stage == "nav-scene" and "one-stage" not in flag else ""
-    return (f"python -m pipelines train-stage --config-file {runs}/{stage}/config.json {flag} --data {data} "
-            f"--out {runs}/{run}{base}")
+    return f"python -m pipelines train-stage --config-file {runs}/{stage}/config.json {flag} --data {data} --out {runs}/{run}"
 
 
 def _checkpoint_row(runs: Path, key: str, label: str, kind: str, run: str, guided: bool = False) -> Row:

@@ -1,6 +1,7 @@
 """`make eval` on tiny procedural data: tiny runs of the four stages and a tiny evaluator."""
 
 import json
+import shlex
 import shutil
 
 import pytest
@@ -9,10 +10,11 @@ import torch
 from model.evaluator import EvaluatorConfig, EvaluatorNetConfig, EvaluatorTrainConfig
 from model.evaluator_train import train_evaluator
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
-from pipelines.cli import main
 from pipelines.eval import EvalConfig, SampleCache, run_eval
 from pipelines.eval_report import mean_interval
-from pipelines.eval_rows import table_rows
+from pipelines.cli import build_parser, main
+from pipelines.cli_model import stage_config
+from pipelines.eval_rows import EXTRA_RUNS, table_rows, train_command
 from tests.helpers.tiny_runs import train_tiny_runs
 
 
@@ -98,6 +100,16 @@ def test_an_extra_checkpoint_in_runs_turns_its_rows_on(setup, tmp_path):
     rows = {r.key: r for r in table_rows(tmp_path)["table1_navigation"]}
     assert rows["nav-scene-single"].not_run is None and rows["nav-scene-single-guided"].guided
     assert rows["nav-scene-one-stage"].not_run == f"no checkpoint {tmp_path / 'nav-scene-one-stage' / 'last.pt'}"
+
+
+@pytest.mark.parametrize("run, check", [("nav-scene-single", lambda c: c.scene.branch == "single"),
+                                        ("nav-scene-one-stage", lambda c: c.scene.one_stage),
+                                        ("nav-base-no-known-relative", lambda c: not c.denoiser.known_relative)])
+def test_the_train_commands_of_the_extra_rows_configure_their_ablation(setup, run, check):
+    data, runs = setup
+    argv = shlex.split(train_command(runs, data, run))[3:]
+    cfg = stage_config(build_parser().parse_args(argv))
+    assert check(cfg) and cfg.stage == EXTRA_RUNS[run][0]
 
 
 def test_mean_interval_is_the_student_t_interval():
