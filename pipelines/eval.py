@@ -344,7 +344,7 @@ def sanity(tables: dict) -> dict:
             continue
         generated = [r for r in rows if r is not truth and r["status"] == "run"]
         top3 = truth["metrics"]["r_precision_top3"]["mean"]
-        out[name] = {"ground_truth_half_fid": truth["metrics"]["fid"]["mean"] if name.startswith("table1") else None,
+        out[name] = {"ground_truth_half_fid": truth["metrics"]["fid"]["mean"],
                      "ground_truth_r_precision_top3": top3,
                      "ground_truth_r_precision_above_generated":
                          all(top3 > r["metrics"]["r_precision_top3"]["mean"] for r in generated)}

@@ -61,8 +61,8 @@ def _cell(metric: dict | None) -> str:
 def table_markdown(name: str, rows: list[dict]) -> str:
     """One table: a row per method (mean ± 95% half-interval), then what is behind each row."""
     present = [c for c in COLUMNS if any(c in r.get("metrics", {}) for r in rows)]
-    lines = [f"## {TITLES[name]}", "", "| method | " + " | ".join(COLUMNS[c] for c in present) + " |",
-             "|---" * (len(present) + 1) + "|"]
+    headers = [COLUMNS[c] for c in present] or ["status"]
+    lines = [f"## {TITLES[name]}", "", "| method | " + " | ".join(headers) + " |", "|---" * (len(headers) + 1) + "|"]
     notes = []
     for row in rows:
         if row["status"] == "run":
@@ -71,7 +71,7 @@ def table_markdown(name: str, rows: list[dict]) -> str:
                          + (f"; checkpoint `{row['checkpoint']}`; per seed S: `{row['command']}`" if "command" in row
                             else "; stored ground truth"))
         else:
-            cells = [f"not run: {row['reason']}"] + [""] * (len(present) - 1)
+            cells = [f"not run: {row['reason']}"] + [""] * (len(headers) - 1)
             if "train_command" in row:
                 notes.append(f"- **{row['label']}**: train it with `{row['train_command']}`")
         lines.append(f"| {row['label']} | " + " | ".join(cells) + " |")

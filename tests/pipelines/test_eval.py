@@ -70,6 +70,8 @@ def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     assert set(result["sanity"]) == {"table1_navigation", "table2_interaction"}
     markdown = (reports / "tables.md").read_text()
     assert "not run: no checkpoint" in markdown and "R-prec. top-3" in markdown
+    assert "| method | status |\n|---|---|" in markdown  # Table 4: no row is run
+    assert result["sanity"]["table2_interaction"]["ground_truth_half_fid"] >= 0.0
     assert (reports / "figures" / "topdown.png").stat().st_size > 0
     cached = reports / "samples" / "nav-scene" / "seed-1-lift.parquet"
     stamp = cached.stat().st_mtime_ns
