@@ -24,6 +24,7 @@ import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import torch
@@ -179,8 +180,18 @@ def _interact(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text, na
     return to_world, body.vectors, body.joints
 
 
-def generate(cfg: GenerateConfig) -> dict:
-    """Run the three stages and write the output folder; returns the report."""
+Models = tuple[dict[str, TrainedModel], dict]
+
+
+def load_models(checkpoints: dict[str, Path]) -> Models:
+    """The trained model and the text encoder of each stage (name -> checkpoint)."""
+    models = {name: model_from_checkpoint(path) for name, path in checkpoints.items()}
+    return models, {name: build_text_encoder(m.config.text_encoder) for name, m in models.items()}
+
+
+def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = load_models) -> dict:
+    """Run the three stages and write the output folder; returns the report. `load` gives the
+    models (a batch passes one that keeps them across rows)."""
     seconds: dict[str, float] = {}
     clock = time.perf_counter()
 
@@ -194,8 +205,7 @@ def generate(cfg: GenerateConfig) -> dict:
     if cfg.threads is not None:
         torch.set_num_threads(cfg.threads)
     lap("scene")
-    models = {name: model_from_checkpoint(path) for name, path in checkpoints.items()}
-    encoders = {name: build_text_encoder(m.config.text_encoder) for name, m in models.items()}
+    models, encoders = load(checkpoints)
     lap("model_loading")
     nav_to_world, root, predicted = _navigate(cfg, scene, models["navigation"], encoders["navigation"])
     lap("navigation")

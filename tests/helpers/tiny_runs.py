@@ -18,3 +18,12 @@ def train_tiny_runs(data_root: Path, runs: Path) -> Path:
         cfg.object.basis_points, cfg.object.hidden_dim, cfg.train.steps = 16, 16, 2
         train(cfg, data_root, runs / stage)
     return runs
+
+
+def unloadable_runs(root: Path) -> Path:
+    """A RUNS folder under `root` whose checkpoints are not checkpoints: a command that loads a
+    model from it fails, so a test sees whether a check came first."""
+    for stage in ("nav-scene", "body-base", "body-object"):
+        (root / "runs" / stage).mkdir(parents=True)
+        (root / "runs" / stage / "last.pt").write_bytes(b"not a checkpoint")
+    return root / "runs"

@@ -6,29 +6,10 @@ import open3d as o3d
 import pytest
 import trimesh
 
-from loco3dfront.front import read_house
-from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
 from pipelines.generate_scene import is_seating
 from sampaug.sdf import raycasting_scene
-from tests.helpers.sources import write_houses
-from tests.helpers.tiny_runs import train_tiny_runs
+from tests.helpers.tiny_runs import unloadable_runs
 from tests.pipelines.cli_helpers import assert_user_error, run
-
-
-@pytest.fixture(scope="module")
-def house(tmp_path_factory):
-    front, future = write_houses(tmp_path_factory.mktemp("sources"), 1, seed=0)
-    path = sorted(front.glob("*.json"))[0]
-    room = next(r for r in read_house(path, future).rooms if any(is_seating(i) for i in r.furniture))
-    return path, future, room
-
-
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    data = tmp_path_factory.mktemp("data")
-    write_synthetic_dataset(data / "loco3dfront", SyntheticConfig())
-    write_synthetic_interactions(data / "sampaug", SyntheticConfig(pairs_per_split=(8, 2, 2)))
-    return train_tiny_runs(data, tmp_path_factory.mktemp("runs"))
 
 
 def _args(runs, house, out, *extra):
@@ -85,7 +66,7 @@ def test_generate_follows_a_user_path_with_blend_zero(runs, house, tmp_path, cap
     ({"--sit-pose": "1,2,3"}, ["--sit-pose 1,2,3", "X,Y,Z,YAW"]),
 ])
 def test_generate_refuses_bad_inputs_before_loading_a_model(house, tmp_path, capsys, change, fragments):
-    runs = _unloadable_runs(tmp_path)  # loading any model would fail with another error
+    runs = unloadable_runs(tmp_path)  # loading any model would fail with another error
     args = _args(runs, house, tmp_path / "x")
     for flag, value in change.items():
         args.append(f"{flag}={value}")
@@ -93,16 +74,9 @@ def test_generate_refuses_bad_inputs_before_loading_a_model(house, tmp_path, cap
     assert not (tmp_path / "x").exists()
 
 
-def _unloadable_runs(root):
-    for stage in ("nav-scene", "body-base", "body-object"):
-        (root / "runs" / stage).mkdir(parents=True)
-        (root / "runs" / stage / "last.pt").write_bytes(b"not a checkpoint")
-    return root / "runs"
-
-
 def test_generate_refuses_bad_paths_and_seatless_targets(house, tmp_path, capsys):
     _, _, room = house
-    runs = _unloadable_runs(tmp_path)
+    runs = unloadable_runs(tmp_path)
     bad = tmp_path / "bad.csv"
     bad.write_text("x,z\n1,nan\n2,2\n")
     assert_user_error(capsys, _args(runs, house, tmp_path / "x", "--path", bad), "--path", "bad.csv", "NaN")
