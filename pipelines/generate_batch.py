@@ -39,7 +39,6 @@ from pipelines.checks import UsageError, input_file
 from pipelines.executor import BuildError, DatasetSpec, ExecutorConfig, ShardTask, plan_shards, run_build
 from pipelines.generate import GenerateConfig, Models, check_inputs, generate, load_models
 from pipelines.markers import marker_path
-from pipelines.options import _optional
 
 SPLIT = "rows"
 TABLE = "_rows"
@@ -87,8 +86,9 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
     if path.suffix.lower() == ".csv":
         with path.open(newline="") as handle:
             rows = list(csv.DictReader(handle))
-        if any(None in row for row in rows):
-            raise UsageError(f"--rows {path}: a row has more cells than the header")
+        extra = [number for number, row in enumerate(rows, start=1) if None in row]
+        if extra:
+            raise UsageError(f"--rows {path}: row {extra[0]} has more cells than the header")
         return rows
     if path.suffix.lower() == ".json":
         try:
@@ -107,7 +107,8 @@ def row_seed(global_seed: int, row_id: str) -> int:
 
 
 def _value(name: str, value: Any) -> Any:
-    type_ = _optional(typing.get_type_hints(GenerateConfig)[name])[0]
+    hint = typing.get_type_hints(GenerateConfig)[name]
+    type_ = next((t for t in typing.get_args(hint) if t is not type(None)), hint)  # `X | None` -> X
     if type_ is bool and isinstance(value, str):
         if value.strip().lower() not in ("true", "false", "1", "0", "yes", "no"):
             raise ValueError(f"{name} {value!r}: not a boolean")
@@ -201,13 +202,13 @@ def run_batch(cfg: BatchConfig, defaults: dict[str, Any]) -> list[dict[str, Any]
             marker_path(out, task.split, task.index, task.count).unlink(missing_ok=True)
     resumed = set() if cfg.overwrite else {
         t.item_ids[0] for t in tasks if marker_path(out, t.split, t.index, t.count).is_file()}
-    atomic_write_json(out / "config.json", to_jsonable({"batch": cfg, "defaults": defaults, "rows": good}))
     failures: dict[str, str] = {}
     try:
         run_build(tasks, build_shard, out, SPEC, ExecutorConfig(cfg.backend, cfg.workers, overwrite=cfg.overwrite))
     except BuildError as error:
         by_name = {t.name: t.item_ids[0] for t in tasks}
         failures = {by_name[f.shard]: f.error for f in error.failures}
+    atomic_write_json(out / "config.json", to_jsonable({"batch": cfg, "defaults": defaults, "rows": good}))
     lines = [_summary_line(r, failures, resumed) for r in rows]
     atomic_write_json(out / "summary.json", lines)
     pd.json_normalize(lines).to_csv(out / "summary.csv", index=False)

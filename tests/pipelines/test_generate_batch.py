@@ -123,6 +123,9 @@ def test_bad_rows_are_refused_with_their_numbers_before_a_model_loads(house, tmp
     bad_column.write_text(json.dumps([{"nav_txt": "walks"}]))
     assert_user_error(capsys, _args(runs, house, bad_column, out), "row 1", "unknown column(s) ['nav_txt']")
     assert_user_error(capsys, _args(runs, house, bad_room, out, "--skip-bad-rows"), "no row to generate (1 skipped)")
+    ragged = tmp_path / "ragged.csv"
+    ragged.write_text("id,nav_text\na,walks\nb,walks,more\n")
+    assert_user_error(capsys, _args(runs, house, ragged, out), "ragged.csv: row 2 has more cells than the header")
     assert not out.exists()
 
 
@@ -147,3 +150,11 @@ def test_ray_backend_generates_the_rows(runs, house, tmp_path, capsys):
     assert set(_summary(out)["status"]) == {"done"}
     for row_id in ("a", "2"):
         assert GENERATED <= {p.name for p in (out / row_id).iterdir()}
+
+
+def test_a_rerun_with_other_rows_is_refused_and_keeps_the_batch(runs, house, tmp_path, capsys):
+    rows, out = _two_rows(tmp_path, house), tmp_path / "out"
+    assert run(capsys, *_args(runs, house, rows, out))[0] == 0
+    config = (out / "config.json").read_text()
+    assert_user_error(capsys, _args(runs, house, rows, out, "--steps", "4"), str(out), "different plan")
+    assert (out / "config.json").read_text() == config
