@@ -260,8 +260,7 @@ def _small() -> RunConfig:
     """Trains on 2 CPU cores in minutes (`make train`)."""
     return RunConfig(
         denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
-                                known_relative=True, frames_per_token=4,
-                                token_interpolation="cubic", min_period=16.0),
+                                known_relative=True, frames_per_token=4),
         floor_crop=FloorCropConfig(size=128, resolution=0.1),
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
         object=ObjectConfig(basis_points=256, hidden_dim=128),
