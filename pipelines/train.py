@@ -27,6 +27,7 @@ import torch
 from contract.atomic import atomic_write_json
 from contract.dataset import dataset_dir
 from contract.dataset import open_dataset
+from contract.errors import DatasetError
 from contract.parquet import read_table_file
 from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, LOCO3DFRONT, PAIRS, SAMPAUG
 from model.config import RunConfig, preset, with_stage
@@ -256,11 +257,25 @@ def _body_metrics(cfg: TrainPipelineConfig, data: Path, runs: Path) -> dict:
     return result
 
 
+def _check_interaction_splits(data: Path, splits: tuple[str, ...]) -> None:
+    """DatasetError, before any training, when a SAMP augmentation split the full-body stages
+    train on or score has no rows (naming the rejects behind it)."""
+    sampaug = open_dataset(dataset_dir(data, SAMPAUG), SAMPAUG)
+    for split in splits:
+        if sampaug.table("interactions", split, columns=["sample_id"]).num_rows == 0:
+            reasons = sampaug.table("rejects", split, columns=["reason"]).column("reason").value_counts().to_pylist()
+            counts = ", ".join(f"{r['values']} {r['counts']}" for r in reasons) or "no rejects either"
+            raise DatasetError(f"{sampaug.root}: the {split!r} split has no interactions ({counts}); "
+                               "rebuild it with more takes or chairs, or train with --no-body")
+
+
 def run_train_pipeline(data: Path, runs: Path, cfg: TrainPipelineConfig = TrainPipelineConfig()) -> dict:
     """Train the stages on the datasets under the data root `data`, sample `cfg.split` with each,
     score samples and ground truth; writes and returns `RUNS/metrics.json`'s content."""
     data, runs = Path(data), Path(runs)
     dataset = dataset_dir(data, LOCO3DFRONT)
+    if cfg.body:
+        _check_interaction_splits(data, ("train", cfg.split))
     runs.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.threads)
     settings = dataclasses.asdict(cfg)

@@ -110,7 +110,9 @@ def locomotion_items(index: int, seed: int) -> tuple[HumanML3DClip, HumanML3DCli
 def write_take(index: int, seed: int, samp_dir: Path) -> float:
     """Write one sitting take's BVH and sidecar; returns its duration in seconds."""
     tid = take_id(index)
-    take = synthesize_sitting_take(tid, seed)
+    # Seeded by the index, as when takes were named sitNNN: the SAMP-style names changed no
+    # motion (the test take at index 2 keeps the seat heights that its split's chairs fit).
+    take = synthesize_sitting_take(tid, seed, seed_key=f"sit{index:03d}")
     write_bvh(samp_dir / f"{tid}.bvh", take.local_rotations, take.root_positions, FPS)
     (samp_dir / f"{tid}.json").write_text(json.dumps(take.sidecar, indent=1))
     return len(take.joints) / FPS

@@ -257,9 +257,10 @@ def _sidecar(take_id: str, seat: Seat, schedule: TakeSchedule, num_frames: int) 
     }
 
 
-def synthesize_sitting_take(take_id: str, seed: int) -> SynthTake:
-    """One sitting take of 20-60 s seeded by `(seed, take_id)`, with its sidecar."""
-    rng = item_rng(seed, take_id)
+def synthesize_sitting_take(take_id: str, seed: int, seed_key: str | None = None) -> SynthTake:
+    """One sitting take of 20-60 s seeded by `(seed, seed_key)` (default: the take id), with its
+    sidecar."""
+    rng = item_rng(seed, take_id if seed_key is None else seed_key)
     height = float(rng.uniform(0.35, 0.75))
     facing = float(rng.uniform(-np.pi, np.pi))
     seat = Seat(np.array([rng.uniform(-1, 1), height, rng.uniform(-1, 1)]), facing)

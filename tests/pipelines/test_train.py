@@ -3,6 +3,7 @@ import json
 import pytest
 import torch
 
+from contract.errors import DatasetError
 from model.config import RunConfig
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
 from pipelines.cli import main
@@ -137,3 +138,12 @@ def test_the_full_body_stages_train_sample_and_score(data, tmp_path):
     assert interaction["ground_truth"]["position_error_m"] < 0.05  # walking at constant speed arrives
     assert {"train body-base", "train body-object", "sample"} <= set(metrics["wall_seconds"])
     assert (runs / "lift" / "test_metrics.csv").is_file() and (runs / "body-object" / "test_metrics.csv").is_file()
+
+
+def test_an_empty_interaction_split_is_refused_before_any_training(data, tmp_path):
+    empty = tmp_path / "data"
+    write_synthetic_dataset(empty / "loco3dfront")
+    write_synthetic_interactions(empty / "sampaug", SyntheticConfig(pairs_per_split=(6, 2, 0)))
+    with pytest.raises(DatasetError, match="the 'test' split has no interactions .*--no-body"):
+        run_train_pipeline(empty, tmp_path / "runs", _tiny(body=True))
+    assert not (tmp_path / "runs").exists()
