@@ -25,6 +25,8 @@ from sampaug.fitting import FitConfig
 from sampaug.objects import placed_chair
 from sampaug.segment import SegmentConfig
 from sampaug.verify import verify_fit
+from sampaug.watertight import make_watertight
+from loco3dfront.meshes import RAW_MODEL_NAME, load_obj
 from tests.helpers import row_digests, sources
 
 QUIET = ExecutorConfig(progress=False)
@@ -86,8 +88,10 @@ def test_rows_have_the_contract_columns_and_consistent_frames(built):
 
 
 def test_every_fit_passes_the_independent_check_from_the_stored_row(built):
-    """Reload raw_model.obj by model_id, place it by object_to_world, check the stored joints
-    (open3d exact signed distance + downward ray), for originals and mirrors alike."""
+    """Reload raw_model.obj by model_id, made watertight as the build and the metrics make it (a
+    procedural chair may come with holes a downward ray falls through), place it by
+    object_to_world, check the stored joints (open3d exact signed distance + downward ray), for
+    originals and mirrors alike."""
     manifest = json.loads((built / "manifest.json").read_text())
     proxy = BodyProxy.default()
     masks = {name: proxy.region_mask(name) for name in CONTACT_REGIONS}
@@ -96,7 +100,8 @@ def test_every_fit_passes_the_independent_check_from_the_stored_row(built):
         joints = np.asarray(row["joints_world"], dtype=np.float64).reshape(row["num_frames"], 22, 3)
         seated = joints[row["seated_frames"]]
         transform = np.asarray(row["object_to_world"]).reshape(4, 4)
-        mesh = placed_chair(manifest["extra"]["future"], row["model_id"], np.eye(4))
+        path = Path(manifest["extra"]["future"]) / row["model_id"] / RAW_MODEL_NAME
+        mesh = make_watertight(load_obj(path), path)
         report = verify_fit(mesh, transform, proxy.pose(seated), masks, seated[:, 0])
         assert report.ok, (row["sample_id"], report)
         assert (np.linalg.det(transform[:3, :3]) < 0) == row["mirrored"]
