@@ -80,6 +80,13 @@ def take_id(index: int) -> str:
     return next(itertools.islice(others, index - tests_before, None))
 
 
+def take_seed_key(index: int) -> str:
+    """What the take at `index` is seeded by: its index, as when takes were named sitNNN, so the
+    SAMP-style names changed no motion (the test take at index 2 keeps the seat heights that its
+    split's chairs fit)."""
+    return f"sit{index:03d}"
+
+
 def split_of(motion_id: str) -> str:
     """The split of an (unmirrored) id, from a stable hash."""
     digest = hashlib.sha256(motion_id.encode("utf-8")).digest()
@@ -110,9 +117,7 @@ def locomotion_items(index: int, seed: int) -> tuple[HumanML3DClip, HumanML3DCli
 def write_take(index: int, seed: int, samp_dir: Path) -> float:
     """Write one sitting take's BVH and sidecar; returns its duration in seconds."""
     tid = take_id(index)
-    # Seeded by the index, as when takes were named sitNNN: the SAMP-style names changed no
-    # motion (the test take at index 2 keeps the seat heights that its split's chairs fit).
-    take = synthesize_sitting_take(tid, seed, seed_key=f"sit{index:03d}")
+    take = synthesize_sitting_take(tid, seed, seed_key=take_seed_key(index))
     write_bvh(samp_dir / f"{tid}.bvh", take.local_rotations, take.root_positions, FPS)
     (samp_dir / f"{tid}.json").write_text(json.dumps(take.sidecar, indent=1))
     return len(take.joints) / FPS

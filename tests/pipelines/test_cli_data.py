@@ -11,7 +11,7 @@ import pytest
 from motion.formats.bvh import read_bvh
 from motion.formats.humanml3d import read_humanml3d, read_split
 from motion.mirror import mirror_caption
-from motion.synth.dataset import split_of, take_id
+from motion.synth.dataset import split_of, take_id, take_seed_key
 from motion.synth.sitting import synthesize_sitting_take
 from tests.helpers import sources
 from tests.loco3dfront.fixtures.rooms import MINIMAL_DIR
@@ -54,7 +54,7 @@ def test_humanml3d_folder_reads_back_with_mirrors_and_splits(synth_dir):
 def test_samp_takes_read_back_as_bvh_with_sidecars(synth_dir):
     name = take_id(0)
     bvh = read_bvh(synth_dir / "SAMP" / f"{name}.bvh", target_fps=20)
-    take = synthesize_sitting_take(name, 5)
+    take = synthesize_sitting_take(name, 5, seed_key=take_seed_key(0))
     assert bvh.joints.shape == take.joints.shape
     np.testing.assert_allclose(bvh.joints, take.joints, atol=1e-3)
     sidecar = json.loads((synth_dir / "SAMP" / f"{name}.json").read_text())
