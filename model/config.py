@@ -260,14 +260,15 @@ def _small() -> RunConfig:
     """Trains on 2 CPU cores in minutes (`make train`)."""
     return RunConfig(
         denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
-                                known_relative=True, frames_per_token=4),
+                                known_relative=True, frames_per_token=4, token_interpolation="cubic",
+                                min_period=16.0),
         floor_crop=FloorCropConfig(size=128, resolution=0.1),
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
         object=ObjectConfig(basis_points=256, hidden_dim=128),
         diffusion=DiffusionConfig(sample_steps=50),
         train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
                           ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
-                          known_weight=20.0, collision_weight=20.0, root_weight=20.0,
+                          known_weight=20.0, collision_weight=100.0, root_weight=20.0,
                           foot_contact_weight=10.0),
     )
 

@@ -233,6 +233,24 @@ def _bench(args: argparse.Namespace) -> int:
     return _print(run_benchmarks(args.out, args.only))
 
 
+def _bench_generate(args: argparse.Namespace) -> int:
+    from contract.atomic import atomic_write_json  # noqa: PLC0415
+    from pipelines.bench.generate import bench_generate  # noqa: PLC0415
+    from pipelines.bench.run import machine_info  # noqa: PLC0415
+
+    output_dir("--out", args.out)
+    positive("--motions", args.motions)
+    for steps in args.steps:
+        positive("--steps", steps)
+    built = open_dataset(input_dataset("--data", args.data, LOCO3DFRONT), LOCO3DFRONT)
+    front, future = built.source_folder("front", args.data), built.source_folder("future", args.data)
+    result = bench_generate(args.runs, front, future, args.motions, tuple(args.steps), args.seed)
+    result["machine"] = machine_info()
+    args.out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(args.out / "generate.json", result)
+    return _print(result)
+
+
 def add_commands(commands: argparse._SubParsersAction) -> None:
     """Register the model commands on `python -m pipelines`."""
     from model.config import (  # noqa: PLC0415
@@ -336,3 +354,14 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     bench.add_argument("--out", type=Path, default=Path("bench"))
     bench.add_argument("--only", nargs="*", choices=sorted(BENCHMARKS), default=None, help="benchmark names to run")
     bench.set_defaults(run=_bench)
+
+    bench_gen = commands.add_parser("bench-generate", help="generate's seconds and metrics at 1000 and 50 steps on "
+                                    "trained runs: --out/generate.json")
+    bench_gen.add_argument("--runs", type=Path, default=Path("runs"), help="run folder (default: %(default)s)")
+    bench_gen.add_argument("--data", type=Path, default=Path("data"),
+                           help="data root whose loco3dfront/ names the 3D-FRONT sources (default: %(default)s)")
+    bench_gen.add_argument("--out", type=Path, default=Path("bench"))
+    bench_gen.add_argument("--motions", type=int, default=3, help="rooms, one motion each (default: %(default)s)")
+    bench_gen.add_argument("--steps", type=int, nargs="+", default=[1000, 50], help="respaced step counts")
+    bench_gen.add_argument("--seed", type=int, default=0)
+    bench_gen.set_defaults(run=_bench_generate)

@@ -215,7 +215,8 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
     int_to_world, vectors, int_joints = _interact(cfg, scene, models["interaction"], encoders["interaction"],
                                                   nav_to_world, root[-1], lifted.features[-1])
     lap("interaction")
-    joints = np.concatenate([transform_points(nav_to_world, lifted.joints), transform_points(int_to_world, int_joints)[1:]])
+    lifted_world, interaction_world = transform_points(nav_to_world, lifted.joints), transform_points(int_to_world, int_joints)
+    joints = np.concatenate([lifted_world, interaction_world[1:]])
     features = np.concatenate([lifted.features, vectors[1:, ROOT_DIM:INTERACTION_DIM]])
     n_nav = len(root)
     ranges = {"navigation": [0, n_nav], "lifting": [0, n_nav], "interaction": [n_nav - 1, len(joints)]}
@@ -227,7 +228,7 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
                    "stages": {k: m.config.stage for k, m in models.items()}},
         "seed": cfg.seed, "fps": FPS, "num_frames": len(joints), "frame_ranges": ranges,
         "metrics": metrics(scene, joints, transform_points(nav_to_world, np.insert(predicted[:, [0, 2]], 1, 0.0, axis=1)),
-                           lifted.joints, root, n_nav),
+                           lifted.joints, root, n_nav, interaction_world[0]),
     }
     write_outputs(cfg, scene, joints.astype(np.float32), features.astype(np.float32))
     lap("writing")

@@ -25,9 +25,10 @@ from sampaug.sdf import raycasting_scene  # noqa: E402
 JOIN_WINDOW = 5
 
 
-def join_check(joints: np.ndarray, join: int) -> dict[str, float]:
+def join_check(joints: np.ndarray, join: int, next_start: np.ndarray) -> dict[str, float]:
     """The pelvis and joint-position steps into frame `join` against the largest steps within
-    `JOIN_WINDOW` frames on either side (the acceptance: no larger)."""
+    `JOIN_WINDOW` frames on either side (the acceptance: no larger), and how far the next stage's
+    own first frame `next_start` (22, 3) lies from the frame it starts from (0: the stages meet)."""
     steps = np.linalg.norm(np.diff(joints, axis=0), axis=-1)  # (N - 1, 22): step k goes k -> k + 1
     at = join - 1
     around = [k for k in range(at - JOIN_WINDOW, at + JOIN_WINDOW + 1) if k != at and 0 <= k < len(steps)]
@@ -35,7 +36,8 @@ def join_check(joints: np.ndarray, join: int) -> dict[str, float]:
     pelvis_around, joint_around = float(steps[around, 0].max()), float(steps[around].max())
     return {"frame": join, "pelvis_step_m": pelvis, "pelvis_step_max_around_m": pelvis_around,
             "joint_step_m": joint, "joint_step_max_around_m": joint_around,
-            "smooth": bool(pelvis <= pelvis_around and joint <= joint_around)}
+            "smooth": bool(pelvis <= pelvis_around and joint <= joint_around),
+            "start_offset_m": float(np.linalg.norm(next_start - joints[join - 1], axis=-1).max())}
 
 
 def seated_check(scene: Scene, pelvis: np.ndarray) -> dict[str, float | bool]:
@@ -48,8 +50,9 @@ def seated_check(scene: Scene, pelvis: np.ndarray) -> dict[str, float | bool]:
 
 
 def metrics(scene: Scene, joints: np.ndarray, nav_predicted_world: np.ndarray, lifted_joints: np.ndarray,
-            nav_root: np.ndarray, n_nav: int) -> dict:
-    """The report's metrics of a joined world motion (N, 22, 3)."""
+            nav_root: np.ndarray, n_nav: int, interaction_start: np.ndarray) -> dict:
+    """The report's metrics of a joined world motion (N, 22, 3); `interaction_start` (22, 3)
+    the interaction's first frame in the world, which the join drops."""
     pelvis = joints[:, 0]
     nav = pelvis[:n_nav]
     goal = scene.nav_goal.position[[0, 2]]
@@ -67,7 +70,7 @@ def metrics(scene: Scene, joints: np.ndarray, nav_predicted_world: np.ndarray, l
             "seated_pelvis_error_m": float(np.linalg.norm(pelvis[-1] - scene.seated.position)),
             "penetration_m": depth, "penetration_ratio": ratio, **seated_check(scene, pelvis[-1]),
         },
-        "joins": {"navigation_to_interaction": join_check(joints, n_nav)},
+        "joins": {"navigation_to_interaction": join_check(joints, n_nav, interaction_start)},
     }
 
 

@@ -75,6 +75,11 @@ BENCHMARKS: dict[str, Callable[[BenchTargets], dict]] = {
 }
 
 
+def machine_info() -> dict:
+    """What a benchmark ran on."""
+    return {"python": platform.python_version(), "cpus": os.cpu_count(), "machine": platform.machine()}
+
+
 def run_benchmarks(out: Path, only: list[str] | None = None, targets: BenchTargets = BenchTargets()) -> dict:
     """Run the named benchmarks (all by default) and write `out/<name>.json` for each."""
     out = Path(out)
@@ -83,7 +88,7 @@ def run_benchmarks(out: Path, only: list[str] | None = None, targets: BenchTarge
     unknown = sorted(set(names) - set(BENCHMARKS))
     if unknown:
         raise ValueError(f"unknown benchmarks {unknown}; choose from {sorted(BENCHMARKS)}")
-    machine = {"python": platform.python_version(), "cpus": os.cpu_count(), "machine": platform.machine()}
+    machine = machine_info()
     results = {}
     for name in names:
         start = time.perf_counter()

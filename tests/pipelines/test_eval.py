@@ -77,6 +77,9 @@ def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     stamp = cached.stat().st_mtime_ns
     again = run_eval(data, runs, reports, cfg, "test")
     assert again["tables"] == result["tables"] and cached.stat().st_mtime_ns == stamp
+    # Sampled afresh (no cache) with the same seeds: the same numbers.
+    fresh = run_eval(data, runs, tmp_path / "fresh", cfg, "test")
+    assert fresh["tables"] == result["tables"]
 
 
 def test_changed_settings_or_weights_drop_a_rows_cached_samples(setup, tmp_path):

@@ -45,6 +45,8 @@ def test_generate_writes_a_motion_from_the_start_to_seated_on_the_chair(runs, ho
     assert 0.05 < hit < 0.4
     assert report["metrics"]["interaction"]["pelvis_above_chair"]
     assert report["metrics"]["lifting"]["pelvis_off_trajectory_m"] < 1e-4
+    # The interaction starts from the last lifted body itself, in the world frame.
+    assert report["metrics"]["joins"]["navigation_to_interaction"]["start_offset_m"] < 1e-4
 
 
 def test_generate_follows_a_user_path_with_blend_zero(runs, house, tmp_path, capsys):
