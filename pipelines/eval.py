@@ -62,7 +62,8 @@ class EvalConfig:
         limit: at most this many pairs / rows of the split (None: all; R-precision needs >= 32).
         nav_goal_weight: navigation guidance J_g of the guided rows (the paper: 30).
         collision_weight: navigation guidance J_c of the guided rows (the paper: 1000).
-        interaction_goal_weight: interaction guidance J_g of the guided rows (the paper: 1000).
+        interaction_goal_weight: interaction guidance J_g of the guided rows (the paper: 1000,
+            which overshoots with these models, as `generate`'s default of 100 records).
         penetration_weight: interaction guidance J_p of the guided rows (the paper: 10).
         repeats: R-precision shuffles per seed.
         workers: parallel sampling processes.
@@ -75,7 +76,7 @@ class EvalConfig:
     limit: int | None = None
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
-    interaction_goal_weight: float = 1000.0
+    interaction_goal_weight: float = 100.0
     penetration_weight: float = 10.0
     repeats: int = 20
     workers: int = 2

@@ -68,6 +68,9 @@ def metrics(scene: Scene, joints: np.ndarray, nav_predicted_world: np.ndarray, l
         "lifting": {"pelvis_off_trajectory_m": float(np.abs(lifted_joints[:, 0] - nav_root[:, :3]).max())},
         "interaction": {
             "seated_pelvis_error_m": float(np.linalg.norm(pelvis[-1] - scene.seated.position)),
+            # The sampler imposes the goal pelvis on the last frame: a model that stops short snaps.
+            "last_pelvis_step_m": float(np.linalg.norm(pelvis[-1] - pelvis[-2])),
+            "pelvis_step_max_before_m": float(np.linalg.norm(np.diff(pelvis[-JOIN_WINDOW - 2:-1], axis=0), axis=-1).max()),
             "penetration_m": depth, "penetration_ratio": ratio, **seated_check(scene, pelvis[-1]),
         },
         "joins": {"navigation_to_interaction": join_check(joints, n_nav, interaction_start)},
