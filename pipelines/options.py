@@ -85,7 +85,8 @@ def add_options(parser: argparse.ArgumentParser, cls: type, *, fields: Iterable[
         if dataclasses.is_dataclass(type_):
             continue
         default = getattr(defaults, name) if defaults is not None else _default(field)
-        kwargs: dict[str, Any] = {"dest": prefix + name, "help": docs.get(name, "")}
+        # argparse formats help with %: a docstring's own % must be doubled.
+        kwargs: dict[str, Any] = {"dest": prefix + name, "help": docs.get(name, "").replace("%", "%%")}
         if typing.get_origin(type_) is Literal:
             kwargs["choices"] = list(typing.get_args(type_))
             kwargs["type"] = type(kwargs["choices"][0])
@@ -103,7 +104,7 @@ def add_options(parser: argparse.ArgumentParser, cls: type, *, fields: Iterable[
         elif overrides:
             kwargs["default"] = None
             if default is not _MISSING:
-                kwargs["help"] = f"{kwargs['help']} (default: {default!r})".strip()
+                kwargs["help"] = f"{kwargs['help']} (default: {repr(default).replace('%', '%%')})".strip()
         elif default is not _MISSING:
             kwargs["default"] = default
             kwargs["help"] = f"{kwargs['help']} (default: %(default)r)".strip()
