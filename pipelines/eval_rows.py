@@ -8,8 +8,11 @@ reason and the command; adding a row is one line in `table_rows`.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
+
+from pipelines.train import LEDGER
 
 NAV_GROUND_TRUTH = "ground-truth-nav"
 INTERACTION_GROUND_TRUTH = "ground-truth-interaction"
@@ -43,9 +46,15 @@ class Row:
 
 
 def train_command(runs: Path, data: Path, run: str) -> str:
-    """The `train-stage` command that trains the extra checkpoint RUNS/`run`."""
+    """The `train-stage` command that trains the extra checkpoint RUNS/`run` in one process as
+    `make train` trained its stage (the stage's config, and the global batch of `make train`'s
+    ledger where there is one: a stage's config.json holds one worker's share)."""
     stage, flag = EXTRA_RUNS[run]
-    return f"python -m pipelines train-stage --config-file {runs}/{stage}/config.json {flag} --data {data} --out {runs}/{run}"
+    command = f"python -m pipelines train-stage --config-file {runs}/{stage}/config.json {flag}"
+    ledger = Path(runs) / LEDGER
+    if ledger.is_file():
+        command += f" --batch-size {json.loads(ledger.read_text())['settings'][stage.replace('-', '_')]['batch_size']}"
+    return f"{command} --data {data} --out {runs}/{run}"
 
 
 def _checkpoint_row(runs: Path, key: str, label: str, kind: str, run: str, guided: bool = False) -> Row:

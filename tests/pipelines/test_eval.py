@@ -130,3 +130,12 @@ def test_cli_refuses_missing_runs_and_a_small_limit(setup, tmp_path, capsys):
     assert main(["eval", "--data", str(data), "--runs", str(runs), "--reports", str(tmp_path / "r"),
                  "--limit", "8"]) == 2
     assert "R-precision needs at least 32" in capsys.readouterr().err
+
+
+def test_an_extra_rows_train_command_keeps_make_trains_global_batch(setup, tmp_path):
+    data, runs = setup
+    shutil.copytree(runs / "nav-scene", tmp_path / "nav-scene")
+    (tmp_path / "stages.json").write_text(json.dumps({"settings": {"nav_scene": {"batch_size": 32}}}))
+    command = train_command(tmp_path, data, "nav-scene-single")
+    assert "--batch-size 32" in command
+    assert stage_config(build_parser().parse_args(shlex.split(command)[3:])).train.batch_size == 32
