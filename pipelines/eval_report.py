@@ -3,6 +3,8 @@ as Markdown in the paper's layout, and a top-down figure of navigation samples p
 
 from __future__ import annotations
 
+import textwrap
+
 from pathlib import Path
 
 import matplotlib
@@ -118,7 +120,7 @@ def write_figures(folder: Path, split, rows, cache, pairs: int) -> list[Path]:
                 [(r.label, samples[r.key], {}) for r in run_rows]:
             xz = world_pelvis_xz(roots[sid], p.canonical_to_world[i])
             ax.plot(xz[:, 0], xz[:, 1], label=label, **style)
-        ax.set_title(sid, fontsize=7)
+        ax.set_title("\n".join(textwrap.wrap(sid, 36)), fontsize=7)  # pair ids are long: wrap, not overlap
         ax.set_aspect("equal")
     axes[0][0].legend(fontsize=6, loc="best")
     out = folder / "topdown.png"
