@@ -151,7 +151,13 @@ def _navigate(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text) ->
                          crop_floor_map(room_map, to_world, run.floor_crop), route, cfg.blend)
     root, predicted = sample_navigation(trained, request, text, NavGuidance(cfg.nav_goal_weight, cfg.collision_weight),
                                         cfg.steps, cfg.guidance_scale, cfg.seed)
-    return to_world, root, predicted
+    # The sampler imposes the goal on the last frame; where the model stops short that frame is a
+    # jump, which the lifted body's root velocity then carries into the interaction's start
+    # frame (measured: a 0.41 m step, and a 2.4 m dash in the interaction's first 10 frames).
+    # The person ends where the model's own last frame is.
+    last = predicted[-1:].copy()
+    last[:, 3:] /= np.linalg.norm(last[:, 3:], axis=-1, keepdims=True)  # x0's heading is not unit
+    return to_world, np.concatenate([root[:-1], last]), predicted
 
 
 def _interact(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text, nav_to_world: np.ndarray,
