@@ -38,6 +38,10 @@ def setup(tmp_path_factory):
     return data, runs
 
 
+def _metrics(result):
+    return {name: {row["row"]: row.get("metrics") for row in rows} for name, rows in result["tables"].items()}
+
+
 def _rows(result, table):
     return {row["row"]: row for row in result["tables"][table]}
 
@@ -77,9 +81,10 @@ def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     stamp = cached.stat().st_mtime_ns
     again = run_eval(data, runs, reports, cfg, "test")
     assert again["tables"] == result["tables"] and cached.stat().st_mtime_ns == stamp
-    # Sampled afresh (no cache) with the same seeds: the same numbers.
+    # Sampled afresh (no cache) with the same seeds: the same numbers (the commands name the
+    # other folder).
     fresh = run_eval(data, runs, tmp_path / "fresh", cfg, "test")
-    assert fresh["tables"] == result["tables"]
+    assert _metrics(fresh) == _metrics(result)
 
 
 def test_changed_settings_or_weights_drop_a_rows_cached_samples(setup, tmp_path):
