@@ -80,6 +80,7 @@ def table_rows(runs: Path) -> dict[str, list[Row]]:
             nav("nav-scene", "TeSMo navigation (nav-scene)", "nav-scene"),
             nav("nav-base-guided", "nav-base + guidance", "nav-base", True),
             nav("nav-scene-single-guided", "Single-branch map model + guidance", "nav-scene-single", True),
+            nav("nav-scene-one-stage-guided", "One-stage + guidance", "nav-scene-one-stage", True),
             nav("nav-scene-guided", "TeSMo navigation + guidance", "nav-scene", True),
         ],
         "table2_interaction": [
