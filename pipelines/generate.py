@@ -115,6 +115,12 @@ def _checkpoint(runs: Path, stages: tuple[str, ...]) -> Path:
     raise UsageError(f"--runs {runs}: no {' or '.join(f'{s}/last.pt' for s in stages)}")
 
 
+def stage_checkpoints(runs: Path) -> dict[str, Path]:
+    """The checkpoint of each stage of `generate` in RUNS, or a `UsageError` naming what is missing."""
+    return {"navigation": _checkpoint(runs, NAV_STAGES), "lifting": _checkpoint(runs, ("body-base",)),
+            "interaction": _checkpoint(runs, INTERACTION_STAGES)}
+
+
 def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
     """The checkpoints and the scene of `cfg`, or a `UsageError` before any model loads."""
     input_file("--front", cfg.front, "3D-FRONT house JSON")
@@ -124,8 +130,7 @@ def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
         raise UsageError("--steps must be > 0 and --interaction-frames >= 2")
     if not 0.0 <= cfg.blend <= 1.0:
         raise UsageError(f"--blend {cfg.blend}: must be in [0, 1]")
-    checkpoints = {"navigation": _checkpoint(cfg.runs, NAV_STAGES), "lifting": _checkpoint(cfg.runs, ("body-base",)),
-                   "interaction": _checkpoint(cfg.runs, INTERACTION_STAGES)}
+    checkpoints = stage_checkpoints(cfg.runs)
     scene = prepare_scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
                           cfg.path, cfg.margin, 196, cfg.nav_goal, cfg.sit_pose)
     return checkpoints, scene

@@ -27,3 +27,8 @@ def test_bench_generate_command_writes_its_json(runs, view_data, tmp_path, capsy
 def test_bench_generate_refuses_a_zero_count(runs, view_data, tmp_path, capsys):
     assert_user_error(capsys, ["bench-generate", "--runs", runs, "--data", view_data, "--out", tmp_path,
                                "--motions", "0"], "--motions 0", "> 0")
+
+
+def test_bench_generate_names_missing_runs(view_data, tmp_path, capsys):
+    assert_user_error(capsys, ["bench-generate", "--runs", tmp_path / "none", "--data", view_data, "--out", tmp_path],
+                      "--runs", "nav-scene/last.pt")
