@@ -251,17 +251,24 @@ _NESTED: dict[tuple[type, str], type] = {
 }
 
 
-def _paper() -> RunConfig:
-    """TeSMo's sizes (paper §4.1)."""
+def _paper(stage: str) -> RunConfig:
+    """TeSMo's sizes (paper §4.1), the same for every stage."""
     return RunConfig()
 
 
-def _small() -> RunConfig:
-    """Trains on 2 CPU cores in minutes (`make train`)."""
+def _small(stage: str) -> RunConfig:
+    """Trains on 2 CPU cores in minutes (`make train`).
+
+    Navigation tokens hold 8 frames, the body's 4: a pelvis path is smooth over 0.4 s (with 4, the
+    cubic control points' noise left the paths 4.5x as jerky as the ground truth's), while a gait's
+    stance and swing are not (fitting ground-truth interactions with 8-frame tokens at best leaves
+    their feet skating on 16% of the frames, with 4 on 6%).
+    """
+    navigation = stage.startswith("nav-")
     return RunConfig(
         denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
-                                known_relative=True, frames_per_token=4, token_interpolation="cubic",
-                                min_period=16.0),
+                                known_relative=True, frames_per_token=8 if navigation else 4,
+                                token_interpolation="cubic", min_period=16.0),
         floor_crop=FloorCropConfig(size=128, resolution=0.1),
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
         object=ObjectConfig(basis_points=256, hidden_dim=128),
@@ -273,7 +280,7 @@ def _small() -> RunConfig:
     )
 
 
-PRESETS: dict[str, Callable[[], RunConfig]] = {"small": _small, "paper": _paper}
+PRESETS: dict[str, Callable[[str], RunConfig]] = {"small": _small, "paper": _paper}
 STAGES: tuple[str, ...] = typing.get_args(Stage)
 SCENE_BRANCHES: tuple[str, ...] = typing.get_args(SceneBranch)
 
@@ -289,8 +296,8 @@ def with_stage(cfg: RunConfig, stage: str) -> RunConfig:
     return cfg
 
 
-def preset(name: str) -> RunConfig:
-    """A fresh RunConfig of preset `name` (one of `PRESETS`)."""
+def preset(name: str, stage: str = "nav-base") -> RunConfig:
+    """A fresh RunConfig of preset `name` (one of `PRESETS`) for `stage` (see `with_stage`)."""
     if name not in PRESETS:
         raise ValueError(f"unknown config preset {name!r} (expected one of {sorted(PRESETS)})")
-    return PRESETS[name]()
+    return with_stage(PRESETS[name](stage), stage)

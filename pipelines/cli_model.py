@@ -74,9 +74,9 @@ def stage_config(args: argparse.Namespace):
         except ValueError as error:
             raise UsageError(f"--config-file {error}") from None
     else:
-        cfg = preset(args.preset or "paper")
-    if args.stage is not None or args.config_file is None:
-        cfg = with_stage(cfg, args.stage or cfg.stage)
+        cfg = preset(args.preset or "paper", args.stage or "nav-base")
+    if args.stage is not None and args.config_file is not None:
+        cfg = with_stage(cfg, args.stage)
     if args.scene_branch is not None and cfg.stage == "nav-scene":
         cfg.scene.branch = args.scene_branch
     if args.one_stage is not None:

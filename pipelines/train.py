@@ -30,7 +30,7 @@ from contract.dataset import open_dataset
 from contract.errors import DatasetError
 from contract.parquet import read_table_file
 from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, LOCO3DFRONT, PAIRS, SAMPAUG
-from model.config import RunConfig, preset, with_stage
+from model.config import RunConfig, preset
 from model import body_metrics
 from model.body_sampling import BodySampleConfig
 from model.evaluate import SplitEvaluator, summarise
@@ -103,7 +103,7 @@ class TrainPipelineConfig:
         """The resolved run config of `stage` as each training process runs it (its share of
         the batch)."""
         settings = getattr(self, stage.replace("-", "_"))
-        cfg = with_stage(preset(self.preset), stage)
+        cfg = preset(self.preset, stage)
         cfg.train.seed = self.seed
         if settings.steps is not None:
             cfg.train.steps = settings.steps

@@ -18,7 +18,7 @@ from contract.dataset import open_dataset
 from contract.tables import LOCO3DFRONT, SAMPAUG
 from model.checkpoint import model_from_checkpoint
 from model.body_sampling import BodySampleConfig, generate_bodies
-from model.config import RunConfig, preset, with_stage
+from model.config import RunConfig, preset
 from model.data import NavPairDataset, StepBatchSampler, collate
 from model.diffusion import GaussianDiffusion, classifier_free
 from model.nav import nav_condition, uses_floor_map
@@ -52,13 +52,21 @@ def loader_throughput(data: Path, cfg: RunConfig, batches: int = 20) -> dict:
             "loader_samples_per_s": batches * cfg.train.batch_size / (time.perf_counter() - start)}
 
 
-def train_throughput(data: Path, cfg: RunConfig, run_dir: Path, steps: int = 5,
-                     stages: tuple[str, str] = ("nav-base", "nav-scene")) -> dict:
-    """Training samples/s of a base stage and of the stage trained on it (nav-scene's ControlNet
-    branch, or the body-object branch) on the data root `data`, trained into `run_dir/<stage>`."""
+def stage_configs(config: str, text_encoder: str, stages: tuple[str, str]) -> list[RunConfig]:
+    """Preset `config`'s run configs of `stages`, reading texts with `text_encoder`."""
+    configs = [preset(config, stage) for stage in stages]
+    for cfg in configs:
+        cfg.text_encoder = text_encoder
+    return configs
+
+
+def train_throughput(data: Path, configs: list[RunConfig], run_dir: Path, steps: int = 5) -> dict:
+    """Training samples/s of a base stage and of the stage trained on it (`configs` in that
+    order: nav-scene's ControlNet branch, or the body-object branch) on the data root `data`,
+    trained into `run_dir/<stage>`."""
     result = {}
-    for stage in stages:
-        stage_cfg = with_stage(RunConfig.from_dict(cfg.to_dict()), stage)
+    for stage_cfg in configs:
+        stage = stage_cfg.stage
         stage_cfg.train.steps, stage_cfg.train.log_every = steps, steps
         trainer = Trainer(stage_cfg, data, Path(run_dir) / stage)
         start = time.perf_counter()
@@ -94,8 +102,8 @@ def run_all(data: Path | None = None, config: str = "small", text_encoder: str =
     synthetic dataset to a temporary folder.
     `loader_over_training` compares the loader with the faster training stage (target:
     `targets.loader_over_training`, recorded as `loader_over_training_target`)."""
-    cfg = preset(config)
-    cfg.text_encoder = text_encoder
+    configs = stage_configs(config, text_encoder, ("nav-base", "nav-scene"))
+    cfg = configs[0]
     with tempfile.TemporaryDirectory() as tmp:
         # Enough training pairs for the preset's batches (with length bucketing, whole batches).
         toy = SyntheticConfig(pairs_per_split=(4 * cfg.train.batch_size, 6, 6))
@@ -104,7 +112,7 @@ def run_all(data: Path | None = None, config: str = "small", text_encoder: str =
         result = {"config": config, "batch_size": cfg.train.batch_size, "threads": torch.get_num_threads()}
         result.update(loader_throughput(dataset, cfg))
         run = Path(tmp) / "runs"
-        result.update(train_throughput(data, cfg, run, train_steps))
+        result.update(train_throughput(data, configs, run, train_steps))
         result.update(sampling_time(run / "nav-scene" / "last.pt", dataset))
     fastest = max(result[f"train_samples_per_s_{stage}"] for stage in ("nav-base", "nav-scene"))
     result["loader_over_training"] = result["loader_samples_per_s"] / fastest
@@ -132,8 +140,8 @@ def body_sampling_time(checkpoint: Path, data: Path, step_counts: tuple[int, ...
 def run_body(config: str = "small", text_encoder: str = "minilm", train_steps: int = 5) -> dict:
     """Full-body numbers for one preset on synthetic Loco-3D-FRONT pairs and SAMP augmentation
     rows: body-base and body-object training samples/s, body-object seconds per motion."""
-    cfg = preset(config)
-    cfg.text_encoder = text_encoder
+    configs = stage_configs(config, text_encoder, ("body-base", "body-object"))
+    cfg = configs[0]
     with tempfile.TemporaryDirectory() as tmp:
         data = Path(tmp) / "data"
         toy = SyntheticConfig(pairs_per_split=(4 * cfg.train.batch_size, 6, 6))
@@ -141,6 +149,6 @@ def run_body(config: str = "small", text_encoder: str = "minilm", train_steps: i
         write_synthetic_interactions(data / SAMPAUG, toy, cfg.object.basis_points)
         result = {"config": config, "batch_size": cfg.train.batch_size, "threads": torch.get_num_threads()}
         run = Path(tmp) / "runs"
-        result.update(train_throughput(data, cfg, run, train_steps, ("body-base", "body-object")))
+        result.update(train_throughput(data, configs, run, train_steps))
         result.update(body_sampling_time(run / "body-object" / "last.pt", data))
     return result

@@ -34,7 +34,7 @@ def hash_text() -> CachedTextEncoder:
 
 def _tiny_config(stage: str = "nav-base", branch: str = "controlnet") -> RunConfig:
     """A model small enough that a few steps take well under a second."""
-    cfg = preset("small")
+    cfg = preset("small", stage)
     cfg.stage, cfg.scene.branch = stage, branch
     cfg.denoiser.latent_dim, cfg.denoiser.num_layers, cfg.denoiser.ff_dim = 32, 2, 64
     cfg.floor_crop.size, cfg.floor_crop.resolution = 64, 0.2

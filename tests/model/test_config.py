@@ -26,3 +26,12 @@ def test_paper_sizes():
     d = preset("paper").denoiser
     assert (d.latent_dim, d.num_layers, d.num_heads, d.ff_dim, d.dropout) == (512, 8, 4, 1024, 0.1)
     assert preset("paper").diffusion.num_steps == 1000
+
+
+def test_presets_are_per_stage():
+    assert preset("small", "nav-scene").denoiser.frames_per_token == 8
+    body = preset("small", "body-object")
+    assert (body.stage, body.denoiser.frames_per_token, body.denoiser.feature_dim) == ("body-object", 4, 268)
+    assert preset("paper", "body-base").denoiser.frames_per_token == 1
+    with pytest.raises(ValueError, match="stage"):
+        preset("small", "nav-walk")
