@@ -259,15 +259,17 @@ def _paper(stage: str) -> RunConfig:
 def _small(stage: str) -> RunConfig:
     """Trains on 2 CPU cores in minutes (`make train`).
 
-    Navigation tokens hold 8 frames, the body's 4: a pelvis path is smooth over 0.4 s (with 4, the
-    cubic control points' noise left the paths 4.5x as jerky as the ground truth's), while a gait's
-    stance and swing are not (fitting ground-truth interactions with 8-frame tokens at best leaves
-    their feet skating on 16% of the frames, with 4 on 6%).
+    Navigation tokens hold 8 frames, the body's 2: a pelvis path is smooth over 0.4 s (with 4,
+    the cubic control points' noise left the paths 4.5x as jerky as the ground truth's), while a
+    gait's stance and swing are not (fitted with 4-frame tokens at best, the ground truth's
+    Loco-3D-FRONT motions skate on 9% of their frames, against 3% with 2 and unfitted). The
+    object branch weighs the known start and goal 200 (the base 20): at 20 it ended 0.19 m from
+    the goal pelvis, at 200 0.12 m.
     """
     navigation = stage.startswith("nav-")
     return RunConfig(
         denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
-                                known_relative=True, frames_per_token=8 if navigation else 4,
+                                known_relative=True, frames_per_token=8 if navigation else 2,
                                 token_interpolation="cubic", min_period=16.0),
         floor_crop=FloorCropConfig(size=128, resolution=0.1),
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
@@ -275,7 +277,8 @@ def _small(stage: str) -> RunConfig:
         diffusion=DiffusionConfig(sample_steps=50),
         train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
                           ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
-                          known_weight=20.0, collision_weight=100.0, root_weight=20.0,
+                          known_weight=200.0 if stage == "body-object" else 20.0,
+                          collision_weight=100.0, root_weight=20.0,
                           foot_contact_weight=10.0),
     )
 

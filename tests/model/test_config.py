@@ -31,7 +31,8 @@ def test_paper_sizes():
 def test_presets_are_per_stage():
     assert preset("small", "nav-scene").denoiser.frames_per_token == 8
     body = preset("small", "body-object")
-    assert (body.stage, body.denoiser.frames_per_token, body.denoiser.feature_dim) == ("body-object", 4, 268)
+    assert (body.stage, body.denoiser.frames_per_token, body.denoiser.feature_dim) == ("body-object", 2, 268)
+    assert (body.train.known_weight, preset("small", "body-base").train.known_weight) == (200.0, 20.0)
     assert preset("paper", "body-base").denoiser.frames_per_token == 1
     with pytest.raises(ValueError, match="stage"):
         preset("small", "nav-walk")
