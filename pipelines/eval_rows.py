@@ -12,7 +12,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipelines.train import LEDGER
+from pipelines.train import LEDGER, settings_key
 
 NAV_GROUND_TRUTH = "ground-truth-nav"
 INTERACTION_GROUND_TRUTH = "ground-truth-interaction"
@@ -53,7 +53,7 @@ def train_command(runs: Path, data: Path, run: str) -> str:
     command = f"python -m pipelines train-stage --config-file {runs}/{stage}/config.json {flag}"
     ledger = Path(runs) / LEDGER
     if ledger.is_file():
-        command += f" --batch-size {json.loads(ledger.read_text())['settings'][stage.replace('-', '_')]['batch_size']}"
+        command += f" --batch-size {json.loads(ledger.read_text())['settings'][settings_key(stage)]['batch_size']}"
     return f"{command} --data {data} --out {runs}/{run}"
 
 

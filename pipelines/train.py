@@ -46,6 +46,11 @@ NAV = ("nav-base", "nav-scene")
 BODY = ("body-base", "body-object")
 STAGES = NAV + BODY
 LEDGER = "stages.json"
+
+
+def settings_key(stage: str) -> str:
+    """The field of `TrainPipelineConfig` (and key of the ledger's settings) of `stage`."""
+    return stage.replace("-", "_")
 LIFT = "lift"
 
 
@@ -102,7 +107,7 @@ class TrainPipelineConfig:
     def stage_config(self, stage: str) -> RunConfig:
         """The resolved run config of `stage` as each training process runs it (its share of
         the batch)."""
-        settings = getattr(self, stage.replace("-", "_"))
+        settings = getattr(self, settings_key(stage))
         cfg = preset(self.preset, stage)
         cfg.train.seed = self.seed
         if settings.steps is not None:
