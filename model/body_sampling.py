@@ -16,6 +16,7 @@ import torch
 from model.body import interaction_to_joints
 from model.checkpoint import TrainedModel
 from model.diffusion import GaussianDiffusion, classifier_free
+from model.foot_planting import foot_planting_correction
 from model.guidance import Objective, x0_guidance
 from model.sample import generators
 from model.text import TextEncoder
@@ -32,6 +33,8 @@ class BodySampleConfig:
         batch_size: motions per forward pass.
         seed: global seed; each motion's noise comes from (seed, sample_id).
         device: where the network runs.
+        foot_planting: stiffness of the foot planting at every step but the last
+            (`model.foot_planting`; 0 leaves it out).
     """
 
     sample_steps: int | None = None
@@ -39,6 +42,7 @@ class BodySampleConfig:
     batch_size: int = 16
     seed: int = 0
     device: str = "cuda" if torch.cuda.is_available() else "cpu"
+    foot_planting: float = 0.0
 
 
 @dataclass
@@ -96,8 +100,11 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
         for name in chunk[0].extra:
             cond[name] = torch.from_numpy(np.stack([r.extra[name] for r in chunk]).astype(np.float32)).to(cfg.device)
         hook = None if guidance is None else x0_guidance(guidance(chunk, known.shape[1]), mean, std)
+        planting = (foot_planting_correction(cfg.foot_planting, known, mask, valid, mean, std)
+                    if cfg.foot_planting > 0 else None)
         sample, _ = diffusion.sample_with_prediction(denoiser, tuple(known.shape), model.prepare(cond), known=known,
                                                      known_mask=mask, device=cfg.device, x0_guidance=hook,
+                                                     x0_correction=planting,
                                                      generator=generators(cfg.seed, [r.sample_id for r in chunk]))
         vectors = sample * std + mean
         joints = interaction_to_joints(vectors).cpu().numpy()

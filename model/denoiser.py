@@ -8,13 +8,14 @@ Condition dict keys: `text` (B, text_dim) embeddings, `known` (B, N, D) clean va
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
-from model.config import DenoiserConfig
-from model.diffusion import TEXT_DROPPED
+from model.config import DenoiserConfig, RunConfig
+from model.diffusion import TEXT_DROPPED, GaussianDiffusion
 
 PREFIX_TOKENS = 2  # timestep, text
 
@@ -107,6 +108,15 @@ def tokens_to_frames(values: torch.Tensor, frames_per_token: int, num_frames: in
     return torch.einsum("nj,bjd->bnd", weight, padded)
 
 
+def token_mean(frames: torch.Tensor, valid: torch.Tensor, frames_per_token: int) -> torch.Tensor:
+    """(B, N, C) -> (B, ceil(N / k), C): the mean of each token's valid frames (0 where it has none)."""
+    batch, _, channels = frames.shape
+    weight = valid[..., None].to(frames.dtype)
+    total = frames_to_tokens(frames * weight, frames_per_token).reshape(batch, -1, frames_per_token, channels)
+    count = frames_to_tokens(weight, frames_per_token).sum(dim=-1, keepdim=True)
+    return total.sum(dim=2) / count.clamp(min=1.0)
+
+
 def token_valid(valid: torch.Tensor, frames_per_token: int) -> torch.Tensor:
     """(B, N) frame validity -> (B, T): a token is valid when any of its frames is."""
     return frames_to_tokens(valid[..., None].to(torch.uint8), frames_per_token).bool().any(dim=-1)
@@ -195,14 +205,21 @@ class MotionDenoiser(nn.Module):
     """Predicts x0 (B, N, D) from x_t; optional per-layer residuals (ControlNet) and per-frame
     extra features (TRACE-style single network). With `cfg.known_relative` the head predicts the
     offset of x0 from the interpolation of the known values (see `MotionEmbedding`); with
-    `cfg.frames_per_token` > 1 it predicts one value per token, interpolated to the frames."""
+    `cfg.frames_per_token` > 1 it predicts one value per token, interpolated to the frames; with
+    `cfg.xt_skip` it corrects the noisy input (see `DenoiserConfig`), which needs the training
+    schedule's `alphas_cumprod` (T,)."""
 
-    def __init__(self, cfg: DenoiserConfig, extra_frame_dim: int = 0) -> None:
+    def __init__(self, cfg: DenoiserConfig, extra_frame_dim: int = 0,
+                 alphas_cumprod: Sequence[float] | None = None) -> None:
         super().__init__()
         self.cfg = cfg
         self.embedding = MotionEmbedding(cfg, extra_frame_dim)
         self.layers = encoder_layers(cfg)
         self.head = nn.Linear(cfg.latent_dim, cfg.feature_dim)
+        if cfg.xt_skip and alphas_cumprod is None:
+            raise ValueError("a denoiser with xt_skip needs the schedule's alphas_cumprod")
+        self.register_buffer("alphas_cumprod", torch.as_tensor(
+            alphas_cumprod if cfg.xt_skip else [], dtype=torch.float32), persistent=False)
 
     def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict, extra: torch.Tensor | None = None,
                 residuals: list[torch.Tensor] | None = None) -> torch.Tensor:
@@ -211,10 +228,27 @@ class MotionDenoiser(nn.Module):
             h = layer(h, src_key_padding_mask=padding)
             if residuals is not None:
                 h = h + residuals[i]
-        out = tokens_to_frames(self.head(h[:, PREFIX_TOKENS:]), self.cfg.frames_per_token, xt.shape[1],
+        values = self.head(h[:, PREFIX_TOKENS:])
+        if self.cfg.xt_skip:
+            values = self.skip(values, xt, t, cond, anchor)
+        out = tokens_to_frames(values, self.cfg.frames_per_token, xt.shape[1],
                                ~padding[:, PREFIX_TOKENS:], self.cfg.token_interpolation)
         return out if anchor is None else anchor + out
+
+    def skip(self, head: torch.Tensor, xt: torch.Tensor, t: torch.Tensor, cond: dict,
+             anchor: torch.Tensor | None) -> torch.Tensor:
+        """Token values sqrt(abar) * P((1 - m) * (x_t - sqrt(abar) * a)) + sqrt(1 - abar) * head."""
+        abar = self.alphas_cumprod[t].reshape(-1, 1, 1)
+        residual = xt if anchor is None else xt - abar.sqrt() * anchor
+        residual = residual * (1 - cond["known_mask"])
+        return abar.sqrt() * token_mean(residual, cond["valid"], self.cfg.frames_per_token) + (1 - abar).sqrt() * head
 
     def prepare(self, cond: dict) -> dict:
         """Per-sequence work done once before sampling (nothing for the base)."""
         return cond
+
+
+def build_denoiser(cfg: RunConfig, extra_frame_dim: int = 0) -> MotionDenoiser:
+    """A `MotionDenoiser` of `cfg.denoiser` on `cfg.diffusion`'s training schedule."""
+    return MotionDenoiser(cfg.denoiser, extra_frame_dim,
+                          GaussianDiffusion.cosine(cfg.diffusion.num_steps).alphas_cumprod)

@@ -14,7 +14,7 @@ import torch
 
 Denoiser = Callable[[torch.Tensor, torch.Tensor, dict], torch.Tensor]
 X0Guidance = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
-Blend = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
+X0Correction = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 
 TEXT_DROPPED = "text_dropped"
 
@@ -211,14 +211,15 @@ class GaussianDiffusion:
     @torch.no_grad()
     def sample_with_prediction(self, model: Denoiser, shape: tuple[int, ...], cond: dict, *,
                                known: torch.Tensor | None = None, known_mask: torch.Tensor | None = None,
-                               x0_guidance: X0Guidance | None = None, blend: Blend | None = None,
+                               x0_guidance: X0Guidance | None = None, x0_correction: X0Correction | None = None,
                                generator: Generators = None,
                                device: torch.device | str = "cpu") -> tuple[torch.Tensor, torch.Tensor]:
         """Ancestral sampling from noise; returns the sample and the model's own x0 prediction at
         the final step before the imposition (the imposed frames make errors measured on the
         sample zero by construction; measure them on the prediction).
 
-        At every step the predicted x0 goes through `x0_guidance`, then `blend(x0, t)`, then the
+        At every step the predicted x0 goes through `x0_guidance`, then `x0_correction(x0, t)` (a
+        change of x0 without gradients, e.g. the trajectory blend or the foot planting), then the
         imposition x0 = m * known + (1 - m) * x0 (`known_mask` m); the sample satisfies the
         imposition exactly.
         """
@@ -227,8 +228,8 @@ class GaussianDiffusion:
         for i in reversed(range(self.num_steps)):
             t = torch.full((shape[0],), i, dtype=torch.long, device=device)
             x0 = self.predict_x0(model, x, t, cond, x0_guidance)
-            if blend is not None:
-                x0 = blend(x0, self.model_timesteps(t))
+            if x0_correction is not None:
+                x0 = x0_correction(x0, self.model_timesteps(t))
             predicted = x0
             if known is not None:
                 x0 = torch.where(known_mask.bool(), known, x0)

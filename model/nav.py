@@ -6,7 +6,7 @@ import torch
 from torch import nn
 
 from model.config import RunConfig
-from model.denoiser import MotionDenoiser
+from model.denoiser import build_denoiser
 from model.scene import ControlNetDenoiser, SingleSceneDenoiser
 
 
@@ -42,15 +42,15 @@ def build_nav_model(cfg: RunConfig, root_mean: torch.Tensor, root_std: torch.Ten
     """
     branch = cfg.scene.branch if cfg.stage == "nav-scene" else "none"
     if branch == "none":
-        return MotionDenoiser(cfg.denoiser)
+        return build_denoiser(cfg)
     if branch == "controlnet":
-        base = MotionDenoiser(cfg.denoiser)
+        base = build_denoiser(cfg)
         if base_state is not None:
             base.load_state_dict(base_state)
         base.requires_grad_(cfg.scene.one_stage)
         return ControlNetDenoiser(base, cfg.scene, cfg.floor_crop, root_mean, root_std)
     if branch == "single":
-        net = MotionDenoiser(cfg.denoiser, extra_frame_dim=cfg.scene.map_channels)
+        net = build_denoiser(cfg, extra_frame_dim=cfg.scene.map_channels)
         return SingleSceneDenoiser(net, cfg.scene, cfg.floor_crop, root_mean, root_std)
     raise ValueError(f"unknown scene branch {branch!r} (expected none, controlnet or single)")
 

@@ -9,7 +9,7 @@ import numpy as np
 import torch
 
 from model.checkpoint import TrainedModel
-from model.diffusion import Blend, GaussianDiffusion, classifier_free
+from model.diffusion import GaussianDiffusion, X0Correction, classifier_free
 from model.floormap import outside_distance
 from model.guidance import floor_collision_objective, nav_goal_objective, x0_guidance
 from model.nav import nav_condition, uses_floor_map
@@ -41,7 +41,7 @@ class NavRequest:
     blend: float = 1.0
 
 
-def path_blend(path: torch.Tensor, s: float, mean: torch.Tensor, std: torch.Tensor) -> Blend:
+def path_blend(path: torch.Tensor, s: float, mean: torch.Tensor, std: torch.Tensor) -> X0Correction:
     """The sampler's blend hook p~ = s * p_hat + (1 - s) * p on the xz of the predicted x0 over the
     path's frames (`path` (B, n, 2) metres); the map to normalised units is affine per channel,
     so blending there equals blending in metres."""
@@ -90,7 +90,7 @@ def sample_navigation(trained: TrainedModel, request: NavRequest, text_encoder: 
         blend = path_blend(path, request.blend, mean, std)
     outputs = diffusion.sample_with_prediction(
         classifier_free(model, scale), (1, frames, len(mean)), cond, known=cond["known"],
-        known_mask=cond["known_mask"], x0_guidance=x0_guidance(terms, mean, std), blend=blend,
+        known_mask=cond["known_mask"], x0_guidance=x0_guidance(terms, mean, std), x0_correction=blend,
         generator=generators(seed, [request.sample_id]), device=device)
     root, predicted = ((x * std + mean)[0, : request.num_frames].cpu().numpy().astype(np.float32) for x in outputs)
     return root, predicted

@@ -23,7 +23,7 @@ from model.body import MASK_KINDS, body_condition, draw_kinds, foot_contact_loss
 from model.body_data import BodyMotionDataset, ObjectInteractionDataset, body_collate, object_collate
 from model.config import RunConfig
 from model.data import NavPairDataset, collate
-from model.denoiser import MotionDenoiser
+from model.denoiser import build_denoiser
 from model.nav import build_nav_model, nav_condition, uses_floor_map
 from model.object_branch import ObjectDenoiser
 from model.scene import floor_penetration
@@ -181,8 +181,8 @@ def build_model(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor, base_stat
     if cfg.stage in NAV_STAGES:
         return build_nav_model(cfg, mean, std, base_state)
     if cfg.stage == "body-base":
-        return MotionDenoiser(cfg.denoiser)
-    base = MotionDenoiser(cfg.denoiser)
+        return build_denoiser(cfg)
+    base = build_denoiser(cfg)
     if base_state is not None:
         base.load_state_dict(base_state)
     base.requires_grad_(False)

@@ -254,6 +254,7 @@ def _bench_generate(args: argparse.Namespace) -> int:
 def add_commands(commands: argparse._SubParsersAction) -> None:
     """Register the model commands on `python -m pipelines`."""
     from model.config import (  # noqa: PLC0415
+        LIFT_FOOT_PLANTING,
         PRESETS,
         SCENE_BRANCHES,
         STAGES,
@@ -310,7 +311,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     lift.add_argument("--trajectories", type=Path, required=True, help="navigation samples .parquet of `sample`")
     lift.add_argument("--data", type=Path, default=Path("data"), help=data_help)
     lift.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.body_samples)")
-    add_options(lift, BodySampleConfig, skip=("device",))
+    add_options(lift, BodySampleConfig, skip=("device",), defaults=BodySampleConfig(foot_planting=LIFT_FOOT_PLANTING))
     lift.set_defaults(run=_lift)
 
     interact = commands.add_parser("interact", help="whole-body interactions for the SAMP augmentation rows of a split")

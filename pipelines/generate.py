@@ -32,6 +32,7 @@ import torch
 from contract.atomic import atomic_write_json
 from model.body_metrics import watertight_chair
 from model.body_sampling import BodySampleConfig, generate_bodies
+from model.config import LIFT_FOOT_PLANTING
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.floormap import RoomMap, crop_floor_map
 from model.interact import interaction_guidance, interaction_request
@@ -77,6 +78,7 @@ class GenerateConfig:
         interaction_goal_weight: J_g on the interaction (0: off; the paper's 1000 overshoots with
             these models: the arrival error of 8 test rows went from 0.21 to 1.42 m, 100 gave 0.17 m).
         penetration_weight: J_p on the interaction (0: off).
+        foot_planting: stiffness of the foot planting of the lifting (`model.foot_planting`; 0: off).
         guidance_scale: classifier-free guidance (None: each checkpoint's).
         video: write the 3-D animation.
         threads: torch CPU threads (None: torch's default).
@@ -103,6 +105,7 @@ class GenerateConfig:
     collision_weight: float = 1000.0
     interaction_goal_weight: float = 100.0
     penetration_weight: float = 10.0
+    foot_planting: float = LIFT_FOOT_PLANTING
     guidance_scale: float | None = None
     video: bool = True
     threads: int | None = None
@@ -221,7 +224,8 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
     nav_to_world, root, predicted = _navigate(cfg, scene, models["navigation"], encoders["navigation"])
     lap("navigation")
     lifted = lift(models["lifting"], ["generate"], [cfg.nav_text], [root],
-                  BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu"), encoders["lifting"])[0]
+                  BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu", foot_planting=cfg.foot_planting),
+                  encoders["lifting"])[0]
     lap("lifting")
     int_to_world, vectors, int_joints = _interact(cfg, scene, models["interaction"], encoders["interaction"],
                                                   nav_to_world, root[-1], lifted.features[-1])

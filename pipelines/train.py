@@ -30,7 +30,7 @@ from contract.dataset import open_dataset
 from contract.errors import DatasetError
 from contract.parquet import read_table_file
 from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, LOCO3DFRONT, PAIRS, SAMPAUG
-from model.config import RunConfig, preset
+from model.config import LIFT_FOOT_PLANTING, RunConfig, preset
 from model import body_metrics
 from model.body_sampling import BodySampleConfig
 from model.evaluate import SplitEvaluator, summarise
@@ -81,6 +81,7 @@ class TrainPipelineConfig:
         split: the pairs (and SAMP augmentation rows) sampled and scored.
         sample_steps: respaced denoising steps of the sampling (None: the checkpoint's).
         guidance_scale: classifier-free guidance of the sampling (None: the checkpoint's).
+        foot_planting: stiffness of the foot planting of the lifting (`model.foot_planting`; 0: none).
         workers: training processes (DDP through torchrun when > 1; the batch is split among
             them) and parallel sampling processes.
         threads: torch intra-op threads per process (1 on shared cores: a multi-threaded step
@@ -99,6 +100,7 @@ class TrainPipelineConfig:
     split: str = "test"
     sample_steps: int | None = None
     guidance_scale: float | None = None
+    foot_planting: float = LIFT_FOOT_PLANTING
     workers: int = 2
     threads: int = 1
     seed: int = 0
@@ -217,7 +219,8 @@ def _sample_stages(cfg: TrainPipelineConfig, data: Path, runs: Path) -> None:
     body = BodySampleConfig(sample_steps=cfg.sample_steps, guidance_scale=cfg.guidance_scale, seed=cfg.seed)
     checkpoint = {stage: runs / stage / "last.pt" for stage in BODY}
     jobs = [(_lift, (checkpoint["body-base"], samples_path(runs, "nav-scene", cfg.split), dataset,
-                     samples_path(runs, LIFT, cfg.split), body, cfg.threads))]
+                     samples_path(runs, LIFT, cfg.split), dataclasses.replace(body, foot_planting=cfg.foot_planting),
+                     cfg.threads))]
     jobs += [(_interact, (checkpoint[s], dataset_dir(data, SAMPAUG), cfg.split, samples_path(runs, s, cfg.split), body,
                           cfg.threads)) for s in BODY]
     _run_jobs(jobs, cfg.workers)

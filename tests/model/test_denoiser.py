@@ -2,8 +2,8 @@ import pytest
 import torch
 
 from model.config import DenoiserConfig
-from model.denoiser import PREFIX_TOKENS, MotionDenoiser, impose, known_anchor
-from model.diffusion import TEXT_DROPPED
+from model.denoiser import PREFIX_TOKENS, MotionDenoiser, impose, known_anchor, token_mean
+from model.diffusion import TEXT_DROPPED, GaussianDiffusion
 
 
 def _cond(batch: int, frames: int, lengths: list[int], dim: int = 5) -> dict:
@@ -140,3 +140,45 @@ def test_short_period_sinusoids_are_left_out_of_the_encoding():
     periods = 2 * torch.pi / torch.exp(torch.arange(0, 16, 2) * (-torch.log(torch.tensor(10000.0)) / 16))
     kept = (periods >= 16).repeat_interleave(2)
     assert torch.equal(limited[:, kept], full[:, kept]) and not limited[:, ~kept].any() and (~kept).any()
+
+
+def test_token_mean_averages_each_tokens_valid_frames():
+    frames = torch.arange(10, dtype=torch.float32).reshape(1, 5, 2)
+    valid = torch.tensor([[True, True, True, True, False]])
+    means = token_mean(frames, valid, 2)
+    torch.testing.assert_close(means, torch.tensor([[[1.0, 2.0], [5.0, 6.0], [0.0, 0.0]]]))
+
+
+def _skip_net(frames_per_token: int) -> MotionDenoiser:
+    torch.manual_seed(0)
+    cfg = DenoiserConfig(latent_dim=32, num_layers=2, num_heads=4, ff_dim=64, text_dim=16, known_relative=True,
+                         frames_per_token=frames_per_token, xt_skip=True)
+    return MotionDenoiser(cfg, alphas_cumprod=GaussianDiffusion.cosine(1000).alphas_cumprod).eval()
+
+
+@pytest.mark.parametrize("frames_per_token", [1, 2])
+def test_xt_skip_follows_the_noisy_input_at_low_noise_and_the_head_at_high_noise(frames_per_token):
+    net = _skip_net(frames_per_token)
+    cond = _cond(1, 12, [12])
+    anchor = known_anchor(cond)[0]
+    xt = torch.randn(1, 12, 5)
+    free = 1 - cond["known_mask"]
+    with torch.no_grad():
+        low = net(xt, torch.tensor([0]), cond)
+        high = net(xt, torch.tensor([999]), cond)
+        changed = xt + 5.0 * free
+        # At low noise the free values move with x_t (at frame resolution with one frame a token).
+        moved = net(changed, torch.tensor([0]), cond) - low
+        # At the last step (abar ~ 0) x_t no longer reaches the output but through the network.
+        net.head.weight.zero_()
+        net.head.bias.zero_()
+        no_head_high = net(xt, torch.tensor([999]), cond)
+    interior = slice(4, 9)  # away from the known first frame and the spline's held ends
+    torch.testing.assert_close(moved[:, interior], 5.0 * free[:, interior], atol=0.05, rtol=0)
+    torch.testing.assert_close(no_head_high, anchor, atol=1e-3, rtol=0)
+    assert float((high - anchor).abs().max()) > 1e-2
+
+
+def test_xt_skip_needs_the_schedule():
+    with pytest.raises(ValueError, match="alphas_cumprod"):
+        MotionDenoiser(DenoiserConfig(xt_skip=True))

@@ -116,7 +116,7 @@ def test_x0_guidance_and_blend_hooks_steer_samples():
         calls.append(int(t[0]))
         return torch.zeros_like(x0)
 
-    out = d.sample(model, (2, 4, 1), {}, blend=blend, generator=torch.Generator().manual_seed(0))
+    out = d.sample(model, (2, 4, 1), {}, x0_correction=blend, generator=torch.Generator().manual_seed(0))
     assert torch.equal(out, torch.zeros_like(out)) and len(calls) == 20 and calls[-1] == 0
 
 
