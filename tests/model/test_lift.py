@@ -39,13 +39,14 @@ def body_checkpoint(body_root, tmp_path_factory):
     return train(cfg, body_root, tmp_path_factory.mktemp("runs") / "body-base")
 
 
-def test_lifting_puts_the_pelvis_on_the_trajectory(body_root, body_checkpoint, tmp_path):
+@pytest.mark.parametrize("foot_planting", [0.0, 300.0])
+def test_lifting_puts_the_pelvis_on_the_trajectory(body_root, body_checkpoint, tmp_path, foot_planting):
     pairs = open_dataset(body_root / "loco3dfront").table("pairs", "test").to_pylist()[:2]
     trajectories = tmp_path / "nav.parquet"
     write_table_file(trajectories, [{"sample_id": p["sample_id"], "text": p["texts"][0], "num_frames": p["num_frames"],
                                      "root": p["root"], "root_predicted": p["root"]} for p in pairs], NAV_SAMPLES)
     out = lift_to_parquet(body_checkpoint, trajectories, body_root / "loco3dfront", tmp_path / "lift.parquet",
-                          BodySampleConfig(sample_steps=3), HashingTextEncoder(384))
+                          BodySampleConfig(sample_steps=3, foot_planting=foot_planting), HashingTextEncoder(384))
     rows = read_table_file(out, BODY_SAMPLES).to_pylist()
     assert [r["sample_id"] for r in rows] == [p["sample_id"] for p in pairs]
     for row, pair in zip(rows, pairs):
