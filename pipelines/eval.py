@@ -35,6 +35,7 @@ from contract.parquet import read_table_file
 from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, INTERACTIONS, LOCO3DFRONT, PAIRS, SAMPAUG
 from model import body_metrics
 from model.body_sampling import BodySampleConfig
+from model.config import LIFT_FOOT_PLANTING
 from model.evaluate import SplitEvaluator, summarise
 from model.evaluator import load_evaluator
 from model.interact import interactions_to_parquet
@@ -65,6 +66,8 @@ class EvalConfig:
         interaction_goal_weight: interaction guidance J_g of the guided rows (the paper: 1000,
             which overshoots with these models, as `generate`'s default of 100 records).
         penetration_weight: interaction guidance J_p of the guided rows (the paper: 10).
+        foot_planting: stiffness of the foot planting when lifting the navigation rows
+            (`model.foot_planting`; 0: none).
         repeats: R-precision shuffles per seed.
         workers: parallel sampling processes.
         figure_pairs: pairs drawn in the top-down figure.
@@ -78,6 +81,7 @@ class EvalConfig:
     collision_weight: float = 1000.0
     interaction_goal_weight: float = 100.0
     penetration_weight: float = 10.0
+    foot_planting: float = LIFT_FOOT_PLANTING
     repeats: int = 20
     workers: int = 2
     figure_pairs: int = 4
@@ -109,6 +113,7 @@ class SampleCache:
                    "interaction": (cfg.interaction_goal_weight, cfg.penetration_weight)}[row.kind]
         return {"split": cfg.split, "sample_steps": cfg.sample_steps, "limit": cfg.limit,
                 "guidance": list(weights) if row.guided else None,
+                **({"foot_planting": cfg.foot_planting} if row.kind == "nav" else {}),
                 "checkpoints": {name: fingerprint(path) for name, path in self.checkpoints(row).items()}}
 
     def prepare(self, row: Row) -> list[int]:
@@ -137,7 +142,8 @@ class SampleCache:
             return
         sources = {self.path(row, 0): samples_path(self.runs, row.run, self.cfg.split)}
         if row.kind == "nav":
-            if row.run != "nav-scene":  # make train lifts the nav-scene samples only
+            # make train lifts the nav-scene samples only (a ledger from before foot planting: none).
+            if row.run != "nav-scene" or trained.get("foot_planting", 0.0) != self.cfg.foot_planting:
                 return
             sources[self.path(row, 0, True)] = samples_path(self.runs, LIFT, self.cfg.split)
         if all(source.is_file() for source in sources.values()):
@@ -170,7 +176,7 @@ def row_commands(row: Row, data: Path, runs: Path, cache: SampleCache, cfg: Eval
         return (f"python -m pipelines sample --checkpoint {checkpoint} --data {data} --split {cfg.split} {common}"
                 f"{guidance} --out {out} && python -m pipelines lift --checkpoint {runs}/{LIFT_BASE}/last.pt "
                 f"--trajectories {out} --data {data} --sample-steps {cfg.sample_steps} --seed {seed} "
-                f"--out {out.with_name(f'seed-{seed}-lift.parquet')}")
+                f"--foot-planting {cfg.foot_planting} --out {out.with_name(f'seed-{seed}-lift.parquet')}")
     guidance = (f" --goal-weight {cfg.interaction_goal_weight} --penetration-weight {cfg.penetration_weight}"
                 if row.guided else "")
     return (f"python -m pipelines interact --checkpoint {checkpoint} --data {data} --split {cfg.split} {common}"
@@ -190,7 +196,8 @@ def sample_rows(rows: list[Row], data: Path, runs: Path, cache: SampleCache, cfg
                 sampling = SampleConfig(cfg.split, cfg.limit, cfg.sample_steps, seed=seed, goal_weight=weights[0],
                                         collision_weight=weights[1])
                 jobs.append((_nav_job, (checkpoint, runs / LIFT_BASE / "last.pt", nav_data, cache.path(row, seed),
-                                        cache.path(row, seed, True), sampling, body)))
+                                        cache.path(row, seed, True), sampling,
+                                        dataclasses.replace(body, foot_planting=cfg.foot_planting))))
             else:
                 weights = (cfg.interaction_goal_weight, cfg.penetration_weight) if row.guided else (0.0, 0.0)
                 jobs.append((_interaction_job, (checkpoint, sampaug, cfg.split, cache.path(row, seed), body, cfg.limit,
