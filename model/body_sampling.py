@@ -33,8 +33,8 @@ class BodySampleConfig:
         batch_size: motions per forward pass.
         seed: global seed; each motion's noise comes from (seed, sample_id).
         device: where the network runs.
-        foot_planting: stiffness of the foot planting at every step but the last
-            (`model.foot_planting`; 0 leaves it out).
+        foot_planting: stiffness of the foot planting at every step (`model.foot_planting`;
+            0 leaves it out).
     """
 
     sample_steps: int | None = None

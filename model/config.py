@@ -13,9 +13,9 @@ from typing import Any, Literal
 from contract.atomic import atomic_write_json
 
 SceneBranch = Literal["none", "controlnet", "single"]
-# Stiffness of the foot planting when lifting (`model.foot_planting`): measured on 32 nav-scene
-# test samples, 100 left 15% of frames skating, 300 and 1000 2%, 1000 stretching the legs more.
-LIFT_FOOT_PLANTING = 300.0
+# Stiffness of the foot planting when lifting (`model.foot_planting`): on 32 nav-scene test
+# samples lifted by the `small` body-base, 300 left 18% of the frames skating, 1000 5%.
+LIFT_FOOT_PLANTING = 1000.0
 Stage = Literal["nav-base", "nav-scene", "body-base", "body-object"]
 
 
@@ -52,7 +52,10 @@ class DenoiserConfig:
             mean over each token's frames (the space the head predicts in). At low noise x0 then
             follows x_t, so the last denoising steps keep what x_t has decided (a gait's phase),
             where a plain x0 head of a briefly trained network returns the mean over what the
-            condition allows (feet gliding with the pelvis).
+            condition allows (feet gliding with the pelvis). Off in both presets: on the `small`
+            body stages it made test-time corrections carry from step to step, but the
+            interactions started with a jump from their imposed first frame and diverged under
+            goal guidance (docs/results.md).
     """
 
     feature_dim: int = 5
@@ -281,7 +284,7 @@ def _small(stage: str) -> RunConfig:
     navigation = stage.startswith("nav-")
     return RunConfig(
         denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
-                                known_relative=True, frames_per_token=8 if navigation else 2, xt_skip=not navigation,
+                                known_relative=True, frames_per_token=8 if navigation else 2,
                                 token_interpolation="cubic", min_period=16.0),
         floor_crop=FloorCropConfig(size=128, resolution=0.1),
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),

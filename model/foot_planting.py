@@ -10,11 +10,14 @@ so the step is solved exactly instead: for each foot joint and horizontal axis,
     p* = argmin_p  sum_n |p_n - p^_n|^2 + k * sum_n w_n |p_{n+1} - p_n|^2,
 
 a tridiagonal system, with w_n a sigmoid of how far the foot is below `height` on frames n and
-n + 1 and k the stiffness. Each knee then follows its ankle by two-bone IK (thigh and shin keep
-their lengths, the knee stays in the leg's plane). The new joints are written back into the
-263-d features' root-relative positions, and the sampler's next step continues from them, which
-a denoiser keeps only when it reads x_t (`DenoiserConfig.xt_skip`); like the other guidance
-terms it is skipped at the final step, so the output is the network's own prediction.
+n + 1 (shared by a foot's ankle and toe) and k the stiffness. Each knee then follows its ankle by
+two-bone IK (thigh and shin keep their lengths, the knee stays in the leg's plane). The new
+joints are written back into the 263-d features' root-relative positions.
+
+It is applied at every step, the last included, so the returned feet are planted: a denoiser
+that hardly reads x_t (the `small` body-base) drops what earlier steps planted, and the last
+step is then what plants them, as a foot-contact clean-up of the output would. A denoiser that
+follows x_t (`DenoiserConfig.xt_skip`) carries each step's planting to the next.
 """
 
 from __future__ import annotations
@@ -117,11 +120,9 @@ def plant_feet(vector: torch.Tensor, valid: torch.Tensor, stiffness: float, heig
 def foot_planting_correction(stiffness: float, known: torch.Tensor, known_mask: torch.Tensor, valid: torch.Tensor,
                              mean: torch.Tensor, std: torch.Tensor) -> X0Correction:
     """The sampler's x0 correction (on normalised x0) that plants the feet of x0 with the known
-    values imposed (so the pelvis is the one the sample will have), at every step but the last."""
+    values imposed (so the pelvis is the one the sample will have), at every step."""
 
     def correction(x0: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
-        if bool((t == 0).all()):
-            return x0
         imposed = torch.where(known_mask.bool(), known, x0)
         planted = plant_feet(imposed * std + mean, valid, stiffness)
         return (planted - mean) / std * (1 - known_mask) + x0 * known_mask

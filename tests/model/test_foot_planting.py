@@ -93,7 +93,7 @@ def test_plant_feet_stops_gliding_feet_and_keeps_the_pelvis_and_the_legs():
     assert changed and set(changed) <= allowed
 
 
-def test_foot_planting_correction_keeps_the_known_values_and_skips_the_last_step():
+def test_foot_planting_correction_keeps_the_known_values_and_plants_at_every_step():
     vector = _gliding_body()
     mean, std = torch.zeros(INTERACTION_DIM), torch.full((INTERACTION_DIM,), 2.0)
     x0 = vector / 2.0
@@ -102,7 +102,7 @@ def test_foot_planting_correction_keeps_the_known_values_and_skips_the_last_step
     known = x0 * known_mask
     valid = torch.ones(1, x0.shape[1], dtype=torch.bool)
     correction = foot_planting_correction(1000.0, known, known_mask, valid, mean, std)
-    assert torch.equal(correction(x0, torch.tensor([0])), x0)
-    corrected = correction(x0, torch.tensor([10]))
-    torch.testing.assert_close(corrected[..., :ROOT_DIM], x0[..., :ROOT_DIM])
-    assert foot_skating_ratio(interaction_to_joints(corrected * std)[0].numpy()) < 0.2
+    for step in (0, 10):
+        corrected = correction(x0, torch.tensor([step]))
+        torch.testing.assert_close(corrected[..., :ROOT_DIM], x0[..., :ROOT_DIM])
+        assert foot_skating_ratio(interaction_to_joints(corrected * std)[0].numpy()) < 0.2
