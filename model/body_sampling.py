@@ -15,8 +15,9 @@ import torch
 
 from model.body import interaction_to_joints
 from model.checkpoint import TrainedModel
-from model.diffusion import GaussianDiffusion, classifier_free
+from model.diffusion import GaussianDiffusion, X0Correction, classifier_free
 from model.foot_planting import foot_planting_correction
+from model.known_blend import known_blend_correction
 from model.guidance import Objective, x0_guidance
 from model.sample import generators
 from model.text import TextEncoder
@@ -35,6 +36,8 @@ class BodySampleConfig:
         device: where the network runs.
         foot_planting: stiffness of the foot planting at every step (`model.foot_planting`;
             0 leaves it out).
+        known_blend: frames over which the miss of each known value (start pose, goal pelvis)
+            is faded into the frames around it at every step (`model.known_blend`; 0: none).
     """
 
     sample_steps: int | None = None
@@ -43,6 +46,7 @@ class BodySampleConfig:
     seed: int = 0
     device: str = "cuda" if torch.cuda.is_available() else "cpu"
     foot_planting: float = 0.0
+    known_blend: int = 0
 
 
 @dataclass
@@ -65,6 +69,19 @@ class GeneratedBody:
     text: str
     vectors: np.ndarray
     joints: np.ndarray
+
+
+def chain(corrections: Sequence[X0Correction]) -> X0Correction | None:
+    """One x0 correction applying `corrections` in order (None when there is none)."""
+    if not corrections:
+        return None
+
+    def chained(x0: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        for correction in corrections:
+            x0 = correction(x0, t)
+        return x0
+
+    return chained
 
 
 GuidanceTerms = Callable[[Sequence[BodyRequest], int], list[tuple[float, Objective]]]
@@ -100,11 +117,12 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
         for name in chunk[0].extra:
             cond[name] = torch.from_numpy(np.stack([r.extra[name] for r in chunk]).astype(np.float32)).to(cfg.device)
         hook = None if guidance is None else x0_guidance(guidance(chunk, known.shape[1]), mean, std)
-        planting = (foot_planting_correction(cfg.foot_planting, known, mask, valid, mean, std)
-                    if cfg.foot_planting > 0 else None)
+        corrections = [known_blend_correction(known, mask, valid, cfg.known_blend)] if cfg.known_blend > 0 else []
+        if cfg.foot_planting > 0:
+            corrections.append(foot_planting_correction(cfg.foot_planting, known, mask, valid, mean, std))
         sample, _ = diffusion.sample_with_prediction(denoiser, tuple(known.shape), model.prepare(cond), known=known,
                                                      known_mask=mask, device=cfg.device, x0_guidance=hook,
-                                                     x0_correction=planting,
+                                                     x0_correction=chain(corrections),
                                                      generator=generators(cfg.seed, [r.sample_id for r in chunk]))
         vectors = sample * std + mean
         joints = interaction_to_joints(vectors).cpu().numpy()

@@ -79,6 +79,8 @@ class GenerateConfig:
             these models: the arrival error of 8 test rows went from 0.21 to 1.42 m, 100 gave 0.17 m).
         penetration_weight: J_p on the interaction (0: off).
         foot_planting: stiffness of the foot planting of the lifting (`model.foot_planting`; 0: off).
+        known_blend: frames over which the interaction's misses of its imposed start pose and
+            goal pelvis are faded into the frames around them (`model.known_blend`; 0: off).
         guidance_scale: classifier-free guidance (None: each checkpoint's).
         video: write the 3-D animation.
         threads: torch CPU threads (None: torch's default).
@@ -106,6 +108,7 @@ class GenerateConfig:
     interaction_goal_weight: float = 100.0
     penetration_weight: float = 10.0
     foot_planting: float = LIFT_FOOT_PLANTING
+    known_blend: int = 10
     guidance_scale: float | None = None
     video: bool = True
     threads: int | None = None
@@ -190,7 +193,8 @@ def _interact(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text, na
     guidance = interaction_guidance([row], cfg.interaction_goal_weight, cfg.penetration_weight,
                                     {row["sample_id"]: scene.chair_mesh})
     body = generate_bodies(trained, [interaction_request(row, basis_points)],
-                           BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu"), text, guidance)[0]
+                           BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu",
+                                            known_blend=cfg.known_blend), text, guidance)[0]
     return to_world, body.vectors, body.joints
 
 
