@@ -10,7 +10,10 @@ if [ ${#missing[@]} -eq 0 ]; then
 fi
 if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
   echo "installing ${missing[*]} with apt-get (open3d needs libusb-1.0-0, the viewer test chromium)"
-  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+  # Wait for the dpkg lock rather than fail when another setup (a second clone) is installing.
+  apt_wait=(-o DPkg::Lock::Timeout=600)
+  apt-get "${apt_wait[@]}" update -qq \
+    && DEBIAN_FRONTEND=noninteractive apt-get "${apt_wait[@]}" install -y -qq "${missing[@]}" >/dev/null
 else
   echo "error: the system packages ${missing[*]} are missing (open3d needs libusb-1.0-0 at import;" >&2
   echo "       the viewer's browser test needs chromium). Install them as root, e.g.:" >&2
