@@ -163,7 +163,10 @@ def body_collate(items: list[dict], pad_to: int | None = None) -> dict:
 
 class ObjectInteractionDataset(BodyMotionDataset):
     """The SAMP augmentation's segments with their chair: items also carry `bps_object` (K,)
-    and `bps_center` (3,), K the first `basis_points` of the manifest's basis (`self.basis`)."""
+    and `bps_center` (3,), K the first `basis_points` of the manifest's basis (`self.basis`), and
+    where the chair is: `chair_index` (into `self.model_ids`), `canonical_to_chair` (4, 4), the
+    map from the item's canonical frame into its chair's model space, and `chair_scale`, the
+    model-to-world scale (model-space distances times it are metres)."""
 
     def __init__(self, sampaug: Path, split: str, basis_points: int, max_frames: int = 196, seed: int = 0,
                  stats: tuple[torch.Tensor, torch.Tensor] | None = None) -> None:
@@ -174,22 +177,36 @@ class ObjectInteractionDataset(BodyMotionDataset):
             raise DatasetError(f"{source.manifest_path}: the BPS basis has {len(basis)} points, the model reads "
                                f"{basis_points} (object.basis_points)")
         self.basis = basis[:basis_points]
-        table = source.table("interactions", split, columns=["sample_id", "bps_object", "bps_center"])
+        self.future = source.source_folder("future")
+        table = source.table("interactions", split, columns=["sample_id", "bps_object", "bps_center", "model_id",
+                                                              "object_to_world", "canonical_to_world"])
         rows = {row["sample_id"]: row for row in table.to_pylist()}
-        ids = self.motions.sample_ids
-        self.bps_object = np.stack([np.asarray(rows[i]["bps_object"][:basis_points], np.float32) for i in ids])
-        self.bps_center = np.stack([np.asarray(rows[i]["bps_center"], np.float32) for i in ids])
+        items = [rows[i] for i in self.motions.sample_ids]
+        self.bps_object = np.stack([np.asarray(r["bps_object"][:basis_points], np.float32) for r in items])
+        self.bps_center = np.stack([np.asarray(r["bps_center"], np.float32) for r in items])
+        self.model_ids = sorted({r["model_id"] for r in items})
+        self.chair_index = np.array([self.model_ids.index(r["model_id"]) for r in items], np.int64)
+        to_world = np.stack([np.asarray(r["object_to_world"], np.float64).reshape(4, 4) for r in items])
+        canonical = np.stack([np.asarray(r["canonical_to_world"], np.float64).reshape(4, 4) for r in items])
+        self.canonical_to_chair = (np.linalg.inv(to_world) @ canonical).astype(np.float32)
+        self.chair_scale = np.cbrt(np.abs(np.linalg.det(to_world[:, :3, :3]))).astype(np.float32)
 
     def __getitem__(self, key: int | tuple[int, int | None]) -> dict:
         item = super().__getitem__(key)
         index = key[0] if isinstance(key, tuple) else key
         return {**item, "bps_object": torch.from_numpy(self.bps_object[index]),
-                "bps_center": torch.from_numpy(self.bps_center[index])}
+                "bps_center": torch.from_numpy(self.bps_center[index]),
+                "chair_index": int(self.chair_index[index]),
+                "canonical_to_chair": torch.from_numpy(self.canonical_to_chair[index]),
+                "chair_scale": float(self.chair_scale[index])}
 
 
 def object_collate(items: list[dict], pad_to: int | None = None) -> dict:
-    """`body_collate` plus `bps_object` (B, K) and `bps_center` (B, 3)."""
+    """`body_collate` plus `bps_object` (B, K), `bps_center` (B, 3), `chair_index` (B,),
+    `canonical_to_chair` (B, 4, 4) and `chair_scale` (B,)."""
     batch = body_collate(items, pad_to)
-    for name in ("bps_object", "bps_center"):
+    for name in ("bps_object", "bps_center", "canonical_to_chair"):
         batch[name] = torch.stack([it[name] for it in items])
+    batch["chair_index"] = torch.tensor([it["chair_index"] for it in items])
+    batch["chair_scale"] = torch.tensor([it["chair_scale"] for it in items])
     return batch

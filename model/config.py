@@ -181,6 +181,14 @@ class TrainConfig:
             the predicted pelvis off the walkable floor; `model.scene.floor_penetration`) added
             to the loss of stages that read floor maps (the paper applies J_c only as test-time
             guidance; 0 trains on the MSE alone). Ignored by nav-base.
+        penetration_weight: body-object: weight of the paper's chair penetration objective J_p
+            (`model.guidance.penetration_objective`: per frame, the summed depth (m) beyond
+            `penetration_margin` of the body-proxy points inside the row's chair, against a
+            `penetration_grid`^3 SDF grid of each chair) on the predicted x0 (the paper applies
+            J_p only as test-time guidance; 0: off).
+        penetration_margin: depth (m) a body point may go into the chair free of cost: the
+            ground truth's seated contact sits about 1 cm deep, its thighs once 3 cm.
+        penetration_grid: resolution of the training chairs' SDF grids.
         mask_weights: body stages: how often each conditioning of `model.body.MASK_KINDS` is
             drawn for a training sample (interaction, lifting, start, none).
     """
@@ -204,6 +212,9 @@ class TrainConfig:
     root_weight: float = 1.0
     foot_contact_weight: float = 0.0
     collision_weight: float = 0.0
+    penetration_weight: float = 0.0
+    penetration_margin: float = 0.01
+    penetration_grid: int = 32
     mask_weights: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
 
 

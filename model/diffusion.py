@@ -7,6 +7,7 @@ original (training) schedule and `cond` a dict the diffusion passes through unto
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
@@ -53,11 +54,20 @@ def _gather(values: np.ndarray, t: torch.Tensor, like: torch.Tensor) -> torch.Te
     return out.reshape(-1, *([1] * (like.ndim - 1)))
 
 
-def loss_terms(velocity_weight: float = 0.0, penalty: str | None = None, acceleration_weight: float = 0.0) -> list[str]:
+@dataclass(frozen=True)
+class X0Penalty:
+    """A named scalar objective of the predicted x0, added to the training loss with `weight`."""
+
+    name: str
+    weight: float
+    objective: Callable[[torch.Tensor], torch.Tensor]
+
+
+def loss_terms(velocity_weight: float = 0.0, penalties: Sequence[str] = (), acceleration_weight: float = 0.0) -> list[str]:
     """The keys `GaussianDiffusion.training_loss` returns for these settings, in order
-    (`penalty`: the name of the x0 penalty's term, None without one)."""
+    (`penalties`: the names of the x0 penalties' terms)."""
     return (["mse", "x0_mse", "known_mse"] + ["velocity"] * bool(velocity_weight)
-            + ["acceleration"] * bool(acceleration_weight) + [penalty] * bool(penalty) + ["total"])
+            + ["acceleration"] * bool(acceleration_weight) + list(penalties) + ["total"])
 
 
 def difference_mse(x0_hat: torch.Tensor, x0: torch.Tensor, valid: torch.Tensor, order: int) -> torch.Tensor:
@@ -122,14 +132,14 @@ class GaussianDiffusion:
 
     def training_loss(self, model: Denoiser, x0: torch.Tensor, cond: dict, valid: torch.Tensor,
                       generator: torch.Generator | None = None, known_weight: float = 1.0,
-                      x0_penalty: Callable[[torch.Tensor], torch.Tensor] | None = None,
-                      velocity_weight: float = 0.0, penalty_weight: float = 1.0, acceleration_weight: float = 0.0,
-                      penalty_name: str = "collision", channel_weight: torch.Tensor | None = None
+                      penalties: Sequence[X0Penalty] = (), velocity_weight: float = 0.0,
+                      acceleration_weight: float = 0.0, channel_weight: torch.Tensor | None = None
                       ) -> dict[str, torch.Tensor]:
         """The loss terms of the denoiser's prediction at a uniform random step, as named 0-d tensors.
 
-        MSEs are in normalised units (the data's per-channel standardisation); `x0_penalty` in
-        its own units (metres for the trainer's floor collision and foot contact). Keys, in
+        MSEs are in normalised units (the data's per-channel standardisation); each penalty in
+        its own units (metres for the trainer's floor collision, foot contact and chair
+        penetration). Keys, in
         `loss_terms` order:
 
         - "mse": the masked MSE that is optimised, sum(w * (x0_hat - x0)^2) / sum(w) with
@@ -144,19 +154,18 @@ class GaussianDiffusion:
           differences. The x0 MSE weighs every frequency of the error alike, so a short training
           leaves a frame-to-frame jitter in x0 that costs it almost nothing; this term is
           nearly all jitter (true accelerations are tiny) and makes it cost.
-        - `penalty_name` (only when `x0_penalty` is given): `x0_penalty(x0_hat)`, unweighted.
-        - "total": mse + velocity_weight * velocity + acceleration_weight * acceleration +
-          penalty_weight * penalty, the one to backpropagate; every other term is detached (for
+        - each penalty's `name`: `objective(x0_hat)`, unweighted.
+        - "total": mse + velocity_weight * velocity + acceleration_weight * acceleration + the
+          sum of weight * penalty, the one to backpropagate; every other term is detached (for
           logging).
 
         Args:
             x0: (B, N, D) clean motions; valid: (B, N) bool, False on padding.
             known_weight: weight of the values given in `cond["known_mask"]` (e.g. start and goal)
                 relative to the others: above 1 the model learns to reach its constraints.
-            x0_penalty: a scalar objective of the predicted x0 (e.g. scene collisions) added to
-                the MSE with weight `penalty_weight`.
+            penalties: scalar objectives of the predicted x0 (e.g. scene collisions), each added
+                to the MSE with its weight.
             velocity_weight, acceleration_weight: weights of the difference losses.
-            penalty_name: the key of the penalty's term.
             channel_weight: (D,) weight of each channel in the MSE (None: all 1), e.g. more on
                 the absolute root that 5 of the body's 268 channels would otherwise barely move.
         """
@@ -184,10 +193,10 @@ class GaussianDiffusion:
                 value = difference_mse(x0_hat, x0, valid, order)
                 terms[name] = value.detach()
                 total = total + term_weight * value
-        if x0_penalty is not None:
-            penalty = x0_penalty(x0_hat)
-            terms[penalty_name] = penalty.detach()
-            total = total + penalty_weight * penalty
+        for penalty in penalties:
+            value = penalty.objective(x0_hat)
+            terms[penalty.name] = value.detach()
+            total = total + penalty.weight * value
         terms["total"] = total
         return terms
 

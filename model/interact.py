@@ -15,7 +15,7 @@ from contract.tables import INTERACTION_SAMPLES, INTERACTIONS, SAMPAUG
 from model.body import MASK_KINDS, known_masks
 from model.body_metrics import watertight_chair
 from model.body_sampling import BodyRequest, BodySampleConfig, GuidanceTerms, generate_bodies
-from model.guidance import interaction_goal_objective, penetration_objective, world_chair_sdf
+from model.guidance import interaction_goal_objective, penetration_objective, chair_sdf
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.text import TextEncoder, build_text_encoder
 from motion.geometry import transform_points
@@ -57,7 +57,7 @@ def interaction_guidance(rows: list[dict], goal_weight: float, penetration_weigh
         if penetration_weight > 0:
             to_world = torch.stack([torch.from_numpy(INTERACTIONS.array(by_id[r.sample_id], "canonical_to_world")
                                                      .astype(np.float32)) for r in chunk])
-            sdf = world_chair_sdf([chairs[r.sample_id] for r in chunk])
+            sdf = chair_sdf([chairs[r.sample_id] for r in chunk])
             used.append((penetration_weight, penetration_objective(sdf, to_world, valid)))
         return used
 

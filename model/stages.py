@@ -21,21 +21,41 @@ from contract.dataset import dataset_dir
 from contract.tables import LOCO3DFRONT, SAMPAUG
 from model.body import MASK_KINDS, body_condition, draw_kinds, foot_contact_loss
 from model.body_data import BodyMotionDataset, ObjectInteractionDataset, body_collate, object_collate
+from model.body_metrics import watertight_chair
 from model.config import RunConfig
 from model.data import NavPairDataset, collate
 from model.denoiser import build_denoiser
 from model.nav import build_nav_model, nav_condition, uses_floor_map
+from model.guidance import chair_sdf, penetration_objective
 from model.object_branch import ObjectDenoiser
 from model.scene import floor_penetration
 from motion.root import INTERACTION_DIM, ROOT_DIM
+from sampaug.sdf import GridSDFBatch
 
 NAV_STAGES = ("nav-base", "nav-scene")
 BODY_STAGES = ("body-base", "body-object")
 # The stage whose frozen weights a ControlNet-style stage starts from.
 BASE_STAGES = {"nav-scene": "nav-base", "body-object": "body-base"}
+# The object branch's penetration penalty reads every 4th frame: the posed body points of all
+# frames cost more than the rest of the training step, and a seated body barely moves in 4 frames.
+PENETRATION_STRIDE = 4
 FEATURE_DIMS = {**{s: ROOT_DIM for s in NAV_STAGES}, **{s: INTERACTION_DIM for s in BODY_STAGES}}
 
 Penalty = Callable[[torch.Tensor], torch.Tensor]
+
+
+@dataclass(frozen=True)
+class PenaltyTerm:
+    """A training penalty of a stage: its loss term's name, its weight, and batch -> a scalar
+    objective of the predicted (normalised) x0."""
+
+    name: str
+    weight: float
+    build: Callable[[dict], Penalty]
+
+
+def _used(*terms: PenaltyTerm) -> list[PenaltyTerm]:
+    return [term for term in terms if term.weight > 0]
 
 
 @dataclass
@@ -49,9 +69,8 @@ class StageData:
         x0_key: the batch entry the diffusion models (normalised).
         mean, std: its normalisation, saved with the checkpoint.
         condition: (batch, text embeddings, generator) -> condition dict.
-        penalty: batch -> a scalar objective of the predicted x0, or None.
-        penalty_weight: its weight in the loss (0: no penalty).
-        penalty_name: its loss term's name (the floor "collision", the body's "foot_contact").
+        penalties: the training penalties with a positive weight (the floor "collision", the
+            body's "foot_contact", the object branch's chair "penetration").
         channel_weight: (D,) MSE weight of each channel, or None (all 1).
         basis: the BPS points an object branch reads, or None.
     """
@@ -63,9 +82,7 @@ class StageData:
     mean: torch.Tensor
     std: torch.Tensor
     condition: Callable[[dict, torch.Tensor, torch.Generator], dict]
-    penalty: Callable[[dict], Penalty | None]
-    penalty_weight: float = 0.0
-    penalty_name: str = "collision"
+    penalties: list[PenaltyTerm]
     basis: torch.Tensor | None = None
     channel_weight: torch.Tensor | None = None
 
@@ -97,13 +114,11 @@ def _nav_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | N
                              cfg.denoiser.max_frames, cfg.train.seed, stats, floor_distance=weight > 0)
     mean, std = dataset.mean.to(device), dataset.std.to(device)
 
-    def penalty(batch: dict) -> Penalty | None:
-        if weight == 0:
-            return None
+    def penalty(batch: dict) -> Penalty:
         return lambda x0: floor_penetration(batch["floor_distance"], x0 * std + mean, batch["valid"], cfg.floor_crop)
 
     return StageData(dataset, dataset.pairs.lengths, collate, "root", dataset.mean, dataset.std,
-                     lambda batch, text, generator: nav_condition(batch, text), penalty, weight)
+                     lambda batch, text, generator: nav_condition(batch, text), _used(PenaltyTerm("collision", weight, penalty)))
 
 
 def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | None) -> StageData:
@@ -118,7 +133,7 @@ def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | 
         return body_condition(batch, text, kinds)
 
     return StageData(dataset, dataset.lengths, body_collate, "motion", dataset.mean, dataset.std, condition,
-                     *_foot_contact(cfg, dataset.mean, dataset.std), channel_weight=_root_weight(cfg))
+                     _used(_foot_contact(cfg, dataset.mean, dataset.std)), channel_weight=_root_weight(cfg))
 
 
 def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
@@ -133,8 +148,8 @@ def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
                 "bps_center": batch["bps_center"]}
 
     return StageData(dataset, dataset.lengths, object_collate, "motion", dataset.mean, dataset.std, condition,
-                     *_foot_contact(cfg, dataset.mean, dataset.std), basis=torch.from_numpy(dataset.basis),
-                     channel_weight=_root_weight(cfg))
+                     _used(_foot_contact(cfg, dataset.mean, dataset.std), _chair_penetration(cfg, dataset)),
+                     basis=torch.from_numpy(dataset.basis), channel_weight=_root_weight(cfg))
 
 
 def _root_weight(cfg: RunConfig) -> torch.Tensor:
@@ -144,19 +159,35 @@ def _root_weight(cfg: RunConfig) -> torch.Tensor:
     return weight
 
 
-def _foot_contact(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor
-                  ) -> tuple[Callable[[dict], Penalty | None], float, str]:
-    """(penalty, weight, name) of the body stages: the foot-contact loss of the predicted x0."""
-    weight = cfg.train.foot_contact_weight
+def _foot_contact(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> PenaltyTerm:
+    """The body stages' foot-contact loss of the predicted x0."""
 
-    def penalty(batch: dict) -> Penalty | None:
-        if weight == 0:
-            return None
+    def penalty(batch: dict) -> Penalty:
         scale, shift = std.to(batch["motion"].device), mean.to(batch["motion"].device)
         target = batch["motion"] * scale + shift
         return lambda x0: foot_contact_loss(x0 * scale + shift, target, batch["valid"])
 
-    return penalty, weight, "foot_contact"
+    return PenaltyTerm("foot_contact", cfg.train.foot_contact_weight, penalty)
+
+
+def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset) -> PenaltyTerm:
+    """The object branch's chair penetration J_p of the predicted x0, against SDF grids of the
+    training chairs built once (only when the term has a weight)."""
+    tc = cfg.train
+    grids: list[GridSDFBatch] = []
+
+    def penalty(batch: dict) -> Penalty:
+        if not grids:
+            meshes = [watertight_chair(str(dataset.future), m) for m in dataset.model_ids]
+            grids.append(chair_sdf(meshes, tc.penetration_grid, padding=0.1))
+        device = batch["motion"].device
+        sdf = grids[0].subset(batch["chair_index"].tolist())
+        objective = penetration_objective(sdf, batch["canonical_to_chair"], batch["valid"][:, ::PENETRATION_STRIDE],
+                                          batch["chair_scale"], tc.penetration_margin)
+        scale, shift = dataset.std.to(device), dataset.mean.to(device)
+        return lambda x0: objective((x0 * scale + shift)[:, ::PENETRATION_STRIDE]).mean()
+
+    return PenaltyTerm("penetration", tc.penetration_weight, penalty)
 
 
 def stage_datasets(stage: str) -> tuple[str, ...]:

@@ -6,8 +6,8 @@ exactly as an uninterrupted one. Runs unchanged under `torchrun` (gloo on CPU, n
 
 loss.csv has the columns step, total (the optimised loss), then the other terms of
 `GaussianDiffusion.training_loss` (mse, x0_mse, known_mse, velocity and acceleration when their
-weights are set, the stage's penalty (nav-scene's collision, the body stages' foot_contact) when
-it has a weight; see `loss_columns`), then samples_per_s; each
+weights are set, the stage's penalties with a weight: nav-scene's collision, the body stages'
+foot_contact, the object branch's penetration; see `loss_columns`), then samples_per_s; each
 term is the mean over the `log_every` steps ending at `step` and over the ranks.
 """
 
@@ -32,7 +32,7 @@ from tqdm import tqdm
 from model.checkpoint import load_checkpoint, save_checkpoint
 from model.config import RunConfig, TrainConfig
 from model.data import StepBatchSampler
-from model.diffusion import TEXT_DROPPED, GaussianDiffusion, loss_terms
+from model.diffusion import TEXT_DROPPED, GaussianDiffusion, X0Penalty, loss_terms
 from model.stages import BASE_STAGES, build_model, check_stage, needs_base_checkpoint, stage_data
 from model.text import CachedTextEncoder, TextEncoder, build_text_encoder
 
@@ -189,7 +189,6 @@ class Trainer:
         self.cfg = cfg
         tc = cfg.train
         self.data = stage_data(cfg, data, self.dist.device, stats)
-        self.penalty_weight = self.data.penalty_weight
         torch.manual_seed(tc.seed)
         model = build_model(cfg, self.data.mean, self.data.std, base_state, self.data.basis).to(self.dist.device)
         self.ema = AveragedModel(model, avg_fn=ema_update(tc.ema_decay), use_buffers=True)
@@ -208,8 +207,7 @@ class Trainer:
             ids = [self.dist.device.index] if self.dist.device.type == "cuda" else None
             self.wrapped = DistributedDataParallel(model, device_ids=ids)
         self.diffusion = GaussianDiffusion.cosine(cfg.diffusion.num_steps)
-        self.loss_terms = loss_terms(tc.velocity_weight, self.data.penalty_name if self.penalty_weight else None,
-                                     tc.acceleration_weight)
+        self.loss_terms = loss_terms(tc.velocity_weight, [p.name for p in self.data.penalties], tc.acceleration_weight)
         self.loss_columns = loss_columns(self.loss_terms)
         if self.dist.is_main:
             self.out.mkdir(parents=True, exist_ok=True)
@@ -232,9 +230,9 @@ class Trainer:
         cond = self.data.condition(batch, self.text.encode(batch["texts"]).to(device), generator)
         cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
         tc = self.cfg.train
+        penalties = [X0Penalty(p.name, p.weight, p.build(batch)) for p in self.data.penalties]
         return self.diffusion.training_loss(self.wrapped, batch[self.data.x0_key], cond, batch["valid"], generator,
-                                            tc.known_weight, self.data.penalty(batch), tc.velocity_weight,
-                                            self.penalty_weight, tc.acceleration_weight, self.data.penalty_name,
+                                            tc.known_weight, penalties, tc.velocity_weight, tc.acceleration_weight,
                                             self.data.channel_weight)
 
     def _mean_over_ranks(self, values: np.ndarray) -> np.ndarray:

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 import torch
 
-from model.diffusion import (TEXT_DROPPED, GaussianDiffusion, classifier_free, cosine_betas, difference_mse, loss_terms,
-                             objective_guidance, respaced_timesteps)
+from model.diffusion import (TEXT_DROPPED, GaussianDiffusion, X0Penalty, classifier_free, cosine_betas, difference_mse,
+                             loss_terms, objective_guidance, respaced_timesteps)
 
 
 def test_cosine_schedule_goes_from_clean_to_noise():
@@ -155,14 +155,21 @@ def test_x0_penalty_is_added_on_the_models_prediction():
         return 7.0 * x0_hat.mean()
 
     plain = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid)["total"]
-    penalised = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, x0_penalty=penalty)
+    penalised = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid,
+                                        penalties=[X0Penalty("collision", 1.0, penalty)])
     assert torch.equal(seen[0], prediction)
     assert float(penalised["total"]) == pytest.approx(float(plain) + 3.5)
     assert float(penalised["collision"]) == pytest.approx(3.5)
-    weighted = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid, x0_penalty=penalty,
-                                       penalty_weight=2.0)
+    weighted = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid,
+                                       penalties=[X0Penalty("collision", 2.0, penalty)])
     assert float(weighted["collision"]) == pytest.approx(3.5)  # reported unweighted
     assert float(weighted["total"]) == pytest.approx(float(plain) + 2.0 * 3.5)
+    both = diffusion.training_loss(lambda x, t, c: prediction, x0, {}, valid,
+                                   penalties=[X0Penalty("foot_contact", 2.0, penalty),
+                                              X0Penalty("penetration", 10.0, lambda x: x.sum())])
+    assert list(both)[-3:] == ["foot_contact", "penetration", "total"]
+    assert float(both["penetration"]) == pytest.approx(12.0)
+    assert float(both["total"]) == pytest.approx(float(plain) + 2.0 * 3.5 + 10.0 * 12.0)
 
 
 def test_velocity_loss_compares_frame_differences_of_valid_frames():
@@ -216,7 +223,7 @@ def test_training_loss_total_is_the_old_single_formula_bit_for_bit():
         return (x0_hat[..., 0] ** 2).mean()
 
     terms = diffusion.training_loss(model, x0, cond, valid, torch.Generator().manual_seed(1), known_weight=4.0,
-                                    x0_penalty=penalty, velocity_weight=0.5, penalty_weight=7.0)
+                                    penalties=[X0Penalty("collision", 7.0, penalty)], velocity_weight=0.5)
     x0_hat = seen[0]
     # The loss before it was split into terms, verbatim (the trainer's penalty came pre-weighted).
     weight = valid.to(x0.dtype)[..., None] * (1.0 + (4.0 - 1.0) * cond["known_mask"])
@@ -249,13 +256,14 @@ def test_training_loss_keys_follow_the_settings():
     penalty = lambda x0_hat: x0_hat.abs().mean()
     for velocity_weight, x0_penalty, acceleration_weight in ((0.0, None, 0.0), (2.0, None, 1.0), (0.0, penalty, 3.0),
                                                              (2.0, penalty, 0.0)):
-        terms = diffusion.training_loss(model, x0, cond, valid, velocity_weight=velocity_weight, x0_penalty=x0_penalty,
-                                        acceleration_weight=acceleration_weight, penalty_name="foot_contact")
-        assert list(terms) == loss_terms(velocity_weight, "foot_contact" if x0_penalty else None, acceleration_weight)
+        penalties = [X0Penalty("foot_contact", 1.0, x0_penalty)] if x0_penalty else []
+        terms = diffusion.training_loss(model, x0, cond, valid, velocity_weight=velocity_weight, penalties=penalties,
+                                        acceleration_weight=acceleration_weight)
+        assert list(terms) == loss_terms(velocity_weight, [p.name for p in penalties], acceleration_weight)
         assert all(v.ndim == 0 for v in terms.values())
     assert loss_terms() == ["mse", "x0_mse", "known_mse", "total"]
-    assert loss_terms(1.0, "collision", 2.0) == ["mse", "x0_mse", "known_mse", "velocity", "acceleration",
-                                                 "collision", "total"]
+    assert loss_terms(1.0, ["collision"], 2.0) == ["mse", "x0_mse", "known_mse", "velocity", "acceleration",
+                                                   "collision", "total"]
     # Without a known_mask every valid value is free.
     terms = diffusion.training_loss(model, x0, {}, valid, torch.Generator().manual_seed(0))
     assert float(terms["known_mse"]) == 0.0 and torch.equal(terms["x0_mse"], terms["total"])

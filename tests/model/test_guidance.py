@@ -5,7 +5,7 @@ import trimesh
 from model.config import FloorCropConfig
 from model.diffusion import objective_guidance
 from model.guidance import (floor_collision_objective, interaction_goal_objective, nav_goal_objective,
-                            penetration_objective, world_chair_sdf, x0_guidance)
+                            penetration_objective, chair_sdf, x0_guidance)
 from model.lift import lifting_known
 from motion.features import RIC
 from motion.root import INTERACTION_DIM, ROOT_DIM
@@ -56,7 +56,7 @@ def test_collision_gradient_pushes_the_pelvis_back_onto_the_floor():
 def test_penetration_gradient_lifts_a_body_out_of_a_box():
     box = trimesh.creation.box((1.0, 0.5, 1.0))
     box.apply_translation([0.0, 0.25, 0.0])  # a 0.5 m block on the floor
-    sdf = world_chair_sdf([box], resolution=24)
+    sdf = chair_sdf([box], resolution=24)
     known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
     vector = torch.from_numpy(known)[None]
     vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
@@ -69,6 +69,25 @@ def test_penetration_gradient_lifts_a_body_out_of_a_box():
     assert grad[0, :, 1].sum() < 0  # descent raises the pelvis
     before, after = _descends(objective, vector, 0.5)
     assert after < before
+
+
+def test_penetration_in_a_scaled_model_space_is_measured_in_metres_beyond_the_margin():
+    box = trimesh.creation.box((1.0, 0.5, 1.0))
+    box.apply_translation([0.0, 0.25, 0.0])
+    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
+    vector = torch.from_numpy(known)[None]
+    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
+        np.tile(_standing_ric(), (3, 1)).astype(np.float32))
+    valid = torch.ones(1, 3, dtype=torch.bool)
+    world = penetration_objective(chair_sdf([box], resolution=32), torch.eye(4)[None], valid)(vector)
+    # The same box as a model half its size, placed by a scale of 2.
+    small = box.copy().apply_scale(0.5)
+    to_model = torch.diag(torch.tensor([0.5, 0.5, 0.5, 1.0]))[None]
+    scaled = penetration_objective(chair_sdf([small], resolution=32), to_model, valid, torch.tensor([2.0]))(vector)
+    torch.testing.assert_close(scaled, world, rtol=0.05, atol=1e-3)
+    margins = [float(penetration_objective(chair_sdf([box], resolution=32), torch.eye(4)[None], valid, margin=m)(vector))
+               for m in (0.0, 0.05, 0.5)]
+    assert margins[0] > margins[1] > margins[2] == 0.0  # the legs are less than 0.5 m deep
 
 
 def _standing_ric() -> np.ndarray:

@@ -1,3 +1,5 @@
+import csv
+
 import numpy as np
 import torch
 
@@ -55,3 +57,15 @@ def test_body_object_fine_tunes_the_frozen_base(body_root, tmp_path, make_config
     assert saved["model"]["control.zero_linears.0.weight"].abs().sum() > 0
     trained = model_from_checkpoint(last)
     assert trained.model.basis.abs().sum() > 0 and trained.model.basis.shape == (16, 3)
+
+
+def test_body_object_penetration_penalty_is_logged_and_trained(body_root, tmp_path, make_config):
+    base_cfg = with_stage(make_config("nav-base"), "body-base")
+    base_cfg.train.steps = 1
+    train(base_cfg, body_root, tmp_path / "body-base")
+    cfg = _tiny_object_config(make_config)
+    cfg.train.steps, cfg.train.penetration_weight, cfg.train.penetration_grid = 2, 10.0, 12
+    train(cfg, body_root, tmp_path / "body-object")
+    rows = list(csv.DictReader((tmp_path / "body-object" / "loss.csv").open()))
+    assert "penetration" in rows[0] and all(float(r["penetration"]) >= 0 for r in rows)
+    assert float(rows[-1]["total"]) >= float(rows[-1]["mse"])
