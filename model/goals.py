@@ -12,7 +12,12 @@ from sampaug.seat import Seat
 
 PELVIS_ABOVE_SEAT = 0.2  # metres: a seated pelvis joint above the seat top (SAMP's seated rows)
 PELVIS_BEHIND_CENTRE = 0.05  # metres towards the back from the seat's centroid
-APPROACH_DISTANCES = np.arange(0.3, 1.31, 0.1)  # metres in front of the seat's front edge
+# Metres in front of the seat's front edge, in the order tried: nearest to 0.8 m first. The SAMP
+# sitting segments start a median 2.0 m (a quarter of them under 0.94 m) from the seated pelvis;
+# from 0.2-0.3 m in front of a sofa the interaction models splayed the legs into it (the body
+# inside the sofa on 64-96% of the frames), from 0.8 m they sit (0-33%).
+PREFERRED_APPROACH = 0.8
+APPROACH_DISTANCES = sorted((round(0.1 * k, 1) for k in range(3, 14)), key=lambda d: (abs(d - PREFERRED_APPROACH), -d))
 APPROACH_ANGLES = np.radians([0, 20, -20, 40, -40, 60, -60])
 
 
@@ -55,9 +60,10 @@ def _rotated(v: np.ndarray, angle: float) -> np.ndarray:
 
 def approach(seat: Seat, grid: WalkGrid, reachable: np.ndarray, margin: float = 0.2,
              pelvis_height: float = 0.9) -> tuple[Pose, Pose]:
-    """(navigation goal, seated pose): the nearest free cell (clearance `margin`) in front of the
-    seat, within 60 degrees of straight ahead and in the `reachable` cells (H, W) bool (e.g.
-    `grid.reachable(start)`), facing the seat.
+    """(navigation goal, seated pose): the free cell (clearance `margin`) in front of the seat
+    nearest to `PREFERRED_APPROACH` from its front edge (0.3 to 1.3 m), within 60 degrees of
+    straight ahead and in the `reachable` cells (H, W) bool (e.g. `grid.reachable(start)`),
+    facing the seat.
 
     Raises:
         NoApproachError: no such cell on any side one may sit facing.
@@ -71,5 +77,5 @@ def approach(seat: Seat, grid: WalkGrid, reachable: np.ndarray, margin: float = 
                 if grid.free(point, margin) and reachable[grid.cell(point)]:
                     goal = Pose(np.array([point[0], pelvis_height, point[1]]), heading_yaw(-direction))
                     return goal, sitting_pose(seat, forward)
-    raise NoApproachError(f"no free floor within {APPROACH_DISTANCES[-1]:.1f} m in front of the seat at "
+    raise NoApproachError(f"no free floor within {max(APPROACH_DISTANCES):.1f} m in front of the seat at "
                           f"{tuple(np.round(seat.centre, 2))} that the start can reach")

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from model.goals import NoApproachError, approach
+from model.goals import PREFERRED_APPROACH, NoApproachError, approach
 from model.paths import WalkGrid
 from motion.geometry import rigid_transform
 from sampaug.chairs import KINDS, build_chair, sample_chair_spec
@@ -35,3 +35,19 @@ def test_a_stool_may_be_approached_from_any_side_and_a_blocked_front_is_refused(
     chair, grid = _room_with("dining", np.pi / 2, blocked_front=True)
     with pytest.raises(NoApproachError, match="no free floor"):
         approach(chair, grid, grid.reachable(np.array([0.5, 0.5])))
+
+
+def test_the_goal_keeps_the_preferred_distance_where_the_floor_allows():
+    seat, grid = _room_with("dining", np.pi / 2)  # the seat faces +x
+    front = seat.centre + seat.edge(seat.forward) * seat.forward
+    goal, _ = approach(seat, grid, grid.reachable(np.array([0.5, 0.5])))
+    assert np.linalg.norm(goal.position[[0, 2]] - front) == pytest.approx(PREFERRED_APPROACH, abs=1e-6)
+    # A cabinet straight ahead at that distance: the goal moves aside (another angle or distance).
+    walkable = grid.walkable.copy()
+    ahead = front + PREFERRED_APPROACH * seat.forward
+    row, col = grid.cell(ahead)
+    walkable[row - 4: row + 5, col - 2: col + 3] = False
+    blocked = WalkGrid(walkable, 0.1, 0.0, 0.0)
+    goal, _ = approach(seat, blocked, blocked.reachable(np.array([0.5, 0.5])))
+    assert blocked.free(goal.position[[0, 2]], 0.2)
+    assert np.linalg.norm(goal.position[[0, 2]] - ahead) > 0.3
