@@ -290,7 +290,8 @@ def _small(stage: str) -> RunConfig:
     gait's stance and swing are not (fitted with 4-frame tokens at best, the ground truth's
     Loco-3D-FRONT motions skate on 9% of their frames, against 3% with 2 and unfitted). The
     object branch weighs the known start and goal 200 (the base 20): at 20 it ended 0.19 m from
-    the goal pelvis, at 200 0.12 m.
+    the goal pelvis, at 200 0.12 m. It trains with the chair penetration J_p at weight 0.03
+    (0.1 and 1 pushed the bodies off their goals: 0.16 and 0.21 m).
     """
     navigation = stage.startswith("nav-")
     return RunConfig(
@@ -305,7 +306,8 @@ def _small(stage: str) -> RunConfig:
                           ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
                           known_weight=200.0 if stage == "body-object" else 20.0,
                           collision_weight=100.0, root_weight=20.0,
-                          foot_contact_weight=10.0),
+                          foot_contact_weight=10.0,
+                          penetration_weight=0.03 if stage == "body-object" else 0.0),
     )
 
 

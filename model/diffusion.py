@@ -56,11 +56,16 @@ def _gather(values: np.ndarray, t: torch.Tensor, like: torch.Tensor) -> torch.Te
 
 @dataclass(frozen=True)
 class X0Penalty:
-    """A named scalar objective of the predicted x0, added to the training loss with `weight`."""
+    """A named objective of the predicted x0, added to the training loss with `weight`: a scalar,
+    or with `signal_weighted` per-sample costs (B,) averaged with weights abar_t, the share of
+    signal in each sample's x_t. At high noise x0_hat is a conditional mean, which may break a
+    constraint that no single motion breaks (a blur of sitting bodies sinks into the chair);
+    penalising it there fights the MSE."""
 
     name: str
     weight: float
     objective: Callable[[torch.Tensor], torch.Tensor]
+    signal_weighted: bool = False
 
 
 def loss_terms(velocity_weight: float = 0.0, penalties: Sequence[str] = (), acceleration_weight: float = 0.0) -> list[str]:
@@ -154,7 +159,8 @@ class GaussianDiffusion:
           differences. The x0 MSE weighs every frequency of the error alike, so a short training
           leaves a frame-to-frame jitter in x0 that costs it almost nothing; this term is
           nearly all jitter (true accelerations are tiny) and makes it cost.
-        - each penalty's `name`: `objective(x0_hat)`, unweighted.
+        - each penalty's `name`: `objective(x0_hat)` (for a `signal_weighted` one the
+          abar_t-weighted mean of its per-sample costs), without its weight.
         - "total": mse + velocity_weight * velocity + acceleration_weight * acceleration + the
           sum of weight * penalty, the one to backpropagate; every other term is detached (for
           logging).
@@ -195,6 +201,8 @@ class GaussianDiffusion:
                 total = total + term_weight * value
         for penalty in penalties:
             value = penalty.objective(x0_hat)
+            if penalty.signal_weighted:
+                value = (value * _gather(self.alphas_cumprod, t, value)).mean()
             terms[penalty.name] = value.detach()
             total = total + penalty.weight * value
         terms["total"] = total

@@ -46,12 +46,14 @@ Penalty = Callable[[torch.Tensor], torch.Tensor]
 
 @dataclass(frozen=True)
 class PenaltyTerm:
-    """A training penalty of a stage: its loss term's name, its weight, and batch -> a scalar
-    objective of the predicted (normalised) x0."""
+    """A training penalty of a stage: its loss term's name, its weight, and batch -> an
+    objective of the predicted (normalised) x0: a scalar, or per-sample costs when
+    `signal_weighted` (`model.diffusion.X0Penalty`)."""
 
     name: str
     weight: float
     build: Callable[[dict], Penalty]
+    signal_weighted: bool = False
 
 
 def _used(*terms: PenaltyTerm) -> list[PenaltyTerm]:
@@ -171,8 +173,9 @@ def _foot_contact(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> Pena
 
 
 def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset) -> PenaltyTerm:
-    """The object branch's chair penetration J_p of the predicted x0, against SDF grids of the
-    training chairs built once (only when the term has a weight)."""
+    """The object branch's chair penetration J_p of the predicted x0, per sample and weighted by
+    the signal share abar_t, against SDF grids of the training chairs built once (only when the
+    term has a weight)."""
     tc = cfg.train
     grids: list[GridSDFBatch] = []
 
@@ -185,9 +188,9 @@ def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset) -> Pen
         objective = penetration_objective(sdf, batch["canonical_to_chair"], batch["valid"][:, ::PENETRATION_STRIDE],
                                           batch["chair_scale"], tc.penetration_margin)
         scale, shift = dataset.std.to(device), dataset.mean.to(device)
-        return lambda x0: objective((x0 * scale + shift)[:, ::PENETRATION_STRIDE]).mean()
+        return lambda x0: objective((x0 * scale + shift)[:, ::PENETRATION_STRIDE])
 
-    return PenaltyTerm("penetration", tc.penetration_weight, penalty)
+    return PenaltyTerm("penetration", tc.penetration_weight, penalty, signal_weighted=True)
 
 
 def stage_datasets(stage: str) -> tuple[str, ...]:

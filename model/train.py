@@ -230,7 +230,7 @@ class Trainer:
         cond = self.data.condition(batch, self.text.encode(batch["texts"]).to(device), generator)
         cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
         tc = self.cfg.train
-        penalties = [X0Penalty(p.name, p.weight, p.build(batch)) for p in self.data.penalties]
+        penalties = [X0Penalty(p.name, p.weight, p.build(batch), p.signal_weighted) for p in self.data.penalties]
         return self.diffusion.training_loss(self.wrapped, batch[self.data.x0_key], cond, batch["valid"], generator,
                                             tc.known_weight, penalties, tc.velocity_weight, tc.acceleration_weight,
                                             self.data.channel_weight)

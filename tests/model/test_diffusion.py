@@ -172,6 +172,18 @@ def test_x0_penalty_is_added_on_the_models_prediction():
     assert float(both["total"]) == pytest.approx(float(plain) + 2.0 * 3.5 + 10.0 * 12.0)
 
 
+def test_a_signal_weighted_penalty_weighs_each_sample_by_its_share_of_signal():
+    diffusion = GaussianDiffusion.cosine(10)
+    x0, valid = torch.zeros(4, 3, 2), torch.ones(4, 3, dtype=torch.bool)
+    generator = torch.Generator().manual_seed(3)
+    t = torch.randint(0, 10, (4,), generator=torch.Generator().manual_seed(3))  # the loss's own draw
+    per_sample = X0Penalty("penetration", 1.0, lambda x: torch.arange(1.0, 5.0), signal_weighted=True)
+    terms = diffusion.training_loss(lambda x, t, c: x0, x0, {}, valid, generator, penalties=[per_sample])
+    abar = torch.as_tensor(diffusion.alphas_cumprod, dtype=torch.float32)[t]
+    assert float(terms["penetration"]) == pytest.approx(float((abar * torch.arange(1.0, 5.0)).mean()))
+    assert float(terms["penetration"]) < float(torch.arange(1.0, 5.0).mean())
+
+
 def test_velocity_loss_compares_frame_differences_of_valid_frames():
     diffusion = GaussianDiffusion.cosine(10)
     x0 = torch.zeros(1, 4, 1)
