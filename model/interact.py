@@ -15,7 +15,7 @@ from contract.tables import INTERACTION_SAMPLES, INTERACTIONS, SAMPAUG
 from model.body import MASK_KINDS, known_masks
 from model.body_metrics import watertight_chair
 from model.body_sampling import BodyRequest, BodySampleConfig, GuidanceTerms, generate_bodies
-from model.guidance import interaction_goal_objective, penetration_objective, chair_sdf
+from model.guidance import chair_sdf, interaction_goal_objective, penetration_objective
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.text import TextEncoder, build_text_encoder
 from motion.geometry import transform_points

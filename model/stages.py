@@ -25,12 +25,12 @@ from model.body_metrics import watertight_chair
 from model.config import RunConfig
 from model.data import NavPairDataset, collate
 from model.denoiser import build_denoiser
+from model.diffusion import X0Penalty
 from model.nav import build_nav_model, nav_condition, uses_floor_map
 from model.guidance import chair_sdf, penetration_objective
 from model.object_branch import ObjectDenoiser
 from model.scene import floor_penetration
 from motion.root import INTERACTION_DIM, ROOT_DIM
-from sampaug.sdf import GridSDFBatch
 
 NAV_STAGES = ("nav-base", "nav-scene")
 BODY_STAGES = ("body-base", "body-object")
@@ -55,9 +55,13 @@ class PenaltyTerm:
     build: Callable[[dict], Penalty]
     signal_weighted: bool = False
 
+    def bind(self, batch: dict) -> X0Penalty:
+        """The term's training-loss penalty on `batch`."""
+        return X0Penalty(self.name, self.weight, self.build(batch), self.signal_weighted)
 
-def _used(*terms: PenaltyTerm) -> list[PenaltyTerm]:
-    return [term for term in terms if term.weight > 0]
+
+def _used(*terms: PenaltyTerm | None) -> list[PenaltyTerm]:
+    return [term for term in terms if term is not None and term.weight > 0]
 
 
 @dataclass
@@ -125,7 +129,7 @@ def _nav_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | N
 
 def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | None) -> StageData:
     if cfg.stage == "body-object":
-        return _object_data(cfg, data, stats)
+        return _object_data(cfg, data, device, stats)
     dataset = BodyMotionDataset(dataset_dir(data, LOCO3DFRONT), dataset_dir(data, SAMPAUG), "train",
                                 cfg.denoiser.max_frames, cfg.train.seed, stats)
     weights = cfg.train.mask_weights
@@ -138,7 +142,7 @@ def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | 
                      _used(_foot_contact(cfg, dataset.mean, dataset.std)), channel_weight=_root_weight(cfg))
 
 
-def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
+def _object_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | None) -> StageData:
     """The interaction segments with their chairs, normalised as the frozen base was."""
     dataset = ObjectInteractionDataset(dataset_dir(data, SAMPAUG), "train", cfg.object.basis_points,
                                        cfg.denoiser.max_frames, cfg.train.seed, stats)
@@ -150,7 +154,7 @@ def _object_data(cfg: RunConfig, data: Path, stats: Stats | None) -> StageData:
                 "bps_center": batch["bps_center"]}
 
     return StageData(dataset, dataset.lengths, object_collate, "motion", dataset.mean, dataset.std, condition,
-                     _used(_foot_contact(cfg, dataset.mean, dataset.std), _chair_penetration(cfg, dataset)),
+                     _used(_foot_contact(cfg, dataset.mean, dataset.std), _chair_penetration(cfg, dataset, device)),
                      basis=torch.from_numpy(dataset.basis), channel_weight=_root_weight(cfg))
 
 
@@ -172,22 +176,21 @@ def _foot_contact(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> Pena
     return PenaltyTerm("foot_contact", cfg.train.foot_contact_weight, penalty)
 
 
-def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset) -> PenaltyTerm:
+def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset, device: torch.device) -> PenaltyTerm | None:
     """The object branch's chair penetration J_p of the predicted x0, per sample and weighted by
-    the signal share abar_t, against SDF grids of the training chairs built once (only when the
-    term has a weight)."""
+    the signal share abar_t, against SDF grids of the training chairs built here, once (None
+    without a weight)."""
     tc = cfg.train
-    grids: list[GridSDFBatch] = []
+    if tc.penetration_weight <= 0:
+        return None
+    meshes = [watertight_chair(str(dataset.future), m) for m in dataset.model_ids]
+    grids = chair_sdf(meshes, tc.penetration_grid, padding=0.1).to(device)
+    scale, shift = dataset.std.to(device), dataset.mean.to(device)
 
     def penalty(batch: dict) -> Penalty:
-        if not grids:
-            meshes = [watertight_chair(str(dataset.future), m) for m in dataset.model_ids]
-            grids.append(chair_sdf(meshes, tc.penetration_grid, padding=0.1))
-        device = batch["motion"].device
-        sdf = grids[0].subset(batch["chair_index"].tolist())
-        objective = penetration_objective(sdf, batch["canonical_to_chair"], batch["valid"][:, ::PENETRATION_STRIDE],
-                                          batch["chair_scale"], tc.penetration_margin)
-        scale, shift = dataset.std.to(device), dataset.mean.to(device)
+        objective = penetration_objective(grids.subset(batch["chair_index"].tolist()), batch["canonical_to_chair"],
+                                          batch["valid"][:, ::PENETRATION_STRIDE], batch["chair_scale"],
+                                          tc.penetration_margin)
         return lambda x0: objective((x0 * scale + shift)[:, ::PENETRATION_STRIDE])
 
     return PenaltyTerm("penetration", tc.penetration_weight, penalty, signal_weighted=True)

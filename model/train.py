@@ -32,7 +32,7 @@ from tqdm import tqdm
 from model.checkpoint import load_checkpoint, save_checkpoint
 from model.config import RunConfig, TrainConfig
 from model.data import StepBatchSampler
-from model.diffusion import TEXT_DROPPED, GaussianDiffusion, X0Penalty, loss_terms
+from model.diffusion import TEXT_DROPPED, GaussianDiffusion, loss_terms
 from model.stages import BASE_STAGES, build_model, check_stage, needs_base_checkpoint, stage_data
 from model.text import CachedTextEncoder, TextEncoder, build_text_encoder
 
@@ -230,7 +230,7 @@ class Trainer:
         cond = self.data.condition(batch, self.text.encode(batch["texts"]).to(device), generator)
         cond[TEXT_DROPPED] = drop < self.cfg.denoiser.text_drop_prob
         tc = self.cfg.train
-        penalties = [X0Penalty(p.name, p.weight, p.build(batch), p.signal_weighted) for p in self.data.penalties]
+        penalties = [term.bind(batch) for term in self.data.penalties]
         return self.diffusion.training_loss(self.wrapped, batch[self.data.x0_key], cond, batch["valid"], generator,
                                             tc.known_weight, penalties, tc.velocity_weight, tc.acceleration_weight,
                                             self.data.channel_weight)

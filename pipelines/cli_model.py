@@ -108,6 +108,9 @@ def _train_stage(args: argparse.Namespace) -> int:
         _checkpoint("--base", args.base or default_base_checkpoint(args.out, cfg.stage), (BASE_STAGES[cfg.stage],))
     positive("--steps", cfg.train.steps)
     positive("--batch-size", cfg.train.batch_size)
+    positive("--penetration-weight", cfg.train.penetration_weight, allow_zero=True)
+    positive("--penetration-margin", cfg.train.penetration_margin, allow_zero=True)
+    positive("--penetration-grid", cfg.train.penetration_grid)
     last = train(cfg, args.data, args.out, resume=args.resume, base=args.base)
     # Under torchrun every rank runs this command; one prints.
     return _print(str(last)) if int(os.environ.get("RANK", "0")) == 0 else 0

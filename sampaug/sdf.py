@@ -88,6 +88,10 @@ class GridSDFBatch:
             torch.as_tensor(np.stack([c.upper for c in chairs]), dtype=dtype),
         )
 
+    def to(self, device: torch.device | str) -> GridSDFBatch:
+        """The same grids on `device`."""
+        return GridSDFBatch(self.model_ids, self.volumes.to(device), self.lower.to(device), self.upper.to(device))
+
     def subset(self, index: list[int]) -> GridSDFBatch:
         """The batch of the chairs at `index`."""
         return GridSDFBatch([self.model_ids[i] for i in index], self.volumes[index],

@@ -75,6 +75,8 @@ def test_train_stage_user_errors(data, base_checkpoint, tmp_path, capsys):
                       "--base", "a nav-scene checkpoint, expected nav-base")
     assert_user_error(capsys, ["train-stage", "--stage", "nav-base", "--data", data, "--out", tmp_path / "z",
                                "--preset", "small", "--steps", 0], "--steps 0: must be > 0")
+    assert_user_error(capsys, ["train-stage", "--stage", "nav-base", "--data", data, "--out", tmp_path / "z",
+                               *TINY, "--penetration-weight", -1], "--penetration-weight -1.0: must be >= 0")
 
 
 def test_sample_and_evaluate_user_errors(data, base_checkpoint, tmp_path, capsys):

@@ -55,3 +55,12 @@ def test_grids_of_different_shape_are_refused(chair):
     mesh, sdf = chair
     with pytest.raises(ValueError, match="differ in shape"):
         GridSDFBatch.from_chairs([sdf, compute_chair_sdf(mesh, "coarse", resolution=16)])
+
+
+def test_grid_batch_moves_to_a_device_and_samples_alike():
+    mesh, _ = build_chair(sample_chair_spec(np.random.default_rng(1), KINDS["dining"]))
+    grids = GridSDFBatch.from_chairs([compute_chair_sdf(mesh, "c", resolution=12)])
+    moved = grids.to("cpu")
+    points = torch.rand(1, 5, 3, dtype=torch.float32)
+    assert moved.model_ids == grids.model_ids and moved.volumes.device.type == "cpu"
+    torch.testing.assert_close(moved.sample(points)[0], grids.sample(points)[0])
