@@ -18,10 +18,10 @@ from model.checkpoint import TrainedModel
 from model.diffusion import GaussianDiffusion, X0Correction, classifier_free
 from model.foot_planting import foot_planting_correction
 from model.known_blend import known_blend_correction
-from model.guidance import Objective, x0_guidance
+from model.guidance import GuidanceTerm, x0_descent, x0_guidance
 from model.sample import generators
 from model.text import TextEncoder
-from motion.root import INTERACTION_DIM
+from motion.root import INTERACTION_DIM, ROOT_DIM
 
 
 @dataclass
@@ -84,7 +84,9 @@ def chain(corrections: Sequence[X0Correction]) -> X0Correction | None:
     return chained
 
 
-GuidanceTerms = Callable[[Sequence[BodyRequest], int], list[tuple[float, Objective]]]
+# The direct guidance terms (J_p) move the pose about the pelvis, never the pelvis's root.
+POSE_CHANNELS = slice(ROOT_DIM, INTERACTION_DIM)
+GuidanceTerms = Callable[[Sequence[BodyRequest], int], list[GuidanceTerm]]
 
 
 @torch.no_grad()
@@ -92,8 +94,9 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
                     text_encoder: TextEncoder, guidance: GuidanceTerms | None = None) -> list[GeneratedBody]:
     """The motions of `requests`, in order, from a body-base or body-object checkpoint.
 
-    `guidance(chunk, num_frames)` gives the weighted objectives (`model.guidance`, on 268-d
-    vectors in metres padded to `num_frames`) of each batch of requests: test-time guidance."""
+    `guidance(chunk, num_frames)` gives the weighted objectives (`model.guidance.GuidanceTerm`,
+    on 268-d vectors in metres padded to `num_frames`) of each batch of requests: test-time
+    guidance; its direct terms move only `POSE_CHANNELS`."""
     run = trained.config
     diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.sample_steps or run.diffusion.sample_steps)
     scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
@@ -116,8 +119,12 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
                 "known_mask": mask, "valid": valid}
         for name in chunk[0].extra:
             cond[name] = torch.from_numpy(np.stack([r.extra[name] for r in chunk]).astype(np.float32)).to(cfg.device)
-        hook = None if guidance is None else x0_guidance(guidance(chunk, known.shape[1]), mean, std)
-        corrections = [known_blend_correction(known, mask, valid, cfg.known_blend)] if cfg.known_blend > 0 else []
+        terms = [] if guidance is None else guidance(chunk, known.shape[1])
+        hook = x0_guidance(terms, mean, std)
+        descent = x0_descent(terms, mean, std, POSE_CHANNELS)
+        corrections = [] if descent is None else [descent]
+        if cfg.known_blend > 0:
+            corrections.append(known_blend_correction(known, mask, valid, cfg.known_blend))
         if cfg.foot_planting > 0:
             corrections.append(foot_planting_correction(cfg.foot_planting, known, mask, valid, mean, std))
         sample, _ = diffusion.sample_with_prediction(denoiser, tuple(known.shape), model.prepare(cond), known=known,

@@ -15,15 +15,18 @@ from contract.tables import INTERACTION_SAMPLES, INTERACTIONS, SAMPAUG
 from model.body import MASK_KINDS, known_masks
 from model.body_metrics import watertight_chair
 from model.body_sampling import BodyRequest, BodySampleConfig, GuidanceTerms, generate_bodies
-from model.guidance import chair_sdf, interaction_goal_objective, penetration_objective
+from model.guidance import GuidanceTerm, interaction_goal_objective, penetration_objective
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.text import TextEncoder, build_text_encoder
 from motion.geometry import transform_points
+from sampaug.sdf import MeshSDFBatch
 from motion.root import INTERACTION_DIM, ROOT_DIM
 
 COLUMNS = ["sample_id", "texts", "num_frames", "start_interaction", "goal_root", "bps_object", "bps_center",
            "canonical_to_world", "model_id", "object_to_world"]
 BODY_STAGES = ("body-base", "body-object")
+# Depth (m) J_p's guidance tolerates: the seat contact of the SAMP takes' own poses.
+PENETRATION_MARGIN = 0.01
 
 
 def interaction_request(row: dict, basis_points: int | None) -> BodyRequest:
@@ -45,20 +48,23 @@ def interaction_request(row: dict, basis_points: int | None) -> BodyRequest:
 
 def interaction_guidance(rows: list[dict], goal_weight: float, penetration_weight: float,
                          chairs: dict[str, trimesh.Trimesh]) -> GuidanceTerms:
-    """Test-time guidance of the rows' interactions: J_g towards each row's goal pelvis and J_p
-    against its chair (`chairs`: watertight world-placed meshes by sample id)."""
+    """Test-time guidance of the rows' interactions: J_g towards each row's goal pelvis (through
+    the denoiser) and J_p, the depth beyond `PENETRATION_MARGIN` in its chair (`chairs`:
+    watertight world-placed meshes by sample id, queried exactly), as a step on the predicted x0
+    itself (`model.guidance.GuidanceTerm`)."""
     by_id = {row["sample_id"]: row for row in rows}
 
     def terms(chunk: list[BodyRequest], num_frames: int) -> list:
         lengths = torch.tensor([len(r.known) for r in chunk])
         goal = torch.stack([torch.from_numpy(r.known[-1, :ROOT_DIM]) for r in chunk])
         valid = torch.arange(num_frames)[None] < lengths[:, None]
-        used = [(goal_weight, interaction_goal_objective(goal, lengths))]
+        used = [GuidanceTerm(goal_weight, interaction_goal_objective(goal, lengths))]
         if penetration_weight > 0:
             to_world = torch.stack([torch.from_numpy(INTERACTIONS.array(by_id[r.sample_id], "canonical_to_world")
                                                      .astype(np.float32)) for r in chunk])
-            sdf = chair_sdf([chairs[r.sample_id] for r in chunk])
-            used.append((penetration_weight, penetration_objective(sdf, to_world, valid)))
+            sdf = MeshSDFBatch.from_meshes([chairs[r.sample_id] for r in chunk])
+            objective = penetration_objective(sdf, to_world, valid, margin=PENETRATION_MARGIN)
+            used.append(GuidanceTerm(penetration_weight, objective, through_network=False))
         return used
 
     return terms

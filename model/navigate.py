@@ -11,7 +11,7 @@ import torch
 from model.checkpoint import TrainedModel
 from model.diffusion import GaussianDiffusion, X0Correction, classifier_free
 from model.floormap import outside_distance
-from model.guidance import floor_collision_objective, nav_goal_objective, x0_guidance
+from model.guidance import GuidanceTerm, floor_collision_objective, nav_goal_objective, x0_guidance
 from model.nav import nav_condition, uses_floor_map
 from model.sample import generators
 from model.text import TextEncoder
@@ -76,13 +76,13 @@ def sample_navigation(trained: TrainedModel, request: NavRequest, text_encoder: 
     goal = torch.as_tensor(np.asarray(request.goal, np.float32), device=device)[None]
     batch = {"start": (start - mean) / std, "goal": (goal - mean) / std, "length": lengths,
              "valid": torch.arange(frames, device=device)[None] < lengths[:, None]}
-    terms = [(guidance.goal, nav_goal_objective(goal, lengths))]
+    terms = [GuidanceTerm(guidance.goal, nav_goal_objective(goal, lengths))]
     if request.floor_map is not None:
         crop = request.floor_map.to(device, torch.float32)
         if uses_floor_map(run):
             batch["floor_map"] = crop[None, None]
         distance = outside_distance(crop, run.floor_crop.resolution)[None, None].to(device)
-        terms.append((guidance.collision, floor_collision_objective(distance, batch["valid"], run.floor_crop)))
+        terms.append(GuidanceTerm(guidance.collision, floor_collision_objective(distance, batch["valid"], run.floor_crop)))
     cond = model.prepare(nav_condition(batch, text_encoder.encode([request.text]).to(device)))
     blend = None
     if request.path is not None and request.blend != 1.0:

@@ -14,7 +14,7 @@ from contract.tables import NAV_SAMPLES
 from model.checkpoint import TrainedModel, model_from_checkpoint
 from model.data import NavPairDataset, collate
 from model.diffusion import GaussianDiffusion, classifier_free
-from model.guidance import floor_collision_objective, nav_goal_objective, x0_guidance
+from model.guidance import GuidanceTerm, floor_collision_objective, nav_goal_objective, x0_guidance
 from model.nav import nav_condition, uses_floor_map
 from model.text import TextEncoder, build_text_encoder
 from motion.seeding import item_seed_sequence
@@ -72,10 +72,10 @@ def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: Sam
         batch = {k: v.to(cfg.device) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
         cond = model.prepare(nav_condition(batch, text.encode(batch["texts"]).to(cfg.device)))
         goal = batch["goal"] * trained.std.to(cfg.device) + trained.mean.to(cfg.device)
-        terms = [(cfg.goal_weight, nav_goal_objective(goal, batch["length"]))]
+        terms = [GuidanceTerm(cfg.goal_weight, nav_goal_objective(goal, batch["length"]))]
         if "floor_distance" in batch:
-            terms.append((cfg.collision_weight, floor_collision_objective(batch["floor_distance"], batch["valid"],
-                                                                          run.floor_crop)))
+            terms.append(GuidanceTerm(cfg.collision_weight, floor_collision_objective(
+                batch["floor_distance"], batch["valid"], run.floor_crop)))
         outputs = diffusion.sample_with_prediction(
             denoiser, tuple(batch["root"].shape), cond, known=cond["known"], known_mask=cond["known_mask"],
             x0_guidance=x0_guidance(terms, trained.mean.to(cfg.device), trained.std.to(cfg.device)),

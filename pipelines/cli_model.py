@@ -326,7 +326,8 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     add_options(interact, BodySampleConfig, skip=("device",))
     interact.add_argument("--goal-weight", type=float, default=0.0, help="test-time goal guidance J_g (paper: 1000)")
     interact.add_argument("--penetration-weight", type=float, default=0.0,
-                          help="test-time chair penetration guidance J_p (paper: 10)")
+                          help="test-time chair penetration guidance J_p, a step on the predicted x0 "
+                               "(1 in `generate` and `make eval`; the paper's 10 is through the denoiser)")
     interact.set_defaults(run=_interact)
 
     body = commands.add_parser("evaluate-body", help="metrics of lifted bodies or interactions (goal, penetration, skating)")

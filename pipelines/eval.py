@@ -65,7 +65,8 @@ class EvalConfig:
         collision_weight: navigation guidance J_c of the guided rows (the paper: 1000).
         interaction_goal_weight: interaction guidance J_g of the guided rows (the paper: 1000,
             which overshoots with these models, as `generate`'s default of 100 records).
-        penetration_weight: interaction guidance J_p of the guided rows (the paper: 10).
+        penetration_weight: interaction guidance J_p of the guided rows (the paper's 10 is on
+            its mean depth through the denoiser; ours is a step on x0 itself, `model.guidance`).
         foot_planting: stiffness of the foot planting when lifting the navigation rows
             (`model.foot_planting`; 0: none).
         repeats: R-precision shuffles per seed.
@@ -80,7 +81,7 @@ class EvalConfig:
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
     interaction_goal_weight: float = 100.0
-    penetration_weight: float = 10.0
+    penetration_weight: float = 1.0
     foot_planting: float = LIFT_FOOT_PLANTING
     repeats: int = 20
     workers: int = 2

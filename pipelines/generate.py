@@ -77,7 +77,8 @@ class GenerateConfig:
         collision_weight: J_c on the navigation (0: off).
         interaction_goal_weight: J_g on the interaction (0: off; the paper's 1000 overshoots with
             these models: the arrival error of 8 test rows went from 0.21 to 1.42 m, 100 gave 0.17 m).
-        penetration_weight: J_p on the interaction (0: off).
+        penetration_weight: J_p on the interaction, a step on its predicted x0 in metres
+            (`model.guidance.x0_descent`; 0: off).
         foot_planting: stiffness of the foot planting of the lifting (`model.foot_planting`; 0: off).
         known_blend: frames over which the interaction's misses of its imposed start pose and
             goal pelvis are faded into the frames around them (`model.known_blend`; 0: off).
@@ -106,7 +107,7 @@ class GenerateConfig:
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
     interaction_goal_weight: float = 100.0
-    penetration_weight: float = 10.0
+    penetration_weight: float = 1.0
     foot_planting: float = LIFT_FOOT_PLANTING
     known_blend: int = 10
     guidance_scale: float | None = None

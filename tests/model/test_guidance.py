@@ -4,11 +4,12 @@ import trimesh
 
 from model.config import FloorCropConfig
 from model.diffusion import objective_guidance
-from model.guidance import (floor_collision_objective, interaction_goal_objective, nav_goal_objective,
-                            penetration_objective, chair_sdf, x0_guidance)
+from model.guidance import (GuidanceTerm, floor_collision_objective, interaction_goal_objective, nav_goal_objective,
+                            penetration_objective, chair_sdf, x0_descent, x0_guidance)
 from model.lift import lifting_known
 from motion.features import RIC
 from motion.root import INTERACTION_DIM, ROOT_DIM
+from sampaug.sdf import MeshSDFBatch
 
 
 def _descends(objective, x: torch.Tensor, step: float = 1e-2) -> tuple[float, float]:
@@ -71,6 +72,24 @@ def test_penetration_gradient_lifts_a_body_out_of_a_box():
     assert after < before
 
 
+def test_the_penetration_descent_pulls_the_limbs_out_of_an_exact_box_and_leaves_the_pelvis():
+    box = trimesh.creation.box((1.0, 0.5, 1.0))
+    box.apply_translation([0.0, 0.25, 0.0])  # a 0.5 m block on the floor; the legs stand in it
+    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
+    vector = torch.from_numpy(known)[None]
+    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
+        np.tile(_standing_ric(), (3, 1)).astype(np.float32))
+    objective = penetration_objective(MeshSDFBatch.from_meshes([box]), torch.eye(4)[None],
+                                      torch.ones(1, 3, dtype=torch.bool))
+    mean, std = torch.zeros(INTERACTION_DIM), torch.full((INTERACTION_DIM,), 0.5)
+    descent = x0_descent([GuidanceTerm(0.01, objective, through_network=False)], mean, std,
+                         slice(ROOT_DIM, INTERACTION_DIM))
+    x0 = vector / std
+    stepped = descent(x0, torch.tensor([0])) * std
+    assert objective(stepped).item() < objective(vector).item()
+    torch.testing.assert_close(stepped[..., :ROOT_DIM], vector[..., :ROOT_DIM])
+
+
 def test_penetration_in_a_scaled_model_space_is_measured_in_metres_beyond_the_margin():
     box = trimesh.creation.box((1.0, 0.5, 1.0))
     box.apply_translation([0.0, 0.25, 0.0])
@@ -101,9 +120,27 @@ def _standing_ric() -> np.ndarray:
 
 def test_x0_guidance_weights_terms_and_skips_zero_weights():
     mean, std = torch.zeros(2), torch.ones(2)
-    assert x0_guidance([(0.0, lambda x: x.sum((1, 2)))], mean, std) is None
-    hook = x0_guidance([(2.0, lambda x: (x ** 2).sum((1, 2)))], mean, std)
+    assert x0_guidance([GuidanceTerm(0.0, lambda x: x.sum((1, 2)))], mean, std) is None
+    hook = x0_guidance([GuidanceTerm(2.0, lambda x: (x ** 2).sum((1, 2)))], mean, std)
     reference = objective_guidance(lambda x: 2.0 * (x ** 2).sum((1, 2)), 1.0)
     xt = torch.randn(1, 3, 2, requires_grad=True)
     t = torch.tensor([5])
     assert torch.allclose(hook(xt * 2.0, xt, t), reference(xt * 2.0, xt, t))
+
+
+def test_direct_terms_step_x0_in_metres_on_their_channels_at_every_step():
+    mean, std = torch.zeros(3), torch.tensor([1.0, 2.0, 4.0])
+    square = lambda x: (x ** 2).sum((1, 2))  # noqa: E731 - gradient 2 x in metres
+    terms = [GuidanceTerm(1000.0, square), GuidanceTerm(0.1, square, through_network=False)]
+    descent = x0_descent(terms, mean, std, slice(1, 3))
+    x0 = torch.ones(1, 2, 3)  # normalised: the motion is std in metres
+    for step in (5, 0):  # the final step too
+        stepped = descent(x0, torch.tensor([step])) * std
+        # 0.1 * grad = 0.2 * motion, on channels 1 and 2 only
+        torch.testing.assert_close(stepped, torch.tensor([[[1.0, 1.6, 3.2]] * 2]))
+    assert x0_descent(terms[:1], mean, std) is None
+    # The through-network term alone makes the hook; the direct one does not enter it.
+    xt = torch.randn(1, 2, 3, requires_grad=True)
+    hook, reference = x0_guidance(terms, mean, std), x0_guidance(terms[:1], mean, std)
+    torch.testing.assert_close(hook(0.5 * xt, xt, torch.tensor([5])), reference(0.5 * xt, xt, torch.tensor([5])))
+    assert x0_guidance(terms[1:], mean, std) is None

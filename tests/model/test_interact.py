@@ -6,7 +6,7 @@ from contract.parquet import read_table_file
 from contract.tables import INTERACTION_SAMPLES, INTERACTIONS
 from model.body_sampling import BodySampleConfig
 from model.config import with_stage
-from model.interact import interactions_to_parquet
+from model.interact import interaction_guidance, interaction_request, interactions_to_parquet, placed_chairs
 from model.text import HashingTextEncoder
 from model.train import train
 
@@ -53,3 +53,13 @@ def test_guided_interactions_keep_their_constraints_and_change_the_motion(body_r
         assert np.isfinite(root).all()
         np.testing.assert_allclose(root[[0, -1]], plain[sample_id][[0, -1]], atol=1e-4)
         assert not np.allclose(root[1:-1], plain[sample_id][1:-1])
+
+
+def test_the_goal_is_guided_through_the_denoiser_and_the_penetration_on_x0(body_root):
+    source = open_dataset(body_root / "sampaug")
+    rows = source.table("interactions", "test").to_pylist()[:2]
+    chairs = placed_chairs(rows, source.manifest.extra["future"])
+    terms = interaction_guidance(rows, 100.0, 10.0, chairs)([interaction_request(r, None) for r in rows], 40)
+    assert [(t.weight, t.through_network) for t in terms] == [(100.0, True), (10.0, False)]
+    assert [t.weight for t in interaction_guidance(rows, 100.0, 0.0, chairs)([interaction_request(rows[0], None)], 40)] \
+        == [100.0]

@@ -67,7 +67,7 @@ def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     assert nav["ground-truth-nav"]["metrics"]["position_error_m"]["mean"] == pytest.approx(0.0, abs=1e-5)
     interaction = _rows(result, "table2_interaction")
     assert interaction["body-object-guided"]["status"] == "run"
-    assert "--penetration-weight 10.0" in interaction["body-object-guided"]["command"]
+    assert "--penetration-weight 1.0" in interaction["body-object-guided"]["command"]
     assert 0.0 <= interaction["body-base"]["metrics"]["penetration_ratio"]["mean"] <= 1.0
     ablations = _rows(result, "table4_ablations")
     assert all(row["status"] == "not run" for row in ablations.values())

@@ -3,7 +3,7 @@ import pytest
 import torch
 
 from sampaug.chairs import KINDS, build_chair, sample_chair_spec
-from sampaug.sdf import GridSDFBatch, compute_chair_sdf, exact_signed_distance
+from sampaug.sdf import GridSDFBatch, MeshSDFBatch, compute_chair_sdf, exact_signed_distance
 
 
 @pytest.fixture(scope="module")
@@ -64,3 +64,46 @@ def test_grid_batch_moves_to_a_device_and_samples_alike():
     points = torch.rand(1, 5, 3, dtype=torch.float32)
     assert moved.model_ids == grids.model_ids and moved.volumes.device.type == "cpu"
     torch.testing.assert_close(moved.sample(points)[0], grids.sample(points)[0])
+
+
+def test_mesh_sdf_is_exact_near_the_chair_and_a_lower_bound_far_from_it(chair):
+    mesh, _ = chair
+    stool, _ = build_chair(sample_chair_spec(np.random.default_rng(5), KINDS["stool"]))
+    batch = MeshSDFBatch.from_meshes([mesh, stool])
+    rng = np.random.default_rng(2)
+    for index, m in enumerate((mesh, stool)):
+        near = rng.uniform(m.bounds[0], m.bounds[1], size=(500, 3))
+        far = m.bounds[1] + rng.uniform(0.2, 2.0, size=(100, 3))
+        points = torch.tensor(np.stack([np.concatenate([near, far])] * 2), dtype=torch.float64)
+        values, gradient = batch.sample(points)
+        exact = exact_signed_distance(m, points[index].numpy())
+        np.testing.assert_allclose(values[index, :500].numpy(), exact[:500], atol=1e-4)
+        assert (values[index, 500:].numpy() > 0).all() and (values[index, 500:].numpy() <= exact[500:] + 1e-4).all()
+        np.testing.assert_allclose(np.linalg.norm(gradient[index].numpy(), axis=-1), 1.0, atol=1e-6)
+
+
+def test_mesh_sdf_reads_the_full_depth_inside_a_thin_seat_where_the_grid_flattens_it():
+    import trimesh
+
+    seat = trimesh.creation.box((0.5, 0.07, 0.5))  # a 7 cm slab: 3.5 cm deep at its middle plane
+    point = torch.zeros(1, 1, 3, dtype=torch.float64)
+    exact, _ = MeshSDFBatch.from_meshes([seat]).sample(point)
+    grid, _ = GridSDFBatch.from_chairs([compute_chair_sdf(seat, "seat", 48, 0.3)]).sample(point.float())
+    assert float(exact) == pytest.approx(-0.035, abs=1e-5)
+    assert float(grid) > -0.03  # trilinear sampling between nodes 2.3 cm apart
+
+
+def test_mesh_sdf_gradient_is_the_derivative_of_its_distance(chair):
+    mesh, _ = chair
+    batch = MeshSDFBatch.from_meshes([mesh])
+    points = torch.tensor(np.random.default_rng(3).uniform(mesh.bounds[0], mesh.bounds[1], size=(1, 200, 3)),
+                          requires_grad=True)
+    values, gradient = batch.sample(points)
+    weights = torch.linspace(-1.0, 1.0, 200, dtype=torch.float64)[None]
+    grad, = torch.autograd.grad((values * weights).sum(), points)
+    torch.testing.assert_close(grad, weights[..., None] * gradient)
+    # A small step along the gradient raises the distance by its length (except where the step
+    # crosses the medial axis, where the closest part of the surface changes).
+    moved, _ = batch.sample(points.detach() + 1e-4 * gradient.detach())
+    rise = (moved - values.detach())[0, (values.detach().abs() > 1e-3)[0]].numpy()
+    assert np.mean(np.abs(rise - 1e-4) < 5e-6) > 0.95
