@@ -56,7 +56,10 @@ def hold_planted(positions: torch.Tensor, weights: torch.Tensor, stiffness: floa
     diagonal[..., :-1] += w
     diagonal[..., 1:] += w
     system = torch.diag_embed(diagonal) - torch.diag_embed(w, 1) - torch.diag_embed(w, -1)
-    return torch.linalg.solve(system, positions.permute(0, 2, 1, 3)).permute(0, 2, 1, 3)
+    # Cholesky (the system is symmetric positive definite): LU's row swaps failed in MKL
+    # (SLASWP, parameter 6) and hung after a change of torch's thread count.
+    factor = torch.linalg.cholesky(system)
+    return torch.cholesky_solve(positions.permute(0, 2, 1, 3), factor).permute(0, 2, 1, 3)
 
 
 def two_bone_ik(hip: torch.Tensor, knee: torch.Tensor, ankle: torch.Tensor, target: torch.Tensor,
