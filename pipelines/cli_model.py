@@ -128,6 +128,8 @@ def _sample(args: argparse.Namespace) -> int:
     positive("--limit", cfg.limit)
     positive("--sample-steps", cfg.sample_steps)
     positive("--batch-size", cfg.batch_size)
+    positive("--goal-weight", cfg.goal_weight, allow_zero=True)
+    positive("--collision-weight", cfg.collision_weight, allow_zero=True)
     return _print(str(sample_to_parquet(args.checkpoint, dataset, args.out, cfg)))
 
 

@@ -42,7 +42,7 @@ from model.paths import FPS, frames_for, resample_path
 from model.text import build_text_encoder
 from motion.geometry import rigid_transform, transform_points, wrap_to_pi
 from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
-from pipelines.checks import UsageError, input_file
+from pipelines.checks import UsageError, input_file, positive
 from pipelines.generate_outputs import metrics, write_outputs, write_video
 from pipelines.generate_scene import Scene, prepare_scene
 from sampaug.samples import canonical_bps
@@ -137,6 +137,9 @@ def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
         raise UsageError("--steps must be > 0 and --interaction-frames >= 2")
     if not 0.0 <= cfg.blend <= 1.0:
         raise UsageError(f"--blend {cfg.blend}: must be in [0, 1]")
+    for name in ("nav_goal_weight", "collision_weight", "interaction_goal_weight", "penetration_weight",
+                 "foot_planting", "known_blend"):
+        positive(f"--{name.replace('_', '-')}", getattr(cfg, name), allow_zero=True)
     checkpoints = stage_checkpoints(cfg.runs)
     scene = prepare_scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
                           cfg.path, cfg.margin, 196, cfg.nav_goal, cfg.sit_pose)

@@ -91,6 +91,8 @@ def test_sample_and_evaluate_user_errors(data, base_checkpoint, tmp_path, capsys
                                "--split", "dev"], "--split dev", "has the splits test, train, val")
     assert_user_error(capsys, ["sample", "--checkpoint", base_checkpoint, "--data", data, "--out", tmp_path / "s.csv"],
                       "--out", "expected a .parquet file")
+    assert_user_error(capsys, ["sample", "--checkpoint", base_checkpoint, "--data", data, "--out", out,
+                               "--collision-weight", "-1"], "--collision-weight -1.0: must be >= 0")
     status, _, err = run(capsys, "sample", "--checkpoint", base_checkpoint, "--data", data, "--out", out,
                          "--limit", 2, "--sample-steps", 2)
     assert status == 0, err

@@ -66,6 +66,8 @@ def test_generate_follows_a_user_path_with_blend_zero(runs, house, tmp_path, cap
     ({"--start": "1,2"}, ["--start 1,2", "X,Z,YAW"]),
     ({"--nav-goal": "-50,-50,0"}, ["--nav-goal -50,-50,0", "not on walkable floor"]),
     ({"--sit-pose": "1,2,3"}, ["--sit-pose 1,2,3", "X,Y,Z,YAW"]),
+    ({"--penetration-weight": "-1"}, ["--penetration-weight -1.0", "must be >= 0"]),
+    ({"--nav-goal-weight": "-30"}, ["--nav-goal-weight -30.0", "must be >= 0"]),
 ])
 def test_generate_refuses_bad_inputs_before_loading_a_model(house, tmp_path, capsys, change, fragments):
     runs = unloadable_runs(tmp_path)  # loading any model would fail with another error
