@@ -1,10 +1,11 @@
-# One command each: `make test`, `make datasets`, `make bench`.
+# One command each: `make test`, `make datasets`, `make bench` (`make lock` refreshes the lock).
 # Every target sets itself up: it creates .venv and installs the project on first use.
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+LOCK   := constraints.txt
 DATA   ?= data
 RUNS   ?= runs
 REPORTS ?= reports
@@ -13,18 +14,24 @@ WORKERS ?= 2
 # One BLAS/OpenMP thread per process: builds and benches run their own processes on 2 cores.
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup test datasets bench train evaluator eval clean-data
+.PHONY: setup lock test datasets bench train evaluator eval clean-data
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml
+# Every package at the version of the lock (constraints.txt, refreshed by `make lock`): pip itself,
+# torch (the CPU build on this machine's disk) first, then the project; PIP_CONSTRAINT also
+# reaches pip's isolated build environment, so the build back-end is the locked one too.
+$(STAMP): pyproject.toml $(LOCK)
 	@bash scripts/ensure_system_libs.sh
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	# torch first, pinned: the CPU build on this machine's disk; later installs then keep it.
-	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[dev]'
+	PIP_CONSTRAINT=$(LOCK) $(PY) -m pip install -q pip
+	PIP_CONSTRAINT=$(LOCK) $(PY) -m pip install -q torch
+	PIP_CONSTRAINT=$(LOCK) $(PY) -m pip install -q -e '.[dev]'
 	@touch $(STAMP)
+
+# Re-resolve every dependency in a fresh temporary venv and rewrite the lock (then make test).
+lock:
+	PYTHON=$(PYTHON) bash scripts/lock.sh
 
 test: $(STAMP)
 	@bash scripts/ensure_system_libs.sh

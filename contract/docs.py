@@ -36,7 +36,8 @@ def schema_markdown() -> str:
             stats = ", ".join(f"`{name}` ({s.table}.{s.column}, {s.dim}-d)" for name, s in contract.stats)
             lines += ["", f"Normalisation statistics in the manifest (train split): {stats}."]
         for table in contract.tables:
-            lines += ["", f"### `{table.name}`", "", f"{table.doc[0].upper()}{table.doc[1:]}.", "",
+            key = ", ".join(f"`{name}`" for name in table.key)
+            lines += ["", f"### `{table.name}`", "", f"{table.doc[0].upper()}{table.doc[1:]}; key {key}.", "",
                       "| column | type | doc |", "|---|---|---|"]
             lines += [f"| `{c.name}` | {_type_text(c)} | {_cell(c.doc)} |" for c in table.columns]
     return "\n".join(lines) + "\n"

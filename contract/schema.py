@@ -93,17 +93,21 @@ class Column:
 
 @dataclass(frozen=True)
 class TableSchema:
-    """A table of a dataset: its columns in storage order and what one row is."""
+    """A table of a dataset: its columns in storage order, what one row is and which columns
+    name it (`key`: unique per row, except in rejects tables, where an item may repeat)."""
 
     dataset: str
     name: str
     doc: str
     columns: tuple[Column, ...]
+    key: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         names = [c.name for c in self.columns]
         if len(set(names)) != len(names):
             raise ValueError(f"{self.dataset}.{self.name}: repeated column names")
+        if any(name not in names for name in self.key):
+            raise ValueError(f"{self.dataset}.{self.name}: key {self.key} names an unknown column")
         for column in self.columns:
             for dim in column.shape or ():
                 if isinstance(dim, str) and dim not in names:

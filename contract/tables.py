@@ -26,9 +26,10 @@ TEXTS = pa.list_(pa.string())
 FRAMES = "num_frames"
 
 
-def _reject_columns(item: str) -> tuple[Column, ...]:
-    return (Column("item", STR, item), Column("reason", STR, "why it was dropped (counted in the manifest)"),
-            Column("details", STR, "the message"))
+def _rejects(dataset: str, name: str, doc: str, item: str) -> TableSchema:
+    columns = (Column("item", STR, item), Column("reason", STR, "why it was dropped (counted in the manifest)"),
+               Column("details", STR, "the message"))
+    return TableSchema(dataset, name, doc, columns, key=("item", "reason"))
 
 
 TEXTS_COLUMN = Column("texts", TEXTS, "captions (mirrored for mirrored rows)")
@@ -66,9 +67,9 @@ ROOMS = TableSchema(LOCO3DFRONT, "rooms", "one row per room and mirror (the mirr
     Column("signed_distance", F32, "m, + in walkable cells (distance to non-walkable), - outside", ("height", "width")),
     Column("height_min", F32, "m above floor, lowest occupied obstacle height (+inf: none)", ("height", "width")),
     Column("height_max", F32, "m above floor, highest occupied obstacle height (-inf: none)", ("height", "width")),
-))
-ROOM_REJECTS = TableSchema(LOCO3DFRONT, "room_rejects", "houses and rooms the rooms stage dropped",
-                           _reject_columns("house JSON name (or room id)"))
+), key=("room_id", "mirrored"))
+ROOM_REJECTS = _rejects(LOCO3DFRONT, "room_rejects", "houses and rooms the rooms stage dropped",
+                        "house JSON name (or room id)")
 PAIRS = TableSchema(LOCO3DFRONT, "pairs", "one locomotion clip placed collision-free in one room", (
     Column("sample_id", STR, "<motion_id>@<room_id>, '#M' appended for the mirrored room"),
     Column("motion_id", STR, "clip id (HumanML3D id, _<first>_<end> for caption sub-clips, M prefix mirrored)"),
@@ -85,9 +86,8 @@ PAIRS = TableSchema(LOCO3DFRONT, "pairs", "one locomotion clip placed collision-
     CANONICAL_TO_WORLD,
     Column("start_root", F32, "root[0]", (ROOT_DIM,)),
     Column("goal_root", F32, "root[N-1]", (ROOT_DIM,)),
-))
-REJECTS = TableSchema(LOCO3DFRONT, "rejects", "motions and clips the pairs stage dropped",
-                      _reject_columns("motion or clip id"))
+), key=("sample_id",))
+REJECTS = _rejects(LOCO3DFRONT, "rejects", "motions and clips the pairs stage dropped", "motion or clip id")
 
 CHAIRS = TableSchema(SAMPAUG, "chairs", "seating models that load and are watertight (after repair)", (
     Column("model_id", STR, "3D-FUTURE model id (folder of raw_model.obj under the manifest's extra.future)"),
@@ -99,9 +99,8 @@ CHAIRS = TableSchema(SAMPAUG, "chairs", "seating models that load and are watert
     Column("num_faces", I32, "faces of the watertight mesh"),
     Column("volume_m3", F64, "its volume"),
     Column("bounds", F64, "min xyz, max xyz of the watertight mesh (model space, m)", (2, 3)),
-))
-CHAIR_REJECTS = TableSchema(SAMPAUG, "chair_rejects", "seating models that cannot be repaired",
-                            _reject_columns("model id"))
+), key=("model_id",))
+CHAIR_REJECTS = _rejects(SAMPAUG, "chair_rejects", "seating models that cannot be repaired", "model id")
 INTERACTIONS = TableSchema(SAMPAUG, "interactions", "one sitting sub-sequence fitted to one chair", (
     Column("sample_id", STR, "segment_id, with the M prefix for the mirrored sample"),
     Column("segment_id", STR, "<take_id>_<segment type>_<k> (the original segment)"),
@@ -143,10 +142,9 @@ INTERACTIONS = TableSchema(SAMPAUG, "interactions", "one sitting sub-sequence fi
     Column("verify_max_depth", F64, "deepest proxy point inside the chair (m)"),
     Column("verify_seat_hit_fraction", F64, "fraction of seated frames with the seat found below the pelvis"),
     Column("recovery_residual", F64, "largest distance (m) between joints_world and the take's retargeted joints"),
-))
-SAMPAUG_REJECTS = TableSchema(SAMPAUG, "rejects", "takes, fits and segments the interactions stage dropped",
-                              _reject_columns("take id, segment id, or <segment group>/<model id> for a "
-                                              "rejected fit"))
+), key=("sample_id",))
+SAMPAUG_REJECTS = _rejects(SAMPAUG, "rejects", "takes, fits and segments the interactions stage dropped",
+                           "take id, segment id, or <segment group>/<model id> for a rejected fit")
 
 NAV_SAMPLES = TableSchema(MODEL, "nav_samples", "generated root trajectories, one per pair (python -m pipelines "
                           "sample)", (
@@ -156,7 +154,7 @@ NAV_SAMPLES = TableSchema(MODEL, "nav_samples", "generated root trajectories, on
     Column("root", F32, ROOT_DOC + "; start and goal imposed", (FRAMES, ROOT_DIM)),
     Column("root_predicted", F32, "the model's own x0 at the last denoising step, before the imposition (goal "
                                   "errors are measured on it)", (FRAMES, ROOT_DIM)),
-))
+), key=("sample_id",))
 
 BODY_SAMPLES = TableSchema(MODEL, "body_samples", "generated whole-body motions, one per row they answer (python -m "
                            "pipelines lift)", (
@@ -168,7 +166,7 @@ BODY_SAMPLES = TableSchema(MODEL, "body_samples", "generated whole-body motions,
     Column("joints", F32, "22 SMPL joints in HumanML3D order, canonical frame", (FRAMES, NUM_JOINTS, 3)),
     Column("joints_world", F32, "the joints mapped by the row's canonical_to_world (the room frame for pairs)",
            (FRAMES, NUM_JOINTS, 3)),
-))
+), key=("sample_id",))
 
 INTERACTION_SAMPLES = TableSchema(MODEL, "interaction_samples", "generated interactions, one per SAMP augmentation "
                                   "row, with that row's chair (python -m pipelines interact)", (
@@ -180,7 +178,7 @@ INTERACTION_SAMPLES = TableSchema(MODEL, "interaction_samples", "generated inter
     Column("model_id", STR, "3D-FUTURE model id of the row's chair"),
     Column("object_to_world", F64, "row-major: the chair's raw_model.obj vertices -> world frame, as in the row",
            (4, 4)),
-))
+), key=("sample_id",))
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,14 @@
-"""Checkpoint files: weights, EMA weights, optimiser state and the resolved config JSON."""
+"""Checkpoint files: weights, EMA weights, optimiser state and the resolved config JSON.
+
+A checkpoint is read with torch's weights-only unpickler: what the project writes is tensors,
+dicts, lists, numbers and strings, and a file that asks for anything else (a pickled object
+whose reconstruction would run code) is refused before any of it is built.
+"""
 
 from __future__ import annotations
 
 import pickle
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -15,6 +21,14 @@ from model.config import RunConfig
 from model.stages import build_model
 
 FORMAT_VERSION = 1
+# What `load_checkpoint` requires of each kind (the "kind" key; a stage model's checkpoint has none).
+KEYS: dict[str, dict[str, type]] = {
+    "model": {"config": dict, "step": int, "model": dict, "ema": dict, "x0_mean": torch.Tensor,
+              "x0_std": torch.Tensor},
+    "evaluator": {"config": dict, "step": int, "model": dict, "ema": dict},
+}
+KIND_NAMES = {"model": "model", "evaluator": "text-motion evaluator"}
+_GLOBAL = re.compile(r"GLOBAL (\S+)")
 
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
@@ -22,24 +36,61 @@ def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
     atomic_write(Path(path), lambda handle: torch.save({"format_version": FORMAT_VERSION, **payload}, handle))
 
 
-def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Read a checkpoint written by `save_checkpoint`; raises naming the file if it is not one."""
+def _unpickling_failure(path: Path, error: pickle.UnpicklingError) -> str:
+    """One line for a file torch's weights-only unpickler refused (its own message spans lines)."""
+    refused = _GLOBAL.search(str(error))
+    if refused is None:
+        return f"{path}: not a model checkpoint (its pickle does not read as tensors and plain data)"
+    return (f"{path}: refused: it asks for {refused.group(1)}, which a checkpoint of this project never holds "
+            "(tensors, dicts, lists, numbers and strings only); a file from someone else may run code this way. "
+            "A checkpoint of an older version that pickled other objects must be retrained")
+
+
+def load_checkpoint(path: Path, kind: str = "model") -> dict[str, Any]:
+    """Read a checkpoint written by `save_checkpoint` (weights only, see the module docstring).
+
+    Args:
+        path: the file.
+        kind: "model" (a stage of `model.stages`) or "evaluator"; the keys of `KEYS[kind]` must
+            be there with their types.
+
+    Raises:
+        FileNotFoundError: no such file.
+        ValueError: one line naming the file when it is not a checkpoint of `kind` or was refused.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: checkpoint not found")
     try:
-        data = torch.load(path, map_location="cpu", weights_only=False)
-    except (OSError, RuntimeError, EOFError, ValueError, pickle.UnpicklingError) as error:
-        raise ValueError(f"{path}: not a model checkpoint ({type(error).__name__}: {error})") from None
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as error:
+        raise ValueError(_unpickling_failure(path, error)) from None
+    except (OSError, RuntimeError, EOFError, ValueError) as error:
+        reason = str(error).splitlines()[0] if str(error) else ""
+        raise ValueError(f"{path}: not a model checkpoint ({type(error).__name__}: {reason})") from None
     if not isinstance(data, dict) or data.get("format_version") != FORMAT_VERSION:
         raise ValueError(f"{path}: not a model checkpoint of format {FORMAT_VERSION}")
+    if data.get("kind", "model") != kind:
+        raise ValueError(f"{path}: not a {KIND_NAMES[kind]} checkpoint")
+    bad = [name for name, type_ in KEYS[kind].items() if not isinstance(data.get(name), type_)]
+    if bad:
+        raise ValueError(f"{path}: not a {KIND_NAMES[kind]} checkpoint: {', '.join(bad)} missing or of the wrong type")
     return data
+
+
+def run_config(path: Path, data: dict[str, Any]) -> RunConfig:
+    """The `RunConfig` of checkpoint `data` read from `path`; ValueError naming the file when it
+    does not parse."""
+    try:
+        return RunConfig.from_dict(data["config"])
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{path}: its config is not a run config ({error})") from None
 
 
 def checkpoint_config(path: Path, stages: tuple[str, ...] | None = None) -> RunConfig:
     """The config a checkpoint was trained with; ValueError naming the file when it is no
     checkpoint or (with `stages`) one of another stage."""
-    cfg = RunConfig.from_dict(load_checkpoint(path)["config"])
+    cfg = run_config(path, load_checkpoint(path))
     if stages is not None and cfg.stage not in stages:
         raise ValueError(f"{path}: a {cfg.stage} checkpoint, expected {' or '.join(stages)}")
     return cfg
@@ -59,7 +110,7 @@ class TrainedModel:
 def model_from_checkpoint(path: Path, ema: bool = True) -> TrainedModel:
     """Rebuild the model from the checkpoint's config and load its (EMA) weights, in eval mode."""
     data = load_checkpoint(path)
-    cfg = RunConfig.from_dict(data["config"])
+    cfg = run_config(path, data)
     model = build_model(cfg, data["x0_mean"], data["x0_std"])
     model.load_state_dict(data["ema" if ema else "model"])
     return TrainedModel(model.eval(), cfg, data["x0_mean"], data["x0_std"], int(data["step"]))

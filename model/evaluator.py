@@ -229,14 +229,24 @@ class TextMotionEvaluator:
         return self.embed_motions([f for f, _ in pairs]), self.embed_texts([t for _, t in pairs])
 
 
+def _config(path: Path, data: dict[str, Any]) -> EvaluatorConfig:
+    try:
+        return EvaluatorConfig.from_dict(data["config"])
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{path}: its config is not an evaluator config ({error})") from None
+
+
+def evaluator_config(path: Path) -> EvaluatorConfig:
+    """The config of the evaluator checkpoint `path`; ValueError naming the file when it is none."""
+    return _config(path, load_checkpoint(path, "evaluator"))
+
+
 def load_evaluator(folder: Path, text_encoder: TextEncoder | None = None) -> TextMotionEvaluator:
     """The evaluator trained into `folder` (e.g. RUNS/evaluator); `text_encoder` overrides the
     config's (tests pass a hashing encoder). ValueError naming the file when it is none."""
     path = Path(folder) / CHECKPOINT
-    data = load_checkpoint(path)
-    if data.get("kind") != "evaluator":
-        raise ValueError(f"{path}: not a text-motion evaluator checkpoint")
-    cfg = EvaluatorConfig.from_dict(data["config"])
+    data = load_checkpoint(path, "evaluator")
+    cfg = _config(path, data)
     text = text_encoder or build_text_encoder(cfg.text_encoder, Path(folder) / TEXT_CACHE)
     if text.dim != cfg.text_dim:
         raise ValueError(f"{path}: trained on {cfg.text_dim}-d sentence embeddings, the encoder gives {text.dim}")

@@ -30,6 +30,11 @@ class TextEncoder(Protocol):
         ...
 
 
+# A model folder may come from someone else: never the network, never the folder's own code
+# (`auto_map`); transformers reads .bin weights with torch's weights-only unpickler.
+LOCAL_ONLY = {"local_files_only": True, "trust_remote_code": False}
+
+
 def _offline() -> None:
     os.environ["HF_HUB_OFFLINE"] = "1"
     os.environ["TRANSFORMERS_OFFLINE"] = "1"
@@ -57,8 +62,8 @@ class MiniLMTextEncoder:
 
         _offline()
         path = _model_dir(path if path else bundled_minilm_path())
-        self.tokenizer = AutoTokenizer.from_pretrained(path, local_files_only=True)
-        self.model = AutoModel.from_pretrained(path, local_files_only=True).eval()
+        self.tokenizer = AutoTokenizer.from_pretrained(path, **LOCAL_ONLY)
+        self.model = AutoModel.from_pretrained(path, **LOCAL_ONLY).eval()
         self.dim = int(self.model.config.hidden_size)
         self.batch_size = batch_size
 
@@ -83,8 +88,8 @@ class ClipTextEncoder:
 
         _offline()
         path = _model_dir(path)
-        self.tokenizer = AutoTokenizer.from_pretrained(path, local_files_only=True)
-        self.model = CLIPTextModelWithProjection.from_pretrained(path, local_files_only=True).eval()
+        self.tokenizer = AutoTokenizer.from_pretrained(path, **LOCAL_ONLY)
+        self.model = CLIPTextModelWithProjection.from_pretrained(path, **LOCAL_ONLY).eval()
         self.dim = int(self.model.config.projection_dim)
 
     @torch.no_grad()

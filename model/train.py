@@ -29,7 +29,7 @@ from torch.optim.swa_utils import AveragedModel
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from model.checkpoint import load_checkpoint, save_checkpoint
+from model.checkpoint import load_checkpoint, run_config, save_checkpoint
 from model.config import RunConfig, TrainConfig
 from model.data import StepBatchSampler
 from model.diffusion import TEXT_DROPPED, GaussianDiffusion, loss_terms
@@ -104,7 +104,7 @@ def _with_base(cfg: RunConfig, base: Path) -> tuple[RunConfig, dict, tuple[torch
     """`cfg` with its base's denoiser, diffusion and text encoder; the base's EMA weights and
     normalisation."""
     data = load_checkpoint(base)
-    base_cfg = RunConfig.from_dict(data["config"])
+    base_cfg = run_config(base, data)
     expected = BASE_STAGES[cfg.stage]
     if base_cfg.stage != expected:
         raise ValueError(f"{base}: expected a {expected} checkpoint, got stage {base_cfg.stage!r}")
@@ -169,7 +169,7 @@ class Trainer:
         resumed = None
         if resume:
             resumed = load_checkpoint(self.out / "last.pt")
-            cfg = RunConfig.from_dict(resumed["config"])
+            cfg = run_config(self.out / "last.pt", resumed)
         elif (self.out / "last.pt").exists():
             raise FileExistsError(f"{self.out / 'last.pt'} exists: pass --resume or choose another --out")
         base_state, stats = None, None

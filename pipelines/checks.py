@@ -45,6 +45,19 @@ def input_file(option: str, path: Path | str, what: str = "") -> Path:
     return _existing(option, path, "file", Path.is_file, what)
 
 
+def input_checkpoint(option: str, path: Path | str, stages: tuple[str, ...] | None = None, kind: str = "model"):
+    """`path` must be a checkpoint that loads safely (`model.checkpoint`): of `kind` ("model", then
+    of one of `stages`, or "evaluator"); returns its config."""
+    from model.checkpoint import KIND_NAMES, checkpoint_config  # noqa: PLC0415
+    from model.evaluator import evaluator_config  # noqa: PLC0415
+
+    input_file(option, path, f"{KIND_NAMES[kind]} checkpoint")
+    try:
+        return checkpoint_config(path, stages) if kind == "model" else evaluator_config(path)
+    except ValueError as error:
+        raise UsageError(f"{option} {error}") from None
+
+
 def output_dir(option: str, path: Path | str) -> Path:
     """`path` must be a folder that can be created or written to."""
     path = Path(path)

@@ -1,5 +1,5 @@
 """Commands on sources and datasets: `datasets`, `build`, `synth`, `rooms`, `show-room`,
-`inspect`, `render`, `schema` (registered by `pipelines.cli`)."""
+`inspect`, `render`, `schema`, `fingerprint`, `compare` (registered by `pipelines.cli`)."""
 
 from __future__ import annotations
 
@@ -85,12 +85,26 @@ def _build_sampaug(args: argparse.Namespace) -> int:
     for option, path in (("--smplx-model", args.smplx_model), ("--labels", args.labels)):
         if path is not None:
             input_dir(option, path)
+    if args.smplx_model is not None:
+        _check_smplx_models(args.smplx_model)
     for option, path, what in (("--annotations", args.annotations, "captions file"),
                                ("--test-takes", args.test_takes, "test takes file")):
         if path is not None:
             input_file(option, path, what)
     config = SampAugBuildConfig(**values_from(args, SampAugBuildConfig))
     return _print(timed_build(config, _executor(args), args.allow_empty))
+
+
+def _check_smplx_models(folder: Path) -> None:
+    """Every SMPL-X model file in `folder` reads safely (`sampaug.smplx_model`), before any work."""
+    from motion.errors import MotionInputError  # noqa: PLC0415
+    from sampaug.smplx_model import model_files, read_model  # noqa: PLC0415
+
+    for path in model_files(folder):
+        try:
+            read_model(path)
+        except MotionInputError as error:
+            raise UsageError(f"--smplx-model {error}") from None
 
 
 def _synth(args: argparse.Namespace) -> int:
@@ -187,8 +201,58 @@ def _schema(args: argparse.Namespace) -> int:
     return _print({"written": str(args.out)})
 
 
+def _dataset_or_fingerprint(option: str, path: Path) -> Path:
+    if path.suffix == ".json":
+        return input_file(option, path, "fingerprint JSON")
+    return input_dir(option, path, contains=("manifest.json",), what="dataset")
+
+
+def _fingerprint_of(path: Path) -> dict:
+    from contract.fingerprint import fingerprint  # noqa: PLC0415
+
+    if path.suffix != ".json":
+        return fingerprint(path)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise UsageError(f"{path}: not a fingerprint JSON ({error})") from None
+    if not isinstance(data, dict) or "tables" not in data:
+        raise UsageError(f"{path}: not a fingerprint (no 'tables'); make one with `fingerprint DATASET --out F.json`")
+    return data
+
+
+def _fingerprint(args: argparse.Namespace) -> int:
+    from contract.fingerprint import fingerprint  # noqa: PLC0415
+
+    input_dir("DATASET", args.dataset, contains=("manifest.json",), what="dataset")
+    data = fingerprint(args.dataset)
+    if args.out is None:
+        return _print(data)
+    output_file("--out", args.out, (".json",))
+    atomic_write_text(args.out, json.dumps(data, indent=1, sort_keys=True) + "\n")
+    return _print({"written": str(args.out), "tables": {name: t["rows"] for name, t in data["tables"].items()}})
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from contract.compare import Tolerances, compare_datasets  # noqa: PLC0415
+    from contract.fingerprint import compare_fingerprints  # noqa: PLC0415
+
+    reference = _dataset_or_fingerprint("REFERENCE", args.reference)
+    candidate = _dataset_or_fingerprint("CANDIDATE", args.candidate)
+    tolerances = Tolerances(**values_from(args, Tolerances))
+    if ".json" in (reference.suffix, candidate.suffix):
+        problems = compare_fingerprints(_fingerprint_of(reference), _fingerprint_of(candidate), tolerances)
+        report = {"reference": str(reference), "candidate": str(candidate), "same": not problems,
+                  "tolerances": dataclasses.asdict(tolerances), "problems": len(problems), "first_problems": problems}
+    else:
+        report = compare_datasets(reference, candidate, tolerances).to_json()
+    _print(report)
+    return 0 if report["same"] else 1
+
+
 def add_commands(commands: argparse._SubParsersAction) -> None:
     """Register the data commands on `python -m pipelines`."""
+    from contract.compare import Tolerances  # noqa: PLC0415
     from loco3dfront.build import LocoBuildConfig  # noqa: PLC0415
     from loco3dfront.floormap import RoomRasterConfig  # noqa: PLC0415
     from loco3dfront.pairs import PairConfig  # noqa: PLC0415
@@ -254,3 +318,20 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     schema = commands.add_parser("schema", help="the data contract as Markdown (docs/schema.md)")
     schema.add_argument("--out", type=Path, default=None, help="write here instead of printing")
     schema.set_defaults(run=_schema)
+
+    fingerprint = commands.add_parser("fingerprint", help="counts and sums of every column of a build, a few kB, "
+                                                          "to compare builds made elsewhere (`compare`)")
+    fingerprint.add_argument("dataset", type=Path, metavar="DATASET", help="a dataset folder (holding manifest.json)")
+    fingerprint.add_argument("--out", type=Path, default=None, help="write the JSON here instead of printing it")
+    fingerprint.set_defaults(run=_fingerprint)
+
+    compare = commands.add_parser(
+        "compare", help="whether two builds of the same inputs are the same build within stated tolerances "
+                        "(exit 0: same, 1: they differ)",
+        description="Two dataset folders are compared row by row (the first problems are listed); a fingerprint "
+                    "JSON on either side compares counts and sums. Same seed, lock and machine give the same bytes; "
+                    "other CPUs the same within these tolerances.")
+    compare.add_argument("reference", type=Path, metavar="REFERENCE", help="a dataset folder or a fingerprint .json")
+    compare.add_argument("candidate", type=Path, metavar="CANDIDATE", help="a dataset folder or a fingerprint .json")
+    add_options(compare, Tolerances)
+    compare.set_defaults(run=_compare)

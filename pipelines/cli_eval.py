@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from pipelines.checks import UsageError, input_dataset, input_file, output_dir, positive
+from pipelines.checks import UsageError, input_checkpoint, input_dataset, output_dir, positive
 from pipelines.options import add_options, values_from
 
 NEEDED = ("nav-base", "nav-scene", "body-base", "body-object")
@@ -18,7 +18,7 @@ NEEDED = ("nav-base", "nav-scene", "body-base", "body-object")
 
 def _eval(args: argparse.Namespace) -> int:
     from model.motion_metrics import RETRIEVAL_BATCH  # noqa: PLC0415
-    from pipelines.cli_model import _checkpoint, _split  # noqa: PLC0415
+    from pipelines.cli_model import _split  # noqa: PLC0415
     from pipelines.eval import EvalConfig, run_eval  # noqa: PLC0415
 
     cfg = EvalConfig(**values_from(args, EvalConfig))
@@ -26,8 +26,8 @@ def _eval(args: argparse.Namespace) -> int:
     _split(dataset, cfg.split)
     _split(input_dataset("--data", args.data, SAMPAUG), cfg.split, SAMPAUG)
     for stage in NEEDED:
-        _checkpoint("--runs", args.runs / stage / "last.pt", (stage,))
-    input_file("--runs", args.runs / "evaluator" / "last.pt", "text-motion evaluator of `make evaluator`")
+        input_checkpoint("--runs", args.runs / stage / "last.pt", (stage,))
+    input_checkpoint("--runs", args.runs / "evaluator" / "last.pt", kind="evaluator")
     output_dir("--reports", args.reports)
     for option, value in (("--seeds", cfg.seeds), ("--sample-steps", cfg.sample_steps), ("--repeats", cfg.repeats),
                           ("--workers", cfg.workers), ("--figure-pairs", cfg.figure_pairs)):

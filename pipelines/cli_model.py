@@ -11,7 +11,15 @@ from pathlib import Path
 
 from contract.dataset import open_dataset
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from pipelines.checks import UsageError, input_dataset, input_file, output_dir, output_file, positive
+from pipelines.checks import (
+    UsageError,
+    input_checkpoint,
+    input_dataset,
+    input_file,
+    output_dir,
+    output_file,
+    positive,
+)
 from pipelines.options import add_options, values_from
 
 
@@ -21,17 +29,6 @@ PIPELINE_STAGES = ("nav_base", "nav_scene", "body_base", "body_object")
 def _print(value: object) -> int:
     print(json.dumps(value, indent=2))
     return 0
-
-
-def _checkpoint(option: str, path: Path, stages: tuple[str, ...]):
-    """The config of the checkpoint at `path`, which must be of one of `stages`."""
-    from model.checkpoint import checkpoint_config  # noqa: PLC0415
-
-    input_file(option, path, "checkpoint")
-    try:
-        return checkpoint_config(path, stages)
-    except ValueError as error:
-        raise UsageError(f"{option} {error}") from None
 
 
 def _split(dataset: Path, split: str, name: str = LOCO3DFRONT) -> None:
@@ -101,11 +98,11 @@ def _train_stage(args: argparse.Namespace) -> int:
         input_dataset("--data", args.data, name)
     output_dir("--out", args.out)
     if args.resume:
-        _checkpoint("--resume", args.out / "last.pt", (cfg.stage,))
+        input_checkpoint("--resume", args.out / "last.pt", (cfg.stage,))
     elif (args.out / "last.pt").exists():
         raise UsageError(f"--out {args.out}: holds last.pt; pass --resume or choose another --out")
     elif needs_base_checkpoint(cfg):
-        _checkpoint("--base", args.base or default_base_checkpoint(args.out, cfg.stage), (BASE_STAGES[cfg.stage],))
+        input_checkpoint("--base", args.base or default_base_checkpoint(args.out, cfg.stage), (BASE_STAGES[cfg.stage],))
     positive("--steps", cfg.train.steps)
     positive("--batch-size", cfg.train.batch_size)
     positive("--penetration-weight", cfg.train.penetration_weight, allow_zero=True)
@@ -120,7 +117,7 @@ def _sample(args: argparse.Namespace) -> int:
     from model.sample import SampleConfig, sample_to_parquet  # noqa: PLC0415
     from model.stages import NAV_STAGES  # noqa: PLC0415
 
-    _checkpoint("--checkpoint", args.checkpoint, NAV_STAGES)
+    input_checkpoint("--checkpoint", args.checkpoint, NAV_STAGES)
     dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
     cfg = SampleConfig(**values_from(args, SampleConfig))
@@ -137,7 +134,7 @@ def _lift(args: argparse.Namespace) -> int:
     from model.body_sampling import BodySampleConfig  # noqa: PLC0415
     from model.lift import lift_to_parquet  # noqa: PLC0415
 
-    _checkpoint("--checkpoint", args.checkpoint, ("body-base",))
+    input_checkpoint("--checkpoint", args.checkpoint, ("body-base",))
     input_file("--trajectories", args.trajectories, "navigation samples Parquet of `sample`")
     dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
@@ -154,7 +151,7 @@ def _interact(args: argparse.Namespace) -> int:
     from model.body_sampling import BodySampleConfig  # noqa: PLC0415
     from model.interact import BODY_STAGES, interactions_to_parquet  # noqa: PLC0415
 
-    _checkpoint("--checkpoint", args.checkpoint, BODY_STAGES)
+    input_checkpoint("--checkpoint", args.checkpoint, BODY_STAGES)
     dataset = input_dataset("--data", args.data, SAMPAUG)
     _split(dataset, args.split, SAMPAUG)
     output_file("--out", args.out, (".parquet",))

@@ -21,6 +21,7 @@ Output folder (read by `python -m pipelines view`):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -42,7 +43,7 @@ from model.paths import FPS, frames_for, resample_path
 from model.text import build_text_encoder
 from motion.geometry import rigid_transform, transform_points, wrap_to_pi
 from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
-from pipelines.checks import UsageError, input_file, positive
+from pipelines.checks import UsageError, input_checkpoint, input_file, positive
 from pipelines.generate_outputs import metrics, write_outputs, write_video
 from pipelines.generate_scene import Scene, prepare_scene
 from sampaug.samples import canonical_bps
@@ -128,6 +129,18 @@ def stage_checkpoints(runs: Path) -> dict[str, Path]:
             "interaction": _checkpoint(runs, INTERACTION_STAGES)}
 
 
+@functools.lru_cache(maxsize=8)
+def _check_checkpoint(path: Path, version: tuple[int, int]) -> None:
+    input_checkpoint("--runs", path, (path.parent.name,))
+
+
+def check_checkpoints(checkpoints: dict[str, Path]) -> None:
+    """Each checkpoint loads safely and is of its folder's stage (`input_checkpoint`), or a
+    `UsageError`; checked once per version (mtime, size) of a file, as batch rows share runs."""
+    for path in checkpoints.values():
+        _check_checkpoint(path, (path.stat().st_mtime_ns, path.stat().st_size))
+
+
 def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
     """The checkpoints and the scene of `cfg`, or a `UsageError` before any model loads."""
     input_file("--front", cfg.front, "3D-FRONT house JSON")
@@ -143,6 +156,7 @@ def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
     checkpoints = stage_checkpoints(cfg.runs)
     scene = prepare_scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
                           cfg.path, cfg.margin, 196, cfg.nav_goal, cfg.sit_pose)
+    check_checkpoints(checkpoints)  # weights only: nothing in them runs, and no model is built yet
     return checkpoints, scene
 
 

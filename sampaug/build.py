@@ -53,7 +53,8 @@ class SampAugBuildConfig:
         samp: folder of sitting takes (`*.bvh`, `*_stageII.pkl`).
         future: 3D-FUTURE-model folder with `model_info.json` (real or procedural chairs).
         out: the dataset directory.
-        smplx_model: SMPL-X model folder, needed for `*_stageII.pkl` takes.
+        smplx_model: SMPL-X model folder (`SMPLX_<GENDER>.npz` in it or in its `smplx/`), needed
+            for `*_stageII.pkl` takes.
         labels: optional folder of per-take phase label files `<take_id>.json`, which replace
             the detected phases of that take.
         annotations: optional caption file (segment id -> captions), which replaces the

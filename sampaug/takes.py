@@ -5,7 +5,8 @@ SAMP ships each take twice: a BVH (read by `motion.formats.bvh`) and a MoSh++ fi
 ``pose_est_trans`` (T, 3), ``shape_est_betas``). The pickles live in the Vicon room's frame,
 z up, floor at z = 0, as AMASS and every public SAMP converter read them (e.g. ProtoMotions'
 and HITR's use the translation as z-up unchanged); they are turned y up by a -90 degree
-rotation about x, the same one the BVH reader applies to z-up files.
+rotation about x, the same one the BVH reader applies to z-up files. They and the SMPL-X model
+files are read by `sampaug.safe_pickle` and `sampaug.smplx_model`: no code from a file runs.
 
 Floor: the sources already stand on y = 0, so nothing is shifted unless the estimated floor
 (a low percentile of each frame's lowest joint, less the toe joint's height above the ground)
@@ -25,6 +26,8 @@ from motion.errors import MotionInputError
 from motion.formats.bvh import read_bvh
 from motion.resample import resample_positions
 from motion.skeleton import NUM_JOINTS
+from sampaug import safe_pickle
+from sampaug.smplx_model import body_model, model_file
 
 PICKLE_SUFFIX = "_stageII.pkl"
 TOE_HEIGHT = 0.02  # the toe joint of a flat foot above the floor (m)
@@ -88,11 +91,13 @@ def read_take(path: Path, smplx_model: Path | None = None, fps: float = 20.0) ->
 
     Args:
         path: a ``.bvh`` or ``<seq>_stageII.pkl`` file.
-        smplx_model: the SMPL-X model folder (``smplx.create``'s model_path); pickles need it.
+        smplx_model: the SMPL-X model folder (``SMPLX_<GENDER>.npz`` in it or in its ``smplx/``,
+            read by `sampaug.smplx_model`); pickles need it.
         fps: wanted frame rate.
 
     Raises:
-        MotionInputError: unreadable or malformed file, or a pickle without `smplx_model`.
+        MotionInputError: unreadable, malformed or refused file (`sampaug.safe_pickle`), or a
+            pickle without `smplx_model` or its gender's model file.
     """
     path = Path(path)
     if path.name.endswith(PICKLE_SUFFIX):
@@ -114,13 +119,14 @@ def _read_pickle(path: Path, smplx_model: Path | None) -> tuple[np.ndarray, floa
                                "folder) to turn it into joints", kind="needs_smplx_model")
     try:
         with open(path, "rb") as handle:
-            # SAMP's pickles were written by Python 2.
-            data = pickle.load(handle, encoding="latin1")
+            data = safe_pickle.load(handle)
         fps = float(data["mocap_framerate"])
         poses = np.asarray(data["pose_est_fullposes"], dtype=np.float64)
         trans = np.asarray(data["pose_est_trans"], dtype=np.float64)
         betas = np.asarray(data["shape_est_betas"], dtype=np.float64).ravel()
-    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as error:
+    except safe_pickle.RefusedGlobal as error:
+        raise MotionInputError(path, str(error), kind="unsafe_pickle") from None
+    except (OSError, pickle.UnpicklingError, EOFError) as error:
         raise MotionInputError(path, f"cannot unpickle: {error}", kind="corrupt_pickle") from None
     except (KeyError, TypeError, ValueError) as error:
         raise MotionInputError(path, f"not a MoSh++ stageII pickle: {error!r}",
@@ -147,14 +153,12 @@ def _gender(data: dict) -> str:
 def _smplx_joints(model: Path, gender: str, poses: np.ndarray, trans: np.ndarray,
                   betas: np.ndarray) -> np.ndarray:
     """The 22 body joints (z up) of the SMPL-X fit, in batches."""
-    # Imported here: torch and smplx load slowly and only pickles need them.
-    import smplx
+    # Imported here: torch loads slowly and only pickles need it.
     import torch
 
-    num_betas = min(len(betas), 16)
-    body = smplx.create(str(model), model_type="smplx", gender=gender, use_pca=False,
-                        num_betas=num_betas, batch_size=1)
-    shape = torch.as_tensor(betas[None, :num_betas], dtype=torch.float32)
+    body = body_model(model_file(model, gender), gender, min(len(betas), 16))
+    # A model with fewer shape components (SMPL-X v1.0: 10) takes fewer betas.
+    shape = torch.as_tensor(betas[None, :body.num_betas], dtype=torch.float32)
     out = []
     with torch.no_grad():
         for start in range(0, len(poses), _SMPLX_BATCH):

@@ -16,7 +16,14 @@ import numpy as np
 
 from loco3dfront.front import read_house
 from pipelines.checks import UsageError
-from pipelines.generate import GenerateConfig, check_inputs, generate, load_models, stage_checkpoints
+from pipelines.generate import (
+    GenerateConfig,
+    check_checkpoints,
+    check_inputs,
+    generate,
+    load_models,
+    stage_checkpoints,
+)
 from pipelines.generate_scene import is_seating
 
 NAV_TEXT = "a person walks to the chair"
@@ -59,7 +66,8 @@ def _numbers(tree: dict, prefix: str = "") -> dict[str, float]:
 def bench_generate(runs: Path, front: Path, future: Path, motions: int = 3,
                    step_counts: tuple[int, ...] = (1000, 50), seed: int = 0) -> dict:
     """Per step count: each motion's seconds and metrics, and their means."""
-    checkpoints = stage_checkpoints(Path(runs))  # first: a missing run is not a refused room
+    checkpoints = stage_checkpoints(Path(runs))  # first: a missing or refused run is not a refused room
+    check_checkpoints(checkpoints)
     configs, refused = seated_rooms(runs, front, future, motions)
     if not configs:
         raise UsageError(f"--front {front}: no room with a seat that generate accepts")

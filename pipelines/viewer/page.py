@@ -20,6 +20,9 @@ from motion.skeleton import HEAD, JOINT_NAMES, LEFT_JOINTS, PARENTS, RIGHT_JOINT
 from pipelines.viewer.scene import Panel
 
 PLACEHOLDER = re.compile(r"__(TITLE|THREE_JS|DATA)__")
+# JSON inside <script>: with `<`, `>` and `&` as JSON escapes no text in it can close the element
+# (`</script>`) or change how it is parsed (`<!--`); JSON.parse gives the text back.
+_SCRIPT_SAFE = {ord(c): f"\\u{ord(c):04x}" for c in "<>&"}
 
 
 @lru_cache(maxsize=None)
@@ -62,7 +65,7 @@ def page_data(panels: list[Panel]) -> dict[str, Any]:
 
 def page_html(panels: list[Panel], title: str) -> str:
     """The self-contained page (template + vendored three.js + the data)."""
-    data = json.dumps(page_data(panels), separators=(",", ":")).replace("</", "<\\/")
+    data = json.dumps(page_data(panels), separators=(",", ":")).translate(_SCRIPT_SAFE)
     values = {"TITLE": html.escape(title), "THREE_JS": _asset("assets/three.min.js"), "DATA": data}
     return PLACEHOLDER.sub(lambda match: values[match.group(1)], _asset("template.html"))
 

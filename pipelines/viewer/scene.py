@@ -227,15 +227,20 @@ def generate_panel(folder: Path) -> Panel:
     motion = folder / MOTION_FILE
     if not motion.is_file():
         raise ViewerInputError(f"{folder}: no {MOTION_FILE} (a `generate` output folder holds it)")
-    joints = np.load(motion)
-    if joints.ndim != 3 or joints.shape[1:] != (NUM_JOINTS, 3):
-        raise ViewerInputError(f"{motion}: shape {joints.shape}, expected (N, {NUM_JOINTS}, 3) joints")
+    try:
+        joints = np.load(motion, allow_pickle=False)  # a pickled array could run code
+    except (OSError, ValueError, EOFError) as error:
+        raise ViewerInputError(f"{motion}: not a joints .npy ({error})") from None
+    if joints.ndim != 3 or joints.shape[1:] != (NUM_JOINTS, 3) or not np.issubdtype(joints.dtype, np.number):
+        raise ViewerInputError(f"{motion}: {joints.dtype} {joints.shape}, expected (N, {NUM_JOINTS}, 3) joints")
     report_file = folder / REPORT_FILE
     try:
         report = json.loads(report_file.read_text()) if report_file.is_file() else {}
     except json.JSONDecodeError as error:
         raise ViewerInputError(f"{report_file}: not JSON ({error})") from None
-    inputs = report.get("inputs", {})
+    inputs = report.get("inputs", {}) if isinstance(report, dict) else None
+    if not isinstance(inputs, dict):
+        raise ViewerInputError(f"{report_file}: not a report of `generate` (no inputs object)")
     text = " / ".join(str(inputs[k]) for k in ("nav_text", "interact_text") if inputs.get(k))
     house = _report_path(inputs, folder, "front", "house")
     future = _report_path(inputs, folder, "future")

@@ -2,12 +2,16 @@
 
 import dataclasses
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 import shapely
 import trimesh
+from scipy import ndimage
 from shapely.geometry import MultiPoint
 
 from loco3dfront.build import LocoBuildConfig
@@ -21,16 +25,17 @@ from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
 from pipelines.executor import ExecutorConfig
 from pipelines.loco3dfront_build import build_loco3dfront
 from contract.dataset import open_dataset
-from tests.helpers import row_digests, sources
+from tests.helpers import sources
+from tests.helpers.fingerprints import check_fingerprint
+from tests.helpers.other_kernels import compare_with_other_kernels
 
 QUIET = ExecutorConfig(progress=False)
 FOOT_MARGIN = 0.05
 BODY = [j for j in range(NUM_JOINTS) if j not in FOOT_JOINTS]
 
 
-@pytest.fixture(scope="module")
-def src(tmp_path_factory) -> dict[str, Path]:
-    root = tmp_path_factory.mktemp("sources")
+def write_sources(root: Path) -> dict[str, Path]:
+    """The module's procedural sources under `root` (with a NaN clip, a corrupt house and a missing model)."""
     front, future = sources.write_houses(root, houses=4, seed=1)
     humanml3d = sources.write_locomotion(root, clips=6, seed=2)
     nan_id = sources.add_nan_clip(humanml3d)
@@ -38,6 +43,11 @@ def src(tmp_path_factory) -> dict[str, Path]:
     missing = sources.remove_one_model(future)
     return {"front": front, "future": future, "humanml3d": humanml3d, "root": root,
             "nan_id": nan_id, "bad_json": bad_json, "missing_jid": missing}
+
+
+@pytest.fixture(scope="module")
+def src(tmp_path_factory) -> dict[str, Path]:
+    return write_sources(tmp_path_factory.mktemp("sources"))
 
 
 def _config(src, out: Path) -> LocoBuildConfig:
@@ -48,10 +58,15 @@ def _config(src, out: Path) -> LocoBuildConfig:
     )
 
 
+def build_dataset(src: dict, out: Path) -> None:
+    """The module's build of `write_sources`' sources (`tests.helpers.other_kernels` runs both)."""
+    build_loco3dfront(_config(src, out), QUIET)
+
+
 @pytest.fixture(scope="module")
 def built(src, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("loco") / "loco3dfront"
-    build_loco3dfront(_config(src, out), QUIET)
+    build_dataset(src, out)
     return out
 
 
@@ -161,22 +176,41 @@ def test_ray_backend_writes_the_same_shards(built, src, tmp_path):
     assert _hashes(out) == _hashes(built)
 
 
-def _as_schema_1_0(row: dict) -> dict:
-    """A pairs row under its schema 1.0 names."""
-    row = dict(row)
-    row["start_pose"], row["goal_pose"] = row.pop("start_root"), row.pop("goal_root")
-    return row
+def test_the_build_is_the_committed_fingerprint(built):
+    """On any machine: counts exact, floats and rasters within contract.compare's tolerances."""
+    assert check_fingerprint(built, "loco3dfront") == []
 
 
-def test_rows_are_those_schema_1_0_wrote_under_the_new_names(built):
-    """Schema 2.0 renamed and retyped columns; the rows hold what the 1.0 build wrote from the
-    same sources and config (digests in tests/fixtures/rows_schema_1_0.json)."""
-    rejects = lambda r: (r["item"], r["reason"], r["details"])  # noqa: E731
-    digests = row_digests.dataset_digests(
-        built, {"pairs": lambda r: r["sample_id"], "rooms": lambda r: (r["room_id"], r["mirrored"]),
-                "rejects": rejects, "room_rejects": rejects},
-        {"pairs": _as_schema_1_0, "rejects": row_digests.rejects_view, "room_rejects": row_digests.rejects_view})
-    assert digests == json.loads(row_digests.SCHEMA_1_0.read_text())["loco3dfront"]
+def test_other_cpu_kernels_write_the_same_sources_and_build_within_the_tolerances(built, tmp_path):
+    comparison = compare_with_other_kernels(__name__, built, tmp_path / "other-kernels")
+    # The kernels did change the bytes: the motion synthesizer's matrix products go through OpenBLAS.
+    assert comparison.columns["pairs.features"].differing > 0
+
+
+def test_compare_tells_a_flipped_walkable_cell_inside_a_room(built, tmp_path, capsys):
+    from pipelines.cli import main
+
+    fingerprint = tmp_path / "loco.fingerprint.json"
+    assert main(["fingerprint", str(built), "--out", str(fingerprint)]) == 0
+    assert main(["compare", str(fingerprint), str(built)]) == 0
+    assert main(["compare", str(built), str(built)]) == 0
+    changed = tmp_path / "changed"
+    shutil.copytree(built, changed)
+    shard = max((changed / "rooms").glob("*.parquet"), key=lambda p: pq.read_metadata(p).num_rows)
+    table = pq.read_table(shard)
+    row = table.slice(0, 1).to_pylist()[0]
+    walkable = np.asarray(row["walkable"], dtype=np.uint8).reshape(row["height"], row["width"])
+    walkable[tuple(np.argwhere(ndimage.binary_erosion(walkable))[0])] = 0  # a cell with walkable neighbours
+    cells = table.column("walkable").to_pylist()
+    cells[0] = walkable.ravel().tolist()
+    pq.write_table(table.set_column(table.schema.get_field_index("walkable"), table.schema.field("walkable"),
+                                    pa.array(cells, table.schema.field("walkable").type)), shard)
+    capsys.readouterr()
+    assert main(["compare", str(built), str(changed)]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["problems"] == 1 and "not on a border of the reference mask" in report["first_problems"][0]
+    # A fingerprint holds sums only: one cell is within a mask's allowed cells.
+    assert main(["compare", str(fingerprint), str(changed)]) == 0
 
 
 def test_inspect_draws_a_pair(built, tmp_path, capsys):

@@ -27,21 +27,27 @@ from sampaug.segment import SegmentConfig
 from sampaug.verify import verify_fit
 from sampaug.watertight import make_watertight
 from loco3dfront.meshes import RAW_MODEL_NAME, load_obj
-from tests.helpers import row_digests, sources
+from tests.helpers import sources
+from tests.helpers.fingerprints import check_fingerprint
+from tests.helpers.other_kernels import compare_with_other_kernels
 
 QUIET = ExecutorConfig(progress=False)
 FAST_FIT = dataclasses.replace(FitConfig(), iterations=20)
 
 
-@pytest.fixture(scope="module")
-def src(tmp_path_factory) -> dict:
-    root = tmp_path_factory.mktemp("samp-sources")
+def write_sources(root: Path) -> dict[str, Path]:
+    """The module's procedural takes and chairs under `root` (with broken seats)."""
     samp, future = root / "SAMP", root / "3D-FUTURE-model"
     sources.write_sitting_takes(samp, takes=3, seed=4)
     sources.write_walking_take(samp)
     write_procedural_chairs(future, count=12, seed=5)
     broken = sources.add_broken_seats(future)
     return {"samp": samp, "future": future, "broken": broken}
+
+
+@pytest.fixture(scope="module")
+def src(tmp_path_factory) -> dict:
+    return write_sources(tmp_path_factory.mktemp("samp-sources"))
 
 
 def _config(src, out: Path, **changes) -> SampAugBuildConfig:
@@ -51,10 +57,15 @@ def _config(src, out: Path, **changes) -> SampAugBuildConfig:
                        **changes)
 
 
+def build_dataset(src: dict, out: Path) -> None:
+    """The module's build of `write_sources`' sources (`tests.helpers.other_kernels` runs both)."""
+    build_sampaug(_config(src, out), QUIET)
+
+
 @pytest.fixture(scope="module")
 def built(src, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("aug") / "sampaug"
-    build_sampaug(_config(src, out), QUIET)
+    build_dataset(src, out)
     return out
 
 
@@ -212,6 +223,17 @@ def test_ray_backend_with_two_workers_writes_the_same_bytes(built, src, tmp_path
     assert _hashes(out) == _hashes(built)
 
 
+def test_the_build_is_the_committed_fingerprint(built):
+    """On any machine: counts exact, floats and rasters within contract.compare's tolerances."""
+    assert check_fingerprint(built, "sampaug") == []
+
+
+def test_other_cpu_kernels_write_the_same_sources_and_build_within_the_tolerances(built, tmp_path):
+    comparison = compare_with_other_kernels(__name__, built, tmp_path / "other-kernels")
+    # The kernels did change the bytes: the chair fits run in torch, the features through OpenBLAS.
+    assert comparison.columns["interactions.fit_yaw"].differing + comparison.columns["interactions.features"].differing
+
+
 def test_resume_rebuilds_a_lost_shard_to_the_same_bytes(built, src):
     """The build loses its largest interactions shard and its marker; the rerun redoes only
     that shard (same seed, same bytes) and leaves the others untouched. (Last: it rewrites
@@ -246,31 +268,3 @@ def test_one_file_per_take_when_samp_ships_bvh_and_pickle(tmp_path):
     assert sorted(sum(items.values(), [])) == ["chair_mo001.bvh", "chair_mo002.bvh"] and alternates == 1
     items, _, _ = take_items(dataclasses.replace(config, smplx_model="/models/smplx"))
     assert sorted(sum(items.values(), [])) == ["chair_mo001_stageII.pkl", "chair_mo002.bvh"]
-
-
-def _interaction_as_schema_1_0(row: dict) -> dict:
-    """An interactions row under its schema 1.0 names: goal_pelvis was [x, y, z, sin, cos]."""
-    row = dict(row)
-    row["object_id"], row["start_pose"] = row.pop("model_id"), row.pop("start_interaction")
-    goal = row.pop("goal_root")
-    row["goal_pelvis"] = [*goal[:3], goal[4], goal[3]]
-    del row["start_root"]
-    return row
-
-
-def _chair_as_schema_1_0(row: dict) -> dict:
-    row = dict(row)
-    row["object_id"] = row.pop("model_id")
-    return row
-
-
-def test_rows_are_those_schema_1_0_wrote_under_the_new_names(built):
-    """Schema 2.0 renamed and retyped columns; the rows hold what the 1.0 build wrote from the
-    same sources and config (digests in tests/fixtures/rows_schema_1_0.json)."""
-    rejects = lambda r: (r["item"], r["reason"], r["details"])  # noqa: E731
-    digests = row_digests.dataset_digests(
-        built, {"interactions": lambda r: r["sample_id"], "chairs": lambda r: r["object_id"],
-                "rejects": rejects, "chair_rejects": rejects},
-        {"interactions": _interaction_as_schema_1_0, "chairs": _chair_as_schema_1_0,
-         "rejects": row_digests.rejects_view, "chair_rejects": row_digests.rejects_view})
-    assert digests == json.loads(row_digests.SCHEMA_1_0.read_text())["sampaug"]

@@ -1,4 +1,5 @@
-"""SAMP takes: BVH through the foundation reader, SMPL-X pickles through a mocked body model."""
+"""SAMP takes: BVH through the foundation reader, SMPL-X pickles through a mocked body model and
+a SMPL-X-shaped model posed by smplx itself."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ from motion.formats.bvh import write_bvh
 from motion.skeleton import target_skeleton_positions
 from motion.synth import synthesize_sitting_take
 from sampaug.takes import find_takes, floor_height, read_take, take_id_of
+from tests.helpers.crafted_files import crafted_take
+from tests.sampaug.smplx_files import SMPLX_VERTICES, rest_z_up, write_smplx_model
 
 SOURCE_FPS = 120.0
 
@@ -22,10 +25,10 @@ class FakeSMPLX:
     """Stands in for an SMPL-X body: the target skeleton (turned z up) moved by `transl`."""
 
     num_expression_coeffs = 10
+    num_betas = 16
 
     def __init__(self) -> None:
-        rest = target_skeleton_positions() - target_skeleton_positions()[0]
-        self.rest_z_up = np.stack([rest[:, 0], -rest[:, 2], rest[:, 1]], axis=1)
+        self.rest_z_up = rest_z_up()
         self.calls: list[dict] = []
 
     def __call__(self, **inputs: torch.Tensor) -> SimpleNamespace:
@@ -38,7 +41,9 @@ class FakeSMPLX:
 
 
 @pytest.fixture
-def fake_body(monkeypatch: pytest.MonkeyPatch) -> FakeSMPLX:
+def fake_body(monkeypatch: pytest.MonkeyPatch, tmp_path) -> FakeSMPLX:
+    """`smplx.create` gives a `FakeSMPLX`; tmp_path holds the male model file it is given."""
+    write_smplx_model(tmp_path / "SMPLX_MALE.npz")
     body = FakeSMPLX()
     created = {}
 
@@ -105,6 +110,28 @@ def test_pickle_is_turned_y_up_resampled_and_on_the_floor(tmp_path, fake_body):
     rest = target_skeleton_positions()
     np.testing.assert_allclose(take.joints[0], rest - rest[0] + [0.0, rest[0, 1], -0.3], atol=1e-5)
     assert take.floor_shift == 0.0
+
+
+def test_pickle_through_a_real_smplx_body(tmp_path):
+    """The model file is read by `sampaug.smplx_model` and posed by smplx itself (the fake
+    body's expectations hold for a model whose joints are its rest skeleton's vertices)."""
+    (tmp_path / "smplx").mkdir()  # smplx.create's layout: DIR/smplx/SMPLX_MALE.npz
+    write_smplx_model(tmp_path / "smplx" / "SMPLX_MALE.npz", vertices=SMPLX_VERTICES)
+    path = tmp_path / "chair_mo001_stageII.pkl"
+    _pickle(path)
+    take = read_take(path, smplx_model=tmp_path)
+    rest = target_skeleton_positions()
+    np.testing.assert_allclose(take.joints[0], rest - rest[0] + [0.0, rest[0, 1], -0.3], atol=1e-5)
+    np.testing.assert_allclose(take.joints[:, 0, 0], 1.2 * np.arange(21) / 20.0, atol=1e-5)
+
+
+def test_a_pickle_that_would_run_code_is_refused_and_runs_none(tmp_path, fake_body):
+    marker = tmp_path / "ran"
+    path = crafted_take(tmp_path / "evil_stageII.pkl", marker)
+    with pytest.raises(MotionInputError, match="refused: the pickle asks for posix.system") as error:
+        read_take(path, smplx_model=tmp_path)
+    assert error.value.kind == "unsafe_pickle" and str(path) in str(error.value)
+    assert not marker.exists() and not fake_body.calls
 
 
 def test_pickle_above_the_floor_is_put_on_it(tmp_path, fake_body):

@@ -1,5 +1,6 @@
 """The page in a real browser (Debian's headless Chromium, software WebGL): it loads without
-errors, draws something, opens paused at `?t=`, and the body moves between two times."""
+errors, draws something, opens paused at `?t=`, the body moves between two times, and text from
+the data shows as text (no script in it runs)."""
 
 import shutil
 import subprocess
@@ -8,7 +9,10 @@ import imageio.v3 as iio
 import numpy as np
 import trimesh
 
+from model import synthetic
+from model.synthetic import SyntheticConfig, write_synthetic_interactions
 from motion.skeleton import JOINT_INDEX, target_skeleton_positions
+from pipelines.cli import main
 from pipelines.viewer.page import write_page
 from pipelines.viewer.scene import Panel, Surroundings
 
@@ -92,3 +96,24 @@ def test_the_page_renders_in_chromium_and_the_body_moves(tmp_path):
     assert changed > 0.1, f"only {changed:.1%} of the body's box changed between t=0.2 and t=1.6"
     centres = [np.nonzero(_mask(image))[1].mean() for image in images]
     assert centres[1] - centres[0] > 20, centres  # it moved along +x, which the camera sees to the right
+
+
+CAPTION = """</script><img src=x onerror="document.title='pwned'"><!--<script>"""
+
+
+def test_text_from_a_dataset_row_shows_as_text_and_runs_no_script(tmp_path, monkeypatch):
+    """A caption and a title that would close the data element and run script if pasted in."""
+    def with_caption(*args, **kwargs):
+        return {**make_row(*args, **kwargs), "texts": [CAPTION]}
+
+    make_row = synthetic._interaction_row
+    monkeypatch.setattr(synthetic, "_interaction_row", with_caption)
+    write_synthetic_interactions(tmp_path / "data" / "sampaug", SyntheticConfig(pairs_per_split=(1, 1, 1)))
+    page = tmp_path / "row.html"
+    assert main(["view", "--data", str(tmp_path / "data"), "--sample-id", "test-seg0000", "--title",
+                 "</title><script>document.title='pwned'</script>", "--out", str(page)]) == 0
+    dom = _run_all(tmp_path, page, {"dom": ["t=0", "--dump-dom"]})["dom"].stdout
+    assert 'data-status="ready"' in dom and '<div id="errors"></div>' in dom, dom[-3000:]  # the data parsed
+    assert "&lt;/script&gt;&lt;img src=x onerror=\"document.title='pwned'\"&gt;&lt;!--&lt;script&gt;" in dom
+    assert "<title>&lt;/title&gt;&lt;script&gt;document.title='pwned'&lt;/script&gt;</title>" in dom
+    assert "<img" not in dom and "<title>pwned" not in dom
