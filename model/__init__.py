@@ -1,9 +1,17 @@
-"""Thin torch package: the navigation diffusion models and what they need.
+"""Thin torch package: the navigation and full-body diffusion models of TeSMo and what they need.
 
-Modules: `config` (dataclass configs, presets), `data` (Loco-3D-FRONT pairs through the data
-contract, batches, seeded step sampler), `floormap` (canonical-frame crops), `text` (frozen text
-encoders), `diffusion` (network-independent Gaussian diffusion), `denoiser` (MDM-style
-transformer), `nav` (navigation conditions and model assembly), `resnet` + `scene` (floor-map
-branch), `train`, `sample`, `evaluate`, `checkpoint`, `synthetic` (toy shards). The full-body
-and interaction models (paper §3.3-3.4) are not built yet.
+Sub-packages, from the bottom up (an import may point down or sideways only where said):
+- `model.core`: what every model shares: configs, the diffusion process, the denoiser, the
+  ControlNet pattern, text encoders, checkpoint files, the guidance mechanism, seeds, batches.
+- `model.nav.network`: the navigation root-trajectory models (paper §3.3) and their data, floor maps,
+  sampling, walking paths and metrics. Imports `model.core` only.
+- `model.body.joints`: the full-body base, lifting, the object-aware interaction branch (§3.4) and their
+  data, sampling, guidance objectives and metrics. Imports `model.core` only.
+- `model.evaluator.net`: the text-motion evaluator (FID, R-precision). Imports `model.core` and the
+  body's motion loading.
+- `model.stages.registry`: the trainable stages tied together: what each reads and builds, the training
+  loop, a stage rebuilt from its checkpoint. May import all of the above.
+- `model.synthetic`: tiny procedural datasets for tests and benchmarks.
+
+`model.nav.network` and `model.body.joints` never import each other (tests/test_import_graph.py).
 """

@@ -1,1 +1,14 @@
-"""Orchestration: dataset builds (local pool or Ray), training, sampling, evaluation, benchmarks."""
+"""Orchestration: dataset builds (local pool or Ray), training, sampling, generation, evaluation,
+benchmarks, the viewer, and the one command line.
+
+Sub-packages, from the bottom up:
+- `pipelines.build`: the build executor (shard plan, process pool or Ray, resume, markers,
+  manifests, statistics, summaries) and the two dataset builds (`make datasets`).
+- `pipelines.train` (`make train`), `pipelines.generation` (`generate`, `generate-batch`),
+  `pipelines.evaluation` (`make eval`), `pipelines.bench` (`make bench`), `pipelines.viewer`
+  (`view`): they may use `pipelines.build`, `pipelines.checks` and `pipelines.progress`.
+- `pipelines.cli.main`: the command-line faces (`python -m pipelines`); the only modules that parse
+  arguments (import argparse), and none of the others imports them.
+
+`pipelines.checks` holds the argument checks and `UsageError` (one line, exit status 2).
+"""

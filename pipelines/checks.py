@@ -46,14 +46,26 @@ def input_file(option: str, path: Path | str, what: str = "") -> Path:
 
 
 def input_checkpoint(option: str, path: Path | str, stages: tuple[str, ...] | None = None, kind: str = "model"):
-    """`path` must be a checkpoint that loads safely (`model.checkpoint`): of `kind` ("model", then
+    """`path` must be a checkpoint that loads safely (`model.core.checkpoint`): of `kind` ("model", then
     of one of `stages`, or "evaluator"); returns its config."""
-    from model.checkpoint import KIND_NAMES, checkpoint_config  # noqa: PLC0415
-    from model.evaluator import evaluator_config  # noqa: PLC0415
+    from model.core.checkpoint import KIND_NAMES, checkpoint_config  # noqa: PLC0415
+    from model.evaluator.net import evaluator_config  # noqa: PLC0415
 
     input_file(option, path, f"{KIND_NAMES[kind]} checkpoint")
     try:
         return checkpoint_config(path, stages) if kind == "model" else evaluator_config(path)
+    except ValueError as error:
+        raise UsageError(f"{option} {error}") from None
+
+
+def input_model(option: str, path: Path | str, stages: tuple[str, ...]):
+    """The trained model of checkpoint `path` (`model.stages.trained`, read once), which must load safely
+    and be of one of `stages`."""
+    from model.stages.trained import model_from_checkpoint  # noqa: PLC0415
+
+    input_file(option, path, "model checkpoint")
+    try:
+        return model_from_checkpoint(Path(path), stages)
     except ValueError as error:
         raise UsageError(f"{option} {error}") from None
 

@@ -30,15 +30,16 @@ from contract.dataset import open_dataset
 from contract.errors import DatasetError
 from contract.parquet import read_table_file
 from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, LOCO3DFRONT, PAIRS, SAMPAUG
-from model.config import LIFT_FOOT_PLANTING, RunConfig, preset
-from model import body_metrics
-from model.body_sampling import BodySampleConfig
-from model.evaluate import SplitEvaluator, summarise
-from model.interact import interactions_to_parquet
-from model.lift import lift_to_parquet
-from model.sample import SampleConfig, sample_to_parquet
-from model.stages import BASE_STAGES, needs_base_checkpoint
-from model.train import train
+from model.core.config import LIFT_FOOT_PLANTING, RunConfig, preset
+from model.body import metrics as body_metrics
+from model.body.sampling import BodySampleConfig
+from model.nav.metrics import SplitEvaluator, summarise
+from model.body.interact import interactions_to_parquet
+from model.body.lift import lift_to_parquet
+from model.nav.sample import SampleConfig, sample_to_parquet
+from model.stages.trained import model_from_checkpoint
+from model.stages.registry import BASE_STAGES, needs_base_checkpoint
+from model.stages.train import train
 from motion.features import features_to_joints
 from motion.root import features_to_root
 
@@ -81,7 +82,7 @@ class TrainPipelineConfig:
         split: the pairs (and SAMP augmentation rows) sampled and scored.
         sample_steps: respaced denoising steps of the sampling (None: the checkpoint's).
         guidance_scale: classifier-free guidance of the sampling (None: the checkpoint's).
-        foot_planting: stiffness of the foot planting of the lifting (`model.foot_planting`; 0: none).
+        foot_planting: stiffness of the foot planting of the lifting (`model.body.foot_planting`; 0: none).
         workers: training processes (DDP through torchrun when > 1; the batch is split among
             them) and parallel sampling processes.
         threads: torch intra-op threads per process (1 on shared cores: a multi-threaded step
@@ -181,18 +182,18 @@ def _train_stage(cfg: TrainPipelineConfig, stage: str, data: Path, runs: Path) -
 
 def _sample_nav(checkpoint: Path, dataset: Path, out: Path, sampling: SampleConfig, threads: int) -> None:
     torch.set_num_threads(threads)
-    sample_to_parquet(checkpoint, dataset, out, sampling)
+    sample_to_parquet(model_from_checkpoint(checkpoint), dataset, out, sampling)
 
 
 def _lift(checkpoint: Path, trajectories: Path, dataset: Path, out: Path, sampling: BodySampleConfig,
           threads: int) -> None:
     torch.set_num_threads(threads)
-    lift_to_parquet(checkpoint, trajectories, dataset, out, sampling)
+    lift_to_parquet(model_from_checkpoint(checkpoint), trajectories, dataset, out, sampling)
 
 
 def _interact(checkpoint: Path, dataset: Path, split: str, out: Path, sampling: BodySampleConfig, threads: int) -> None:
     torch.set_num_threads(threads)
-    interactions_to_parquet(checkpoint, dataset, split, out, sampling)
+    interactions_to_parquet(model_from_checkpoint(checkpoint), dataset, split, out, sampling)
 
 
 def _run_jobs(jobs: list[tuple[Callable, tuple]], workers: int) -> None:

@@ -74,6 +74,6 @@ def test_no_import_cycle_between_modules():
 
 def test_the_graph_test_sees_imports_inside_functions(tmp_path):
     bad = tmp_path / "m.py"
-    bad.write_text("from pipelines.cli import main\n\ndef f():\n    import model.train\n")
-    assert _imports(bad) == {"pipelines.cli", "pipelines.cli.main", "model.train"}
-    assert _imports(bad, top_level_only=True) == {"pipelines.cli", "pipelines.cli.main"}
+    bad.write_text("from pipelines.cli.main import main\n\ndef f():\n    import model.stages.train\n")
+    assert _imports(bad) == {"pipelines.cli.main", "pipelines.cli.main.main", "model.stages.train"}
+    assert _imports(bad, top_level_only=True) == {"pipelines.cli.main", "pipelines.cli.main.main"}

@@ -13,8 +13,8 @@ from pathlib import Path
 from contract.manifest import manifest_name
 from loco3dfront.build import LocoBuildConfig, house_items, motion_items
 from pipelines.bench.targets import BenchTargets
-from pipelines.executor import ExecutorConfig
-from pipelines.loco3dfront_build import timed_build
+from pipelines.build.executor import ExecutorConfig
+from pipelines.build.loco3dfront import timed_build
 
 DATASETS_SUMMARY = Path("data") / "datasets_summary.json"
 SOURCES = Path("data") / "sources"

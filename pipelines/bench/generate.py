@@ -16,7 +16,7 @@ import numpy as np
 
 from loco3dfront.front import read_house
 from pipelines.checks import UsageError
-from pipelines.generate import (
+from pipelines.generation.run import (
     GenerateConfig,
     check_checkpoints,
     check_inputs,
@@ -24,7 +24,7 @@ from pipelines.generate import (
     load_models,
     stage_checkpoints,
 )
-from pipelines.generate_scene import is_seating
+from pipelines.generation.scene import is_seating
 
 NAV_TEXT = "a person walks to the chair"
 INTERACT_TEXT = "a person sits down on the chair"

@@ -16,16 +16,17 @@ from torch.utils.data import DataLoader
 from contract.dataset import dataset_dir
 from contract.dataset import open_dataset
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from model.checkpoint import model_from_checkpoint
-from model.body_sampling import BodySampleConfig, generate_bodies
-from model.config import RunConfig, preset
-from model.data import NavPairDataset, StepBatchSampler, collate
-from model.diffusion import GaussianDiffusion, classifier_free
-from model.nav import nav_condition, uses_floor_map
-from model.interact import interaction_request
+from model.stages.trained import model_from_checkpoint
+from model.body.sampling import BodySampleConfig, generate_bodies
+from model.core.config import RunConfig, preset
+from model.nav.data import NavPairDataset, collate
+from model.core.data import StepBatchSampler
+from model.core.diffusion import GaussianDiffusion, classifier_free
+from model.nav.network import nav_condition, uses_floor_map
+from model.body.interact import interaction_request
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
-from model.text import build_text_encoder
-from model.train import Trainer
+from model.core.text import build_text_encoder
+from model.stages.train import Trainer
 from pipelines.bench.targets import BenchTargets
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from contract.dataset import dataset_dir, open_dataset
 from contract.errors import DatasetError, SchemaVersionError
-from pipelines.executor import ExecutorConfig, run_build
+from pipelines.build.executor import ExecutorConfig, run_build
 from tests.pipelines import fake_dataset
 
 FAKE = fake_dataset.CONTRACT

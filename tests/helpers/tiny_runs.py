@@ -9,9 +9,9 @@ from pathlib import Path
 
 def train_tiny_runs(data_root: Path, runs: Path, **denoiser) -> Path:
     """Train the four stages into `runs` on `data_root` (loco3dfront/ and sampaug/), with the
-    `model.config.DenoiserConfig` overrides `denoiser`; returns `runs`."""
-    from model.config import with_stage
-    from model.train import train
+    `model.core.config.DenoiserConfig` overrides `denoiser`; returns `runs`."""
+    from model.core.config import with_stage
+    from model.stages.train import train
     from tests.model.conftest import _tiny_config
 
     for stage in ("nav-base", "nav-scene", "body-base", "body-object"):

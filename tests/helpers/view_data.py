@@ -8,8 +8,8 @@ from pathlib import Path
 from loco3dfront.build import LocoBuildConfig
 from loco3dfront.pairs import PairConfig
 from model.synthetic import SyntheticConfig, write_synthetic_interactions
-from pipelines.executor import ExecutorConfig
-from pipelines.loco3dfront_build import build_loco3dfront
+from pipelines.build.executor import ExecutorConfig
+from pipelines.build.loco3dfront import build_loco3dfront
 from tests.helpers import sources
 
 

@@ -22,8 +22,8 @@ from motion.features import features_to_joints
 from motion.geometry import transform_points
 from motion.mirror import mirror_caption, mirror_joints
 from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
-from pipelines.executor import ExecutorConfig
-from pipelines.loco3dfront_build import build_loco3dfront
+from pipelines.build.executor import ExecutorConfig
+from pipelines.build.loco3dfront import build_loco3dfront
 from contract.dataset import open_dataset
 from tests.helpers import sources
 from tests.helpers.fingerprints import check_fingerprint
@@ -188,7 +188,7 @@ def test_other_cpu_kernels_write_the_same_sources_and_build_within_the_tolerance
 
 
 def test_compare_tells_a_flipped_walkable_cell_inside_a_room(built, tmp_path, capsys):
-    from pipelines.cli import main
+    from pipelines.cli.main import main
 
     fingerprint = tmp_path / "loco.fingerprint.json"
     assert main(["fingerprint", str(built), "--out", str(fingerprint)]) == 0
@@ -214,7 +214,7 @@ def test_compare_tells_a_flipped_walkable_cell_inside_a_room(built, tmp_path, ca
 
 
 def test_inspect_draws_a_pair(built, tmp_path, capsys):
-    from pipelines.cli import main
+    from pipelines.cli.main import main
 
     sample_id = open_dataset(built).table("pairs", columns=["sample_id"]).column("sample_id")[0].as_py()
     data = ["--data", str(built.parent)]

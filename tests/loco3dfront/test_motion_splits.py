@@ -10,8 +10,8 @@ from loco3dfront.motion_splits import assign_split, motion_splits
 from loco3dfront.pairs import PairConfig
 from motion.errors import MotionInputError
 from motion.seeding import SplitConfig
-from pipelines.executor import ExecutorConfig
-from pipelines.loco3dfront_build import timed_build
+from pipelines.build.executor import ExecutorConfig
+from pipelines.build.loco3dfront import timed_build
 from tests.helpers import sources
 
 SEED = 3

@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from model.config import RunConfig, preset
+from model.core.config import RunConfig, preset
 from model.synthetic import SyntheticConfig, write_synthetic_dataset
-from model.text import CachedTextEncoder, HashingTextEncoder
+from model.core.text import CachedTextEncoder, HashingTextEncoder
 
 
 @pytest.fixture(autouse=True)

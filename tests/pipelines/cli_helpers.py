@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pipelines.cli import main
+from pipelines.cli.main import main
 
 
 def run(capsys, *argv) -> tuple[int, str, str]:

@@ -8,7 +8,7 @@ import pytest
 
 from loco3dfront.front import read_house
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
-from pipelines.generate_scene import is_seating
+from pipelines.generation.scene import is_seating
 from tests.helpers.sources import write_houses
 from tests.helpers.tiny_runs import train_tiny_runs
 from tests.helpers.view_data import write_view_data

@@ -17,7 +17,7 @@ import pyarrow as pa
 from contract.schema import Column, TableSchema
 from contract.tables import DatasetContract, StatsColumn
 from motion.seeding import item_rng
-from pipelines.executor import DatasetSpec, plan_shards
+from pipelines.build.executor import DatasetSpec, plan_shards
 
 DIM = 3
 PAIRS = TableSchema("fake", "pairs", "items with features", (

@@ -4,9 +4,9 @@ import pytest
 import torch
 
 from contract.errors import DatasetError
-from model.config import RunConfig
+from model.core.config import RunConfig
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
-from pipelines.cli import main
+from pipelines.cli.main import main
 from pipelines.train import (
     LEDGER,
     NAV,

@@ -10,10 +10,10 @@ import pytest
 import torch
 
 from contract.dataset import open_dataset
-from model.checkpoint import save_checkpoint
-from model.config import preset
+from model.core.checkpoint import save_checkpoint
+from model.core.config import preset
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
-from pipelines.cli_eval import NEEDED
+from pipelines.cli.eval import NEEDED
 from sampaug.chairs import write_procedural_chairs
 from tests.helpers.crafted_files import crafted_checkpoint, crafted_npy, crafted_smplx_model, crafted_take
 from tests.pipelines.cli_helpers import assert_user_error, run

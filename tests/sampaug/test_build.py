@@ -15,9 +15,9 @@ from motion.mirror import mirror_caption, mirror_joints
 from motion.proxy import BodyProxy
 from motion.root import interaction_vector
 from motion.synth.dataset import take_id
-from pipelines.executor import ExecutorConfig
+from pipelines.build.executor import ExecutorConfig
 from contract.dataset import open_dataset
-from pipelines.sampaug_build import build_sampaug
+from pipelines.build.sampaug import build_sampaug
 from sampaug.bps import bps_distances, object_center
 from sampaug.build import CONTACT_REGIONS, SampAugBuildConfig, take_items
 from sampaug.chairs import write_procedural_chairs
@@ -249,7 +249,7 @@ def test_resume_rebuilds_a_lost_shard_to_the_same_bytes(built, src):
 
 
 def test_inspect_draws_a_sample(built, tmp_path, capsys):
-    from pipelines.cli import main
+    from pipelines.cli.main import main
 
     sample_id = _rows(built, "interactions")[0]["sample_id"]
     data = ["--data", str(built.parent)]

@@ -12,7 +12,7 @@ import trimesh
 from model import synthetic
 from model.synthetic import SyntheticConfig, write_synthetic_interactions
 from motion.skeleton import JOINT_INDEX, target_skeleton_positions
-from pipelines.cli import main
+from pipelines.cli.main import main
 from pipelines.viewer.page import write_page
 from pipelines.viewer.scene import Panel, Surroundings
 

@@ -1,0 +1,59 @@
+"""The full body's test-time objectives (paper §3.4): goal reaching J_g and chair penetration J_p,
+on 268-d interaction vectors (B, N, 268) in metres (see `model.core.guidance` for how they are
+applied)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+import trimesh
+
+from model.body.joints import interaction_to_joints, proxy_points
+from model.core.guidance import Objective, last_frames
+from sampaug.sdf import ChairSDF, GridSDFBatch, MeshSDFBatch, compute_chair_sdf
+
+
+def interaction_goal_objective(goal: torch.Tensor, lengths: torch.Tensor) -> Objective:
+    """J_g of interactions: squared distance of the last frame's pelvis `[x, y, z, sin, cos]`
+    to the goal values (B, 5, interaction layout)."""
+
+    def objective(vector: torch.Tensor) -> torch.Tensor:
+        return ((last_frames(vector, lengths)[:, :5] - goal.to(vector)) ** 2).sum(-1)
+
+    return objective
+
+
+def chair_sdf(meshes: Sequence[trimesh.Trimesh], resolution: int = 48, padding: float = 0.3) -> GridSDFBatch:
+    """The differentiable signed-distance grids (negative inside) of watertight chair meshes, in
+    the meshes' own frame, built once from the exact distance (`sampaug.sdf`)."""
+    sdfs: list[ChairSDF] = [compute_chair_sdf(mesh, f"chair{i}", resolution, padding) for i, mesh in enumerate(meshes)]
+    return GridSDFBatch.from_chairs(sdfs)
+
+
+def penetration_objective(sdf: GridSDFBatch | MeshSDFBatch, canonical_to_chair: torch.Tensor, valid: torch.Tensor,
+                          scale: torch.Tensor | None = None, margin: float = 0.0) -> Objective:
+    """J_p: per sample, the mean over the valid frames of the summed depths (m) beyond `margin`
+    of the body-proxy points inside its chair (a sum, so that a few penetrating points among
+    hundreds still weigh). The points are posed on the joints of the interaction vectors and
+    moved into the chair's SDF frame by each sample's `canonical_to_chair` (B, 4, 4), where a
+    distance times the sample's `scale` (B,; None: 1) is metres; `sdf` holds one chair for all
+    samples or one per sample."""
+    weight = valid.to(torch.float32)
+    used = int(valid.sum(-1).max())  # frames past every sample's end need no points
+
+    def objective(vector: torch.Tensor) -> torch.Tensor:
+        vector, w = vector[:, :used], weight[:, :used]
+        points = proxy_points(interaction_to_joints(vector))  # (B, N, P, 3)
+        matrix = canonical_to_chair.to(vector)
+        local = points @ matrix[:, None, :3, :3].transpose(-1, -2) + matrix[:, None, None, :3, 3]
+        batch, frames, count, _ = local.shape
+        distance, _ = sdf.sample(local.reshape(len(sdf.model_ids), -1, 3).to(sdf.dtype))
+        distance = distance.reshape(batch, frames, count).to(vector)
+        if scale is not None:
+            distance = distance * scale.to(vector)[:, None, None]
+        depth = torch.relu(-distance - margin).sum(-1)
+        w = w.to(depth)
+        return (depth * w).sum(-1) / w.sum(-1).clamp(min=1.0)
+
+    return objective

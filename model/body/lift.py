@@ -1,0 +1,104 @@
+"""Lifting root trajectories to whole bodies (paper §3.3, PriorMDM's role): the full-body base
+in-paints the body around a given pelvis trajectory.
+
+The known values are the trajectory's 5 root values and the 4 root channels of the 263-d
+features derived from it (`root_channels`), imposed at every denoising step, so the lifted
+features agree with the trajectory; the joints are recovered with the imposed absolute root
+(`model.body.joints.interaction_to_joints`), so the pelvis is the trajectory itself.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from contract.dataset import open_dataset
+from contract.parquet import read_table_file, write_table_file
+from contract.tables import BODY_SAMPLES, LOCO3DFRONT, NAV_SAMPLES
+from model.body.joints import LIFTING_DIMS
+from model.body.sampling import BodyRequest, BodySampleConfig, generate_bodies
+from model.core.checkpoint import TrainedModel
+from model.core.text import TextEncoder, build_text_encoder
+from motion.features import ROOT_LIN_VEL, ROOT_ROT_VEL, ROOT_Y
+from motion.geometry import rotate_about_y, transform_points, wrap_to_pi
+from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
+
+
+def root_channels(root: np.ndarray) -> np.ndarray:
+    """(N, 4) HumanML3D root channels `[rot_vel, lin_vel_x, lin_vel_z, root_y]` of a root
+    trajectory (N >= 2, 5) `[x, y, z, cos θ, sin θ]`, the inverse of `motion.features.recover_root`:
+    frame i's velocities step from frame i to i + 1 (rotation velocity is minus half the heading
+    step; linear velocity is the xz step in the heading frame of frame i + 1). The last frame
+    has no next one: it repeats the velocities of the frame before."""
+    root = np.asarray(root, dtype=np.float64)
+    if root.ndim != 2 or root.shape[1] != ROOT_DIM or len(root) < 2:
+        raise ValueError(f"a root trajectory needs shape (N >= 2, {ROOT_DIM}), got {root.shape}")
+    heading = root_to_heading(root)
+    rot_vel = -0.5 * wrap_to_pi(np.diff(heading))
+    step = np.zeros((len(root) - 1, 3))
+    step[:, [0, 2]] = np.diff(root[:, [0, 2]], axis=0)
+    lin_vel = rotate_about_y(step, -heading[1:])[:, [0, 2]]
+    velocities = np.concatenate([rot_vel[:, None], lin_vel], axis=1)
+    velocities = np.concatenate([velocities, velocities[-1:]], axis=0)
+    return np.concatenate([velocities, root[:, 1:2]], axis=1)
+
+
+def lifting_known(root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(known, mask), each (N, 268) float32, of lifting a root trajectory (N, 5)."""
+    root = np.asarray(root, dtype=np.float32)
+    known = np.zeros((len(root), INTERACTION_DIM), dtype=np.float32)
+    known[:, :3], known[:, 3], known[:, 4] = root[:, :3], root[:, 4], root[:, 3]
+    channels = root_channels(root)
+    for index, piece in ((ROOT_ROT_VEL, channels[:, 0:1]), (ROOT_LIN_VEL, channels[:, 1:3]), (ROOT_Y, channels[:, 3:4])):
+        known[:, ROOT_DIM + index.start: ROOT_DIM + index.stop] = piece
+    mask = np.zeros_like(known)
+    mask[:, :LIFTING_DIMS] = 1.0
+    return known, mask
+
+
+@dataclass
+class LiftedMotion:
+    """One lifted motion in its canonical frame."""
+
+    sample_id: str
+    text: str
+    features: np.ndarray  # (N, 263)
+    root: np.ndarray  # (N, 5), the given trajectory
+    joints: np.ndarray  # (N, 22, 3)
+
+
+def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str], roots: Sequence[np.ndarray],
+         cfg: BodySampleConfig, text_encoder: TextEncoder) -> list[LiftedMotion]:
+    """Whole bodies whose pelvis follows each root trajectory (N_i, 5), from the body-base
+    checkpoint `trained`."""
+    if trained.config.stage != "body-base":
+        raise ValueError(f"lifting needs a body-base checkpoint, got {trained.config.stage}")
+    requests = [BodyRequest(sid, text, *lifting_known(root)) for sid, text, root in zip(sample_ids, texts, roots)]
+    return [LiftedMotion(body.sample_id, body.text, body.vectors[:, ROOT_DIM:], np.asarray(root, np.float32), body.joints)
+            for body, root in zip(generate_bodies(trained, requests, cfg, text_encoder), roots)]
+
+
+def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, out: Path, cfg: BodySampleConfig,
+                    text_encoder: TextEncoder | None = None) -> Path:
+    """Lift with the body-base `trained` the root trajectories of a navigation samples file
+    (`model.nav_samples`) of the pairs of the Loco-3D-FRONT folder `dataset`; write
+    `model.body_samples` to `out` (Parquet), with the joints also in each pair's room frame."""
+    table = read_table_file(Path(trajectories), NAV_SAMPLES)
+    rows = table.to_pylist()
+    pairs = open_dataset(dataset, LOCO3DFRONT).table("pairs", columns=["sample_id", "canonical_to_world"])
+    to_world = dict(zip(pairs.column("sample_id").to_pylist(), pairs.column("canonical_to_world").to_pylist()))
+    unknown = [row["sample_id"] for row in rows if row["sample_id"] not in to_world]
+    if unknown:
+        raise ValueError(f"{trajectories}: {len(unknown)} samples are no pairs of {dataset}, e.g. {unknown[0]!r}")
+    encoder = text_encoder or build_text_encoder(trained.config.text_encoder)
+    lifted = lift(trained, [r["sample_id"] for r in rows], [r["text"] for r in rows],
+                  [NAV_SAMPLES.array(r, "root") for r in rows], cfg, encoder)
+    write_table_file(Path(out), [{
+        "sample_id": m.sample_id, "text": m.text, "num_frames": len(m.root), "features": m.features, "root": m.root,
+        "joints": m.joints,
+        "joints_world": transform_points(np.asarray(to_world[m.sample_id]).reshape(4, 4), m.joints).astype(np.float32),
+    } for m in lifted], BODY_SAMPLES)
+    return Path(out)

@@ -1,0 +1,97 @@
+"""One navigation trajectory from a start, a goal and a text, with the test-time controls:
+guidance objectives (goal J_g, floor collision J_c) and trajectory blending (paper §3.3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from model.core.checkpoint import TrainedModel
+from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
+from model.nav.floormap import outside_distance
+from model.core.guidance import GuidanceTerm, x0_guidance
+from model.nav.guidance import floor_collision_objective, nav_goal_objective
+from model.nav.network import nav_condition, uses_floor_map
+from model.core.seeds import generators
+from model.core.text import TextEncoder
+
+
+@dataclass
+class NavGuidance:
+    """Weights of the navigation guidance terms (0 switches a term off; paper §4.1: 30, 1000)."""
+
+    goal: float = 30.0
+    collision: float = 1000.0
+
+
+@dataclass
+class NavRequest:
+    """One trajectory to sample, canonical metres: start and goal roots (5,), its frame count,
+    the room's walkable crop (S, S) in the canonical frame (scene models and J_c), and an
+    optional path (num_frames, 2) of xz to blend towards with `blend` s (1: no blending)."""
+
+    sample_id: str
+    text: str
+    start: np.ndarray
+    goal: np.ndarray
+    num_frames: int
+    floor_map: torch.Tensor | None = None
+    path: np.ndarray | None = None
+    blend: float = 1.0
+
+
+def path_blend(path: torch.Tensor, s: float, mean: torch.Tensor, std: torch.Tensor) -> X0Correction:
+    """The sampler's blend hook p~ = s * p_hat + (1 - s) * p on the xz of the predicted x0 over the
+    path's frames (`path` (B, n, 2) metres); the map to normalised units is affine per channel,
+    so blending there equals blending in metres."""
+    target = (path - mean[[0, 2]]) / std[[0, 2]]
+
+    def blend(x0: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        x0 = x0.clone()
+        frames = target.shape[1]
+        x0[:, :frames, [0, 2]] = s * x0[:, :frames, [0, 2]] + (1.0 - s) * target.to(x0)
+        return x0
+
+    return blend
+
+
+@torch.no_grad()
+def sample_navigation(trained: TrainedModel, request: NavRequest, text_encoder: TextEncoder,
+                      guidance: NavGuidance = NavGuidance(), sample_steps: int | None = None,
+                      guidance_scale: float | None = None, seed: int = 0,
+                      device: str = "cpu") -> tuple[np.ndarray, np.ndarray]:
+    """(root, predicted), each (num_frames, 5) canonical metres: the sample (start and goal
+    imposed) and the model's own last x0 before the imposition."""
+    run = trained.config
+    frames = run.denoiser.max_frames
+    if not 2 <= request.num_frames <= frames:
+        raise ValueError(f"a trajectory needs 2 to {frames} frames, got {request.num_frames}")
+    diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(sample_steps or run.diffusion.sample_steps)
+    scale = run.diffusion.guidance_scale if guidance_scale is None else guidance_scale
+    mean, std = trained.mean.to(device), trained.std.to(device)
+    model = trained.model.to(device)
+    lengths = torch.tensor([request.num_frames], device=device)
+    start = torch.as_tensor(np.asarray(request.start, np.float32), device=device)[None]
+    goal = torch.as_tensor(np.asarray(request.goal, np.float32), device=device)[None]
+    batch = {"start": (start - mean) / std, "goal": (goal - mean) / std, "length": lengths,
+             "valid": torch.arange(frames, device=device)[None] < lengths[:, None]}
+    terms = [GuidanceTerm(guidance.goal, nav_goal_objective(goal, lengths))]
+    if request.floor_map is not None:
+        crop = request.floor_map.to(device, torch.float32)
+        if uses_floor_map(run):
+            batch["floor_map"] = crop[None, None]
+        distance = outside_distance(crop, run.floor_crop.resolution)[None, None].to(device)
+        terms.append(GuidanceTerm(guidance.collision, floor_collision_objective(distance, batch["valid"], run.floor_crop)))
+    cond = model.prepare(nav_condition(batch, text_encoder.encode([request.text]).to(device)))
+    blend = None
+    if request.path is not None and request.blend != 1.0:
+        path = torch.as_tensor(np.asarray(request.path, np.float32), device=device)[None]
+        blend = path_blend(path, request.blend, mean, std)
+    outputs = diffusion.sample_with_prediction(
+        classifier_free(model, scale), (1, frames, len(mean)), cond, known=cond["known"],
+        known_mask=cond["known_mask"], x0_guidance=x0_guidance(terms, mean, std), x0_correction=blend,
+        generator=generators(seed, [request.sample_id]), device=device)
+    root, predicted = ((x * std + mean)[0, : request.num_frames].cpu().numpy().astype(np.float32) for x in outputs)
+    return root, predicted

@@ -1,0 +1,101 @@
+"""The rows of the paper's Tables 1, 2 and 4 that `make eval` fills: which run folder each reads,
+with which test-time guidance, and, for a checkpoint `make train` does not write, the
+`train-stage` command that would produce it.
+
+A row whose checkpoint (or whose guidance) is missing becomes an explicit "not run" row with the
+reason and the command; adding a row is one line in `table_rows`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from pipelines.train import LEDGER, settings_key
+
+NAV_GROUND_TRUTH = "ground-truth-nav"
+INTERACTION_GROUND_TRUTH = "ground-truth-interaction"
+# Extra checkpoints of the comparison rows, trained from the nav stages' resolved configs.
+EXTRA_RUNS = {
+    "nav-scene-single": ("nav-scene", "--scene-branch single"),
+    "nav-scene-one-stage": ("nav-scene", "--one-stage"),
+    "nav-base-no-known-relative": ("nav-base", "--no-known-relative"),
+}
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of a table.
+
+    Args:
+        key: its name in tables.json and its samples folder under REPORTS/samples.
+        label: its name in tables.md.
+        kind: "nav" (trajectories lifted to bodies), "interaction", or a ground truth kind.
+        run: the run folder under RUNS holding `last.pt` (None for ground truth).
+        guided: with test-time guidance (nav: J_g + J_c; interaction: J_g + J_p).
+        not_run: why the row has no numbers (None: it is run).
+    """
+
+    key: str
+    label: str
+    kind: str
+    run: str | None = None
+    guided: bool = False
+    not_run: str | None = None
+
+
+def train_command(runs: Path, data: Path, run: str) -> str:
+    """The `train-stage` command that trains the extra checkpoint RUNS/`run` in one process as
+    `make train` trained its stage (the stage's config, and the global batch of `make train`'s
+    ledger where there is one: a stage's config.json holds one worker's share)."""
+    stage, flag = EXTRA_RUNS[run]
+    command = f"python -m pipelines train-stage --config-file {runs}/{stage}/config.json {flag}"
+    ledger = Path(runs) / LEDGER
+    if ledger.is_file():
+        command += f" --batch-size {json.loads(ledger.read_text())['settings'][settings_key(stage)]['batch_size']}"
+    return f"{command} --data {data} --out {runs}/{run}"
+
+
+def _checkpoint_row(runs: Path, key: str, label: str, kind: str, run: str, guided: bool = False) -> Row:
+    path = runs / run / "last.pt"
+    return Row(key, label, kind, run, guided, None if path.is_file() else f"no checkpoint {path}")
+
+
+def _not_supported(key: str, label: str, reason: str) -> Row:
+    return Row(key, label, "nav", not_run=reason)
+
+
+def table_rows(runs: Path) -> dict[str, list[Row]]:
+    """The rows of each table, in the paper's order, with what RUNS holds."""
+    runs = Path(runs)
+    nav = lambda key, label, run, guided=False: _checkpoint_row(runs, key, label, "nav", run, guided)  # noqa: E731
+    body = lambda key, label, run, guided=False: _checkpoint_row(runs, key, label, "interaction", run, guided)  # noqa: E731
+    return {
+        "table1_navigation": [
+            Row(NAV_GROUND_TRUTH, "Ground truth", NAV_GROUND_TRUTH),
+            nav("nav-base", "Goal-conditioned base (nav-base)", "nav-base"),
+            nav("nav-scene-single", "Single-branch map model (TRACE role)", "nav-scene-single"),
+            nav("nav-scene-one-stage", "One-stage (branch and base from scratch)", "nav-scene-one-stage"),
+            nav("nav-scene", "TeSMo navigation (nav-scene)", "nav-scene"),
+            nav("nav-base-guided", "nav-base + guidance", "nav-base", True),
+            nav("nav-scene-single-guided", "Single-branch map model + guidance", "nav-scene-single", True),
+            nav("nav-scene-one-stage-guided", "One-stage + guidance", "nav-scene-one-stage", True),
+            nav("nav-scene-guided", "TeSMo navigation + guidance", "nav-scene", True),
+        ],
+        "table2_interaction": [
+            Row(INTERACTION_GROUND_TRUTH, "Ground truth", INTERACTION_GROUND_TRUTH),
+            body("body-base", "Base (body-base)", "body-base"),
+            body("body-object", "Object branch (body-object)", "body-object"),
+            body("body-object-guided", "Object branch + guidance", "body-object", True),
+        ],
+        "table4_ablations": [
+            nav("nav-base-no-known-relative", "nav-base, absolute frame index (--no-known-relative)",
+                "nav-base-no-known-relative"),
+            _not_supported("nav-full-body", "Full-body representation for navigation",
+                           "not supported: the navigation stages model the 5-d root only (model.core.config.with_stage)"),
+            _not_supported("inpainting-alternatives", "In-painting alternatives",
+                           "not supported: the sampler has one in-painting (imposing the known frames at every "
+                           "step, model.core.diffusion); no alternative is implemented"),
+        ],
+    }

@@ -1,0 +1,120 @@
+"""What `generate` writes beside the motion: its metrics and its files (see `pipelines.generation.run`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import open3d as o3d  # noqa: E402
+
+from contract.atomic import atomic_write_json  # noqa: E402
+from loco3dfront.render import plot_room, shadow_outlines  # noqa: E402
+from model.body.metrics import penetration  # noqa: E402
+from motion.formats.bvh import write_bvh_from_joints  # noqa: E402
+from motion.proxy import BodyProxy  # noqa: E402
+from motion.render import save_animation  # noqa: E402
+from pipelines.generation.scene import Scene  # noqa: E402
+from sampaug.sdf import raycasting_scene  # noqa: E402
+
+JOIN_WINDOW = 5
+
+
+def join_check(joints: np.ndarray, join: int, next_start: np.ndarray) -> dict[str, float]:
+    """The pelvis and joint-position steps into frame `join` against the largest steps within
+    `JOIN_WINDOW` frames on either side (the acceptance: no larger), and how far the next stage's
+    own first frame `next_start` (22, 3) lies from the frame it starts from (0: the stages meet)."""
+    steps = np.linalg.norm(np.diff(joints, axis=0), axis=-1)  # (N - 1, 22): step k goes k -> k + 1
+    at = join - 1
+    around = [k for k in range(at - JOIN_WINDOW, at + JOIN_WINDOW + 1) if k != at and 0 <= k < len(steps)]
+    pelvis, joint = float(steps[at, 0]), float(steps[at].max())
+    pelvis_around, joint_around = float(steps[around, 0].max()), float(steps[around].max())
+    return {"frame": join, "pelvis_step_m": pelvis, "pelvis_step_max_around_m": pelvis_around,
+            "joint_step_m": joint, "joint_step_max_around_m": joint_around,
+            "smooth": bool(pelvis <= pelvis_around and joint <= joint_around),
+            "start_offset_m": float(np.linalg.norm(next_start - joints[join - 1], axis=-1).max())}
+
+
+def seated_check(scene: Scene, pelvis: np.ndarray) -> dict[str, float | bool]:
+    """An independent check with open3d: a ray cast straight down from the final pelvis meets
+    the chosen chair, and how far below the pelvis the surface it meets lies."""
+    rays = np.array([[*pelvis, 0.0, -1.0, 0.0]], np.float32)
+    hit = float(raycasting_scene(scene.chair_mesh).cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()[0])
+    return {"pelvis_above_chair": bool(np.isfinite(hit)), "pelvis_to_surface_below_m": hit if np.isfinite(hit) else None,
+            "seat_height_m": float(scene.seat.height)}
+
+
+def metrics(scene: Scene, joints: np.ndarray, nav_predicted_world: np.ndarray, lifted_joints: np.ndarray,
+            nav_root: np.ndarray, n_nav: int, interaction_start: np.ndarray) -> dict:
+    """The report's metrics of a joined world motion (N, 22, 3); `interaction_start` (22, 3)
+    the interaction's first frame in the world, which the join drops."""
+    pelvis = joints[:, 0]
+    nav = pelvis[:n_nav]
+    goal = scene.nav_goal.position[[0, 2]]
+    interaction = joints[n_nav - 1:]
+    depth, ratio = penetration(scene.chair_mesh, BodyProxy.default().pose(interaction))
+    return {
+        "navigation": {
+            "arrival_error_m": float(np.linalg.norm(nav_predicted_world[-1, [0, 2]] - goal)),
+            "collision_ratio": float(1.0 - scene.floor_map.is_walkable(nav[:, [0, 2]]).mean()),
+            "route_length_m": float(np.linalg.norm(np.diff(scene.route, axis=0), axis=-1).sum()),
+            "walking_speed_m_s": scene.speed,
+        },
+        "lifting": {"pelvis_off_trajectory_m": float(np.abs(lifted_joints[:, 0] - nav_root[:, :3]).max())},
+        "interaction": {
+            "seated_pelvis_error_m": float(np.linalg.norm(pelvis[-1] - scene.seated.position)),
+            # The sampler imposes the goal pelvis on the last frame: a model that stops short snaps.
+            "last_pelvis_step_m": float(np.linalg.norm(pelvis[-1] - pelvis[-2])),
+            "pelvis_step_max_before_m": float(np.linalg.norm(np.diff(pelvis[-JOIN_WINDOW - 2:-1], axis=0), axis=-1).max()),
+            "penetration_m": depth, "penetration_ratio": ratio, **seated_check(scene, pelvis[-1]),
+        },
+        "joins": {"navigation_to_interaction": join_check(joints, n_nav, interaction_start)},
+    }
+
+
+def draw_topdown(scene: Scene, joints: np.ndarray, out: Path) -> Path:
+    """The floor map and furniture, the route, the pelvis coloured by time, the seat and the start."""
+    rows, cols = scene.floor_map.shape
+    fig, ax = plt.subplots(figsize=(max(4.0, cols / 25), max(4.0, rows / 25)))
+    plot_room(ax, scene.room, scene.floor_map)
+    ax.plot(scene.route[:, 0], scene.route[:, 1], "--", color="tab:green", linewidth=1, label="route")
+    trail = ax.scatter(joints[:, 0, 0], joints[:, 0, 2], c=np.arange(len(joints)) / 20.0, s=4, cmap="viridis")
+    fig.colorbar(trail, ax=ax, label="time (s)", shrink=0.7)
+    for ring in shadow_outlines(scene.chair_mesh):
+        ax.fill(ring[:, 0], ring[:, 1], color="tab:orange", alpha=0.5)
+    ax.plot(*scene.seat.centre, "*", color="tab:orange", markersize=10, label="seat")
+    ax.plot(scene.start.position[0], scene.start.position[2], "o", color="tab:purple", label="start")
+    ax.legend(fontsize=6, loc="upper right")
+    out = Path(out)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def write_outputs(cfg, scene: Scene, joints: np.ndarray, features: np.ndarray) -> dict[str, Path]:
+    """Write the folder's files but report.json and the video; returns them by name."""
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"motion": out / "motion.npy", "features": out / "features.npy", "bvh": out / "motion.bvh",
+             "topdown": out / "topdown.png", "config": out / "config.json"}
+    np.save(files["motion"], joints)
+    np.save(files["features"], features)
+    write_bvh_from_joints(files["bvh"], joints, 20.0)
+    draw_topdown(scene, joints, files["topdown"])
+    atomic_write_json(files["config"], {k: str(v) if isinstance(v, Path) else v
+                                        for k, v in dataclasses.asdict(cfg).items()})
+    return files
+
+
+def write_video(scene: Scene, joints: np.ndarray, out: Path) -> Path:
+    """`out`/motion.mp4 (motion.gif without ffmpeg): the skeleton among the furniture within 2 m
+    of its path."""
+    near = [item.mesh().triangles for item in scene.room.furniture
+            if np.linalg.norm(item.to_world[[0, 2], 3] - joints[:, 0][:, [0, 2]], axis=-1).min() < 2.0]
+    name = "motion.mp4" if shutil.which("ffmpeg") else "motion.gif"
+    return save_animation(joints, Path(out) / name, triangles=np.concatenate(near) if near else None)

@@ -1,0 +1,89 @@
+import numpy as np
+import pytest
+import torch
+
+from model.body.joints import foot_contact_loss, interaction_to_joints
+from motion.features import FOOT_CONTACT, features_to_joints, joints_to_features
+from motion.root import INTERACTION_DIM, ROOT_DIM, interaction_vector
+from motion.synth.locomotion import synthesize_locomotion
+
+
+def test_equals_the_numpy_recovery_on_a_turning_clip():
+    features = joints_to_features(synthesize_locomotion("000007", 3).joints)
+    vector = torch.from_numpy(interaction_vector(features)).double()
+    ours = interaction_to_joints(vector).numpy()
+    np.testing.assert_allclose(ours, features_to_joints(features), atol=1e-4)
+    batched = interaction_to_joints(torch.stack([vector, vector]))
+    assert batched.shape == (2, len(features), 22, 3)
+
+
+def test_the_joints_follow_the_given_root_and_are_differentiable():
+    features = joints_to_features(synthesize_locomotion("000003", 1).joints)
+    vector = torch.from_numpy(interaction_vector(features)).double().requires_grad_(True)
+    moved = vector.detach().clone()
+    moved[:, [0, 2]] += torch.tensor([0.5, -0.25], dtype=torch.float64)
+    shift = interaction_to_joints(moved) - interaction_to_joints(vector.detach())
+    torch.testing.assert_close(shift[..., [0, 2]], torch.tensor([0.5, -0.25], dtype=torch.float64).expand_as(shift[..., [0, 2]]))
+    interaction_to_joints(vector)[..., 1].sum().backward()
+    assert vector.grad is not None and vector.grad[:, 1].abs().sum() > 0
+
+
+def test_masks_of_each_kind():
+    from model.body.joints import LIFTING_DIMS, MASK_KINDS, known_masks
+
+    kinds = torch.tensor([MASK_KINDS.index(k) for k in MASK_KINDS])
+    lengths = torch.tensor([5, 4, 6, 3])
+    mask = known_masks(kinds, lengths, 6)
+    interaction, lifting, start, none = mask
+    assert interaction[0].all() and interaction[4, :5].all() and interaction[4, 5:].sum() == 0
+    assert interaction[1:4].sum() == 0 and interaction[5].sum() == 0
+    assert lifting[:4, :LIFTING_DIMS].all() and lifting[4:].sum() == 0 and lifting[:, LIFTING_DIMS:].sum() == 0
+    assert start[0].all() and start[1:].sum() == 0
+    assert none.sum() == 0
+
+
+def test_drawn_kinds_follow_the_weights_and_the_condition_holds_the_batch_values():
+    from model.body.joints import MASK_KINDS, body_condition, draw_kinds
+
+    kinds = draw_kinds(4000, (1.0, 0.0, 3.0, 0.0), torch.Generator().manual_seed(0))
+    assert set(kinds.tolist()) == {0, 2} and abs((kinds == 2).float().mean() - 0.75) < 0.03
+    motion = torch.randn(2, 6, 268)
+    batch = {"motion": motion, "length": torch.tensor([6, 4]), "valid": torch.ones(2, 6, dtype=torch.bool)}
+    cond = body_condition(batch, torch.zeros(2, 8), torch.tensor([MASK_KINDS.index("interaction")] * 2))
+    torch.testing.assert_close(cond["known"], motion * cond["known_mask"])
+    assert cond["known_mask"][1, 3, :5].all() and not cond["known_mask"][1, 5].any()
+
+
+def test_foot_contact_loss_counts_only_planted_labelled_steps_of_valid_frames():
+    def moving(step: float) -> torch.Tensor:
+        vector = torch.zeros(1, 4, INTERACTION_DIM)
+        vector[..., 4] = 1.0  # cos: heading 0; every joint at the pelvis (ric 0)
+        vector[0, :, 0] = step * torch.arange(4.0)
+        return vector
+
+    target = torch.zeros(1, 4, INTERACTION_DIM)
+    contact = slice(ROOT_DIM + FOOT_CONTACT.start, ROOT_DIM + FOOT_CONTACT.stop)
+    target[0, 0, contact] = 1.0  # all four foot joints planted over step 0 -> 1
+    target[0, 2, contact] = 1.0  # step 2 -> 3 ends on padding: not counted
+    valid = torch.tensor([[True, True, True, False]])
+    assert float(foot_contact_loss(moving(0.0), target, valid)) == 0.0
+    assert float(foot_contact_loss(moving(0.1), target, valid)) == pytest.approx(0.01)
+    target[0, 0, contact] = 0.0  # a swinging foot may move
+    assert float(foot_contact_loss(moving(0.1), target, valid)) == 0.0
+    predicted = moving(0.1).requires_grad_(True)
+    target[0, 1, contact] = 1.0
+    foot_contact_loss(predicted, target, valid).backward()
+    assert predicted.grad[0, :, 0].abs().sum() > 0
+
+
+def test_proxy_points_equal_the_numpy_proxy_and_differentiate():
+    from model.body.joints import proxy_points
+    from motion.proxy import BodyProxy
+    from motion.skeleton import target_skeleton_positions
+
+    joints = np.stack([target_skeleton_positions(), target_skeleton_positions() + [0.3, 0.0, 0.1]])
+    torch_joints = torch.tensor(joints, requires_grad=True)
+    points = proxy_points(torch_joints)
+    np.testing.assert_allclose(points.detach().numpy(), BodyProxy.default().pose(joints), atol=1e-9)
+    points[..., 1].sum().backward()
+    assert torch.isfinite(torch_joints.grad).all() and torch_joints.grad.abs().sum() > 0

@@ -1,0 +1,75 @@
+import numpy as np
+import pytest
+import torch
+
+from contract.dataset import open_dataset
+from contract.parquet import read_table_file, write_table_file
+from contract.tables import BODY_SAMPLES, NAV_SAMPLES
+from model.stages.trained import model_from_checkpoint
+from model.core.config import with_stage
+from model.body.sampling import BodySampleConfig
+from model.body.lift import lift, lift_to_parquet, lifting_known, root_channels
+from model.core.text import HashingTextEncoder
+from model.stages.train import train
+from motion.features import joints_to_features
+from motion.geometry import transform_points
+from motion.root import features_to_root, interaction_vector
+from motion.synth.locomotion import synthesize_locomotion
+
+
+def test_root_channels_are_the_features_a_root_was_recovered_from():
+    for clip in ("000004", "000011"):  # a straight walk and a turning one
+        features = joints_to_features(synthesize_locomotion(clip, 2).joints)
+        channels = root_channels(features_to_root(features))
+        np.testing.assert_allclose(channels[:-1], features[:-1, :4], atol=1e-5)
+        np.testing.assert_allclose(channels[-1, :3], channels[-2, :3])
+        known, mask = lifting_known(features_to_root(features))
+        np.testing.assert_allclose(known[:-1, :9], interaction_vector(features)[:-1, :9], atol=1e-5)
+        assert mask[:, :9].all() and not mask[:, 9:].any()
+    with pytest.raises(ValueError, match="N >= 2"):
+        root_channels(np.zeros((1, 5)))
+
+
+@pytest.fixture(scope="module")
+def body_checkpoint(body_root, tmp_path_factory):
+    from tests.model.conftest import _tiny_config
+
+    cfg = with_stage(_tiny_config(), "body-base")
+    cfg.train.steps = 2
+    return train(cfg, body_root, tmp_path_factory.mktemp("runs") / "body-base")
+
+
+@pytest.mark.parametrize("foot_planting", [0.0, 300.0])
+def test_lifting_puts_the_pelvis_on_the_trajectory(body_root, body_checkpoint, tmp_path, foot_planting):
+    pairs = open_dataset(body_root / "loco3dfront").table("pairs", "test").to_pylist()[:2]
+    trajectories = tmp_path / "nav.parquet"
+    write_table_file(trajectories, [{"sample_id": p["sample_id"], "text": p["texts"][0], "num_frames": p["num_frames"],
+                                     "root": p["root"], "root_predicted": p["root"]} for p in pairs], NAV_SAMPLES)
+    out = lift_to_parquet(model_from_checkpoint(body_checkpoint), trajectories, body_root / "loco3dfront", tmp_path / "lift.parquet",
+                          BodySampleConfig(sample_steps=3, foot_planting=foot_planting), HashingTextEncoder(384))
+    rows = read_table_file(out, BODY_SAMPLES).to_pylist()
+    assert [r["sample_id"] for r in rows] == [p["sample_id"] for p in pairs]
+    for row, pair in zip(rows, pairs):
+        root = BODY_SAMPLES.array(row, "root")
+        joints = BODY_SAMPLES.array(row, "joints")
+        assert joints.shape == (pair["num_frames"], 22, 3) and np.isfinite(joints).all()
+        np.testing.assert_allclose(joints[:, 0], root[:, :3], atol=1e-5)
+        c2w = np.asarray(pair["canonical_to_world"]).reshape(4, 4)
+        np.testing.assert_allclose(BODY_SAMPLES.array(row, "joints_world"), transform_points(c2w, joints), atol=1e-4)
+        np.testing.assert_allclose(BODY_SAMPLES.array(row, "features")[:-1, :4], root_channels(root)[:-1], atol=1e-4)
+
+
+def test_lifting_refuses_other_checkpoints_and_is_seeded(body_root, body_checkpoint, tmp_path, make_config):
+    trained = model_from_checkpoint(body_checkpoint)
+    root = open_dataset(body_root / "loco3dfront").table("pairs", "test").to_pylist()[0]
+    trajectory = NAV_SAMPLES.array({**root, "root_predicted": root["root"]}, "root")
+    text = HashingTextEncoder(384)
+    a = lift(trained, ["x"], ["walk"], [trajectory], BodySampleConfig(sample_steps=2, seed=3), text)[0]
+    b = lift(trained, ["x"], ["walk"], [trajectory], BodySampleConfig(sample_steps=2, seed=3), text)[0]
+    assert np.array_equal(a.joints, b.joints)
+    nav_cfg = make_config("nav-base")
+    nav_cfg.train.steps = 1
+    nav = train(nav_cfg, body_root, tmp_path / "nav-base")
+    with pytest.raises(ValueError, match="needs a body-base checkpoint"):
+        lift(model_from_checkpoint(nav), ["x"], ["walk"], [trajectory], BodySampleConfig(), text)
+    assert torch.is_tensor(trained.mean)

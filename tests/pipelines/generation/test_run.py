@@ -1,0 +1,102 @@
+import json
+import shutil
+
+import numpy as np
+import open3d as o3d
+import pytest
+import trimesh
+
+from pipelines.generation.scene import is_seating
+from sampaug.sdf import raycasting_scene
+from tests.helpers.tiny_runs import unloadable_runs
+from tests.pipelines.cli_helpers import assert_user_error, run
+
+
+def _args(runs, house, out, *extra):
+    path, future, room = house
+    return ["generate", "--runs", runs, "--front", path, "--future", future, "--room", room.room_id,
+            "--nav-text", "a person walks to the chair", "--interact-text", "a person sits down", "--out", out,
+            "--steps", "3", "--interaction-frames", "20", *extra]
+
+
+def test_generate_writes_a_motion_from_the_start_to_seated_on_the_chair(runs, house, tmp_path, capsys):
+    _, _, room = house
+    status, out, err = run(capsys, *_args(runs, house, tmp_path / "out"))
+    assert status == 0, err
+    folder = tmp_path / "out"
+    names = {"motion.npy", "features.npy", "motion.bvh", "topdown.png", "report.json", "config.json"}
+    assert names <= {p.name for p in folder.iterdir()}
+    assert {"motion.mp4", "motion.gif"} & {p.name for p in folder.iterdir()}
+    report = json.loads((folder / "report.json").read_text())
+    joints = np.load(folder / "motion.npy")
+    assert joints.shape == (report["num_frames"], 22, 3) and np.isfinite(joints).all()
+    assert np.load(folder / "features.npy").shape == (len(joints), 263)
+    assert {"scene", "navigation", "lifting", "interaction", "writing"} <= set(report["seconds"])
+    assert report["seconds"]["model_loading"] > 0
+    ranges = report["frame_ranges"]
+    assert ranges["navigation"][0] == 0 and ranges["interaction"] == [ranges["navigation"][1] - 1, len(joints)]
+    start = report["inputs"]["start_pose"]
+    np.testing.assert_allclose(joints[0, 0, [0, 2]], [start[0], start[2]], atol=1e-4)
+    chair = next(i for i in room.furniture if i.instance_id == report["inputs"]["chair"])
+    # Independent check: a ray straight down from the last pelvis meets the chosen chair's mesh
+    # (open3d on the raw placed mesh), a little below the pelvis.
+    ray = np.array([[*joints[-1, 0], 0.0, -1.0, 0.0]], np.float32)
+    hit = raycasting_scene(chair.mesh()).cast_rays(o3d.core.Tensor(ray))["t_hit"].numpy()[0]
+    assert 0.05 < hit < 0.4
+    assert report["metrics"]["interaction"]["pelvis_above_chair"]
+    assert report["metrics"]["lifting"]["pelvis_off_trajectory_m"] < 1e-4
+    # The interaction starts from the last lifted body itself, in the world frame.
+    assert report["metrics"]["joins"]["navigation_to_interaction"]["start_offset_m"] < 1e-4
+
+
+def test_generate_follows_a_user_path_with_blend_zero(runs, house, tmp_path, capsys):
+    _, _, room = house
+    status, _, err = run(capsys, *_args(runs, house, tmp_path / "a", "--no-video", "--blend", "0", "--seed", "3"))
+    assert status == 0, err
+    report = json.loads((tmp_path / "a" / "report.json").read_text())
+    assert report["metrics"]["navigation"]["collision_ratio"] == 0.0  # the route itself
+
+
+@pytest.mark.parametrize("change, fragments", [
+    ({"--room": "nope_Room-1"}, ["--room nope_Room-1", "no such room"]),
+    ({"--target": "furniture/99"}, ["--target furniture/99", "no furniture instance"]),
+    ({"--nav-text": " "}, ["--nav-text", "empty"]),
+    ({"--interact-text": ""}, ["--interact-text", "empty"]),
+    ({"--start": "-50,-50,0"}, ["--start -50,-50,0", "not on the walkable floor"]),
+    ({"--start": "1,2"}, ["--start 1,2", "X,Z,YAW"]),
+    ({"--nav-goal": "-50,-50,0"}, ["--nav-goal -50,-50,0", "not on walkable floor"]),
+    ({"--sit-pose": "1,2,3"}, ["--sit-pose 1,2,3", "X,Y,Z,YAW"]),
+    ({"--penetration-weight": "-1"}, ["--penetration-weight -1.0", "must be >= 0"]),
+    ({"--nav-goal-weight": "-30"}, ["--nav-goal-weight -30.0", "must be >= 0"]),
+])
+def test_generate_refuses_bad_inputs_before_loading_a_model(house, tmp_path, capsys, change, fragments):
+    runs = unloadable_runs(tmp_path)  # loading any model would fail with another error
+    args = _args(runs, house, tmp_path / "x")
+    for flag, value in change.items():
+        args.append(f"{flag}={value}")
+    assert_user_error(capsys, args, *fragments)
+    assert not (tmp_path / "x").exists()
+
+
+def test_generate_refuses_bad_paths_and_seatless_targets(house, tmp_path, capsys):
+    _, _, room = house
+    runs = unloadable_runs(tmp_path)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x,z\n1,nan\n2,2\n")
+    assert_user_error(capsys, _args(runs, house, tmp_path / "x", "--path", bad), "--path", "bad.csv", "NaN")
+    short = tmp_path / "short.csv"
+    short.write_text("1,1\n")
+    assert_user_error(capsys, _args(runs, house, tmp_path / "x", "--path", short), "short.csv", "at least 2")
+    table = next(i for i in room.furniture if not is_seating(i) and i.blocks_walking)
+    assert_user_error(capsys, _args(runs, house, tmp_path / "x", "--target", table.instance_id),
+                      f"--target {table.instance_id}", "not seating furniture")
+    chair = next(i for i in room.furniture if is_seating(i))
+    future = tmp_path / "future"
+    shutil.copytree(house[1], future)
+    post = trimesh.creation.box((0.1, 1.2, 0.1))
+    post.apply_translation([0.0, 0.6, 0.0])
+    post.export(future / chair.model_id / "raw_model.obj")  # a "chair" that is a post
+    args = _args(runs, house, tmp_path / "x", "--target", chair.instance_id)
+    args[args.index("--future") + 1] = future
+    assert_user_error(capsys, args, f"--target {chair.instance_id}", "has no seat")
+    assert_user_error(capsys, _args(tmp_path / "runs" / "nav-scene", house, tmp_path / "x"), "--runs", "last.pt")
