@@ -36,13 +36,23 @@ class LocoBuildConfig:
     """Everything that determines a Loco-3D-FRONT build's bytes.
 
     Args:
-        humanml3d, front, future: the HumanML3D folder, 3D-FRONT house JSON folder and
-            3D-FUTURE-model folder (real or procedural).
+        humanml3d: the HumanML3D folder (`new_joints/`, `new_joint_vecs/`, `texts/`, split
+            files), real or procedural.
+        front: the folder of 3D-FRONT house JSON files, real or procedural.
+        future: the 3D-FUTURE-model folder (`model_info.json`, one folder of `raw_model.obj`
+            per model) the houses' furniture refers to.
         out: the dataset directory (the pairs stage reads the rooms stage's table from it).
         seed: global seed; every item's generator derives from it and the item id.
+        fps: frame rate of the motions (HumanML3D's 20 fps; clips are resampled to it).
         max_motions: keep only the first N motion files (sorted ids) when set (debug runs).
         unlisted_motions: a motion in none of the HumanML3D folder's split files (train.txt,
             val.txt, test.txt) is left out and counted ("leave_out") or put in train ("train").
+        motions_per_shard: motion files per pairs shard (one task of the executor).
+        houses_per_shard: house JSON files per rooms shard.
+        room_groups: the room types that get locomotion (3D-FRONT types grouped, e.g. living
+            covers LivingRoom and LivingDiningRoom).
+        min_room_area: rooms with less floor (m^2) are left out and counted.
+        max_room_area: rooms with more floor (m^2) are left out and counted.
     """
 
     humanml3d: str

@@ -16,7 +16,14 @@ from motion.seeding import item_rng
 
 @dataclass(frozen=True)
 class PairConfig:
-    """How many rooms per clip and how each placement is tested."""
+    """How many rooms per clip and how each placement is tested.
+
+    Args:
+        rooms_per_clip: collision-free placements of each clip, in as many rooms of its split
+            (the paper: 10).
+        max_rooms_tried: rooms tried per clip before it is rejected with fewer placements.
+        placement: how one placement in one room is searched and tested.
+    """
 
     rooms_per_clip: int = 10
     max_rooms_tried: int = 40

@@ -62,11 +62,19 @@ class SampAugBuildConfig:
         test_takes: optional file of take ids (one per line) that form the test split; default:
             the official TeSMo test takes (chair_mo019, armchair019, highstool019,
             reebokstep020) that the SAMP folder holds, else a seeded draw.
-        chairs_per_group, min_fits_per_group, max_chairs_per_group: chairs are fitted to each
-            group of seated events of a take (the seated phases a segment sits in) in batches of
-            `chairs_per_group`, until `min_fits_per_group` are accepted or
-            `max_chairs_per_group` were tried; segments draw their chair from the accepted ones.
-        bps_points, bps_radius: the basis stored in the manifest (paper: 1024 points, 1 m).
+        seed: global seed; every item's generator derives from it and the item id.
+        max_takes: keep only the first N takes (sorted ids) when set (debug runs).
+        takes_per_shard: takes per interactions shard (one task of the executor).
+        chairs_per_shard: models per chairs shard (loading and watertight repair).
+        chair_categories: the `model_info.json` categories that are seats to fit.
+        chairs_per_group: chairs fitted at once to a group of seated events of a take (the
+            seated phases a segment sits in); segments draw their chair from the accepted fits.
+        min_fits_per_group: a group stops trying chairs once this many fits are accepted.
+        max_chairs_per_group: a group stops after this many chairs were tried.
+        sdf_resolution: cells per side of each chair's signed-distance grid used by the fit.
+        num_captions: generated captions per segment.
+        bps_points: basis points stored in the manifest and per row (paper: 1024).
+        bps_radius: radius (m) of the ball the basis points are drawn in (paper: 1 m).
     """
 
     samp: str

@@ -41,7 +41,11 @@ class EvaluatorNetConfig:
     Args:
         latent_dim: size of the shared embedding (small, so that FID's covariances are estimable
             from a few hundred motions).
-        model_dim, num_layers, num_heads, ff_dim, dropout: the motion transformer.
+        model_dim: width of the motion transformer.
+        num_layers: its encoder layers.
+        num_heads: its attention heads.
+        ff_dim: its feed-forward width.
+        dropout: its dropout rate (training only).
         text_hidden: hidden width of the text head's MLP.
         unit_length: frames per input token (a strided convolution over the features).
         max_frames: longest motion (learned positional embedding length).
@@ -66,7 +70,8 @@ class EvaluatorTrainConfig:
     Args:
         steps: optimisation steps.
         batch_size: motions per batch (the InfoNCE negatives).
-        lr, weight_decay: AdamW.
+        lr: AdamW's (peak) learning rate.
+        weight_decay: AdamW's weight decay.
         lr_schedule: "constant" or "cosine" (linear warm-up over warmup_steps, then cosine to 0).
         warmup_steps: warm-up steps of the cosine schedule.
         temperature: InfoNCE temperature (TMR: 0.1).

@@ -263,7 +263,9 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
 
     datasets = commands.add_parser("datasets", help="procedural sources + both dataset builds (make datasets)")
     datasets.add_argument("--data", type=Path, default=Path("data"), help="data root (default: %(default)s)")
-    datasets.add_argument("--scale", choices=sorted(SCALES), default="default")
+    datasets.add_argument("--scale", choices=sorted(SCALES), default="default",
+                          help="sizes of the sources and builds: small (tests), default (minutes on a laptop) or "
+                               "paper (the paper's 147,704 pairs and 13,346 sitting samples) (default: %(default)s)")
     add_options(datasets, ExecutorConfig)
     datasets.set_defaults(run=_datasets)
 
@@ -287,8 +289,9 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
 
     rooms = commands.add_parser("rooms", help="procedural houses in the 3D-FRONT / 3D-FUTURE formats")
     rooms.add_argument("--out", type=Path, required=True, help="output folder (gets 3D-FRONT/, 3D-FUTURE-model/)")
-    rooms.add_argument("--houses", type=int, default=8)
-    rooms.add_argument("--seed", type=int, default=0)
+    rooms.add_argument("--houses", type=int, default=8, help="house JSON files to write (default: %(default)s)")
+    rooms.add_argument("--seed", type=int, default=0,
+                       help="global seed; each house derives its generator from it and its index (default: %(default)s)")
     add_options(rooms, ProceduralConfig, fields=["variants_per_kind"])
     rooms.set_defaults(run=_rooms)
 
@@ -303,7 +306,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
 
     inspect = commands.add_parser("inspect", help="draw a built pair (top-down) or sample (chair and body)")
     inspect.add_argument("what", choices=["pair", "sample"], help="a Loco-3D-FRONT pair or a SAMP augmentation sample")
-    inspect.add_argument("sample_id")
+    inspect.add_argument("sample_id", help="the row's sample_id (pairs or interactions table)")
     inspect.add_argument("--data", type=Path, default=Path("data"), help="data root (default: %(default)s)")
     inspect.add_argument("--out", type=Path, required=True, help="PNG path")
     inspect.set_defaults(run=_inspect)
@@ -312,7 +315,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     render.add_argument("input", type=Path, help="joints .npy (T, 22, 3), features .npy or .bvh")
     render.add_argument("--out", type=Path, required=True, help="animation (.gif, or .mp4 with ffmpeg)")
     render.add_argument("--strip", type=Path, default=None, help="also write a strip of frames (PNG)")
-    render.add_argument("--fps", type=int, default=20)
+    render.add_argument("--fps", type=int, default=20, help="frames per second of the animation (default: %(default)s)")
     render.set_defaults(run=_render)
 
     schema = commands.add_parser("schema", help="the data contract as Markdown (docs/schema.md)")
@@ -331,7 +334,9 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         description="Two dataset folders are compared row by row (the first problems are listed); a fingerprint "
                     "JSON on either side compares counts and sums. Same seed, lock and machine give the same bytes; "
                     "other CPUs the same within these tolerances.")
-    compare.add_argument("reference", type=Path, metavar="REFERENCE", help="a dataset folder or a fingerprint .json")
-    compare.add_argument("candidate", type=Path, metavar="CANDIDATE", help="a dataset folder or a fingerprint .json")
+    compare.add_argument("reference", type=Path, metavar="REFERENCE",
+                         help="the build compared against: a dataset folder or a fingerprint .json")
+    compare.add_argument("candidate", type=Path, metavar="CANDIDATE",
+                         help="the build to check against REFERENCE: a dataset folder or a fingerprint .json")
     add_options(compare, Tolerances)
     compare.set_defaults(run=_compare)

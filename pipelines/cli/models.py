@@ -284,14 +284,15 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     from pipelines.train import StageSettings, TrainPipelineConfig  # noqa: PLC0415
 
     data_help = "data root holding loco3dfront/ (default: %(default)s)"
-    train = commands.add_parser("train", help="nav-base, nav-scene, test sampling and RUNS/metrics.json (make train)")
+    train = commands.add_parser("train", help="the four stages (nav-base, nav-scene, body-base, body-object), the test "
+                                              "split sampled, lifted and scored, RUNS/metrics.json (make train)")
     train.add_argument("--data", type=Path, default=Path("data"), help=data_help)
     train.add_argument("--runs", type=Path, default=Path("runs"), help="run folder (default: %(default)s)")
     add_options(train, TrainPipelineConfig)
     train.set_defaults(run=_train)
     for name in PIPELINE_STAGES:
         add_options(train, StageSettings, prefix=f"{name}_", overrides=True,
-                    defaults=getattr(TrainPipelineConfig(), name))
+                    defaults=getattr(TrainPipelineConfig(), name), about=f"the {name.replace('_', '-')} stage")
     for action in train._actions:
         if action.dest == "preset":
             action.choices = sorted(PRESETS)
@@ -300,7 +301,8 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     stage.add_argument("--data", type=Path, default=Path("data"),
                        help="data root holding the stage's datasets (default: %(default)s)")
     stage.add_argument("--out", type=Path, required=True, help="run folder (e.g. runs/nav-base)")
-    stage.add_argument("--stage", choices=STAGES, default=None, help="(default: the config's)")
+    stage.add_argument("--stage", choices=STAGES, default=None,
+                       help="the stage to train (default: the config file's, else nav-base)")
     stage.add_argument("--preset", choices=sorted(PRESETS), default=None, help="model preset (default: 'paper')")
     stage.add_argument("--config-file", type=Path, default=None, help="a resolved run config JSON instead of a preset")
     stage.add_argument("--scene-branch", choices=SCENE_BRANCHES, default=None,
@@ -316,7 +318,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     stage.set_defaults(run=_train_stage)
 
     sample = commands.add_parser("sample", help="generate root trajectories for the pairs of a split")
-    sample.add_argument("--checkpoint", type=Path, required=True)
+    sample.add_argument("--checkpoint", type=Path, required=True, help="a nav-base or nav-scene checkpoint (last.pt)")
     sample.add_argument("--data", type=Path, default=Path("data"), help=data_help)
     sample.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.nav_samples)")
     add_options(sample, SampleConfig, skip=("device",))
@@ -333,7 +335,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     interact = commands.add_parser("interact", help="whole-body interactions for the SAMP augmentation rows of a split")
     interact.add_argument("--checkpoint", type=Path, required=True, help="a body-base or body-object checkpoint")
     interact.add_argument("--data", type=Path, default=Path("data"), help="data root holding sampaug/ (default: %(default)s)")
-    interact.add_argument("--split", default="test")
+    interact.add_argument("--split", default="test", help="the SAMP augmentation split to generate (default: %(default)s)")
     interact.add_argument("--limit", type=int, default=None, help="the first N rows only")
     interact.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.interaction_samples)")
     add_options(interact, BodySampleConfig, skip=("device",))
@@ -344,15 +346,18 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     interact.set_defaults(run=_interact)
 
     body = commands.add_parser("evaluate-body", help="metrics of lifted bodies or interactions (goal, penetration, skating)")
-    body.add_argument("kind", choices=["lift", "interaction"])
+    body.add_argument("kind", choices=["lift", "interaction"],
+                      help="lift: bodies of `lift` (pelvis on the trajectory, skating); interaction: of `interact` "
+                           "(goal errors, penetration, skating)")
     body.add_argument("--samples", type=Path, required=True, help="samples .parquet of `lift` or `interact`")
-    body.add_argument("--data", type=Path, default=Path("data"), help="data root holding sampaug/ (for interactions)")
+    body.add_argument("--data", type=Path, default=Path("data"),
+                      help="data root holding sampaug/ (for interactions) (default: %(default)s)")
     body.add_argument("--per-sample", type=Path, default=None, help="also write the per-sample metrics to this CSV")
     body.set_defaults(run=_evaluate_body)
 
     evaluate = commands.add_parser("evaluate", help="goal errors and collision ratio of samples (or the ground truth)")
     evaluate.add_argument("--data", type=Path, default=Path("data"), help=data_help)
-    evaluate.add_argument("--split", default="test")
+    evaluate.add_argument("--split", default="test", help="the Loco-3D-FRONT split scored (default: %(default)s)")
     evaluate.add_argument("--samples", type=Path, default=None, help="samples .parquet of `sample` (default: the ground truth)")
     evaluate.add_argument("--per-pair", type=Path, default=None, help="also write the per-pair metrics to this CSV")
     evaluate.set_defaults(run=_evaluate)
@@ -369,7 +374,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     evaluator.set_defaults(run=_evaluator)
 
     bench = commands.add_parser("bench", help="benchmarks, one JSON per stage under --out (make bench)")
-    bench.add_argument("--out", type=Path, default=Path("bench"))
+    bench.add_argument("--out", type=Path, default=Path("bench"), help="folder of the JSON files (default: %(default)s)")
     bench.add_argument("--only", nargs="*", choices=sorted(BENCHMARKS), default=None, help="benchmark names to run")
     bench.set_defaults(run=_bench)
 
@@ -378,8 +383,10 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     bench_gen.add_argument("--runs", type=Path, default=Path("runs"), help="run folder (default: %(default)s)")
     bench_gen.add_argument("--data", type=Path, default=Path("data"),
                            help="data root whose loco3dfront/ names the 3D-FRONT sources (default: %(default)s)")
-    bench_gen.add_argument("--out", type=Path, default=Path("bench"))
+    bench_gen.add_argument("--out", type=Path, default=Path("bench"),
+                           help="folder of generate.json and each run's outputs (default: %(default)s)")
     bench_gen.add_argument("--motions", type=int, default=3, help="rooms, one motion each (default: %(default)s)")
-    bench_gen.add_argument("--steps", type=int, nargs="+", default=[1000, 50], help="respaced step counts")
-    bench_gen.add_argument("--seed", type=int, default=0)
+    bench_gen.add_argument("--steps", type=int, nargs="+", default=[1000, 50],
+                           help="respaced step counts, each timed on every room (default: %(default)s)")
+    bench_gen.add_argument("--seed", type=int, default=0, help="seed of every generated motion (default: %(default)s)")
     bench_gen.set_defaults(run=_bench_generate)

@@ -64,7 +64,7 @@ def _default(field: dataclasses.Field) -> Any:
 
 def add_options(parser: argparse.ArgumentParser, cls: type, *, fields: Iterable[str] | None = None,
                 skip: Iterable[str] = (), prefix: str = "", overrides: bool = False,
-                defaults: Any = None, required: Iterable[str] = ()) -> None:
+                defaults: Any = None, required: Iterable[str] = (), about: str = "") -> None:
     """Add one option per field of dataclass `cls`.
 
     Args:
@@ -73,6 +73,7 @@ def add_options(parser: argparse.ArgumentParser, cls: type, *, fields: Iterable[
         overrides: flags default to None (keep the value of a preset); help shows `defaults`'s.
         defaults: an instance whose values are the defaults shown (default: the field defaults).
         required: fields the command line must give.
+        about: what the options are of, before each help text (e.g. the stage of a prefix).
     """
     docs = field_docs(cls)
     wanted = None if fields is None else list(fields)
@@ -86,7 +87,8 @@ def add_options(parser: argparse.ArgumentParser, cls: type, *, fields: Iterable[
             continue
         default = getattr(defaults, name) if defaults is not None else _default(field)
         # argparse formats help with %: a docstring's own % must be doubled.
-        kwargs: dict[str, Any] = {"dest": prefix + name, "help": docs.get(name, "").replace("%", "%%")}
+        text = f"{about}: {docs.get(name, '')}" if about else docs.get(name, "")
+        kwargs: dict[str, Any] = {"dest": prefix + name, "help": text.replace("%", "%%")}
         if typing.get_origin(type_) is Literal:
             kwargs["choices"] = list(typing.get_args(type_))
             kwargs["type"] = type(kwargs["choices"][0])
