@@ -74,3 +74,9 @@ def yaw_translation_fit(source: np.ndarray, target: np.ndarray) -> np.ndarray:
 def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
     """Angles wrapped to (-π, π]."""
     return np.arctan2(np.sin(angle), np.cos(angle))
+
+
+def rounded(values: np.ndarray | tuple, digits: int = 2) -> tuple[float, ...]:
+    """`values` as plain Python floats rounded to `digits`, for messages (a numpy scalar in a
+    tuple prints as `np.float64(6.36)`)."""
+    return tuple(round(float(v), digits) for v in np.ravel(values))

@@ -17,10 +17,9 @@ import os
 import subprocess
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import torch
 
@@ -31,6 +30,7 @@ from contract.errors import DatasetError
 from contract.parquet import read_table_file
 from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, LOCO3DFRONT, PAIRS, SAMPAUG
 from model.core.config import LIFT_FOOT_PLANTING, RunConfig, preset
+from model.core.data import Progress
 from model.body import metrics as body_metrics
 from model.body.sampling import BodySampleConfig
 from model.nav.metrics import SplitEvaluator, summarise
@@ -42,6 +42,7 @@ from model.stages.registry import BASE_STAGES, needs_base_checkpoint
 from model.stages.train import train
 from motion.features import features_to_joints
 from motion.root import features_to_root
+from pipelines.jobs import Job, run_jobs
 
 NAV = ("nav-base", "nav-scene")
 BODY = ("body-base", "body-object")
@@ -52,6 +53,12 @@ LEDGER = "stages.json"
 def settings_key(stage: str) -> str:
     """The field of `TrainPipelineConfig` (and key of the ledger's settings) of `stage`."""
     return stage.replace("-", "_")
+
+
+def trained_batch_size(runs: Path, stage: str) -> int | None:
+    """The global batch `make train` trained `stage` with (RUNS/stages.json), None without one."""
+    ledger = runs / LEDGER
+    return json.loads(ledger.read_text())["settings"][settings_key(stage)]["batch_size"] if ledger.is_file() else None
 LIFT = "lift"
 
 
@@ -180,51 +187,50 @@ def _train_stage(cfg: TrainPipelineConfig, stage: str, data: Path, runs: Path) -
     subprocess.run(command, check=True, env={**os.environ, "OMP_NUM_THREADS": str(cfg.threads)})
 
 
-def _sample_nav(checkpoint: Path, dataset: Path, out: Path, sampling: SampleConfig, threads: int) -> None:
+def _sample_nav(checkpoint: Path, dataset: Path, out: Path, sampling: SampleConfig, threads: int,
+                progress: Progress) -> None:
     torch.set_num_threads(threads)
-    sample_to_parquet(model_from_checkpoint(checkpoint), dataset, out, sampling)
+    sample_to_parquet(model_from_checkpoint(checkpoint), dataset, out, sampling, progress=progress)
 
 
 def _lift(checkpoint: Path, trajectories: Path, dataset: Path, out: Path, sampling: BodySampleConfig,
-          threads: int) -> None:
+          threads: int, progress: Progress) -> None:
     torch.set_num_threads(threads)
-    lift_to_parquet(model_from_checkpoint(checkpoint), trajectories, dataset, out, sampling)
+    lift_to_parquet(model_from_checkpoint(checkpoint), trajectories, dataset, out, sampling, progress=progress)
 
 
-def _interact(checkpoint: Path, dataset: Path, split: str, out: Path, sampling: BodySampleConfig, threads: int) -> None:
+def _interact(checkpoint: Path, dataset: Path, split: str, out: Path, sampling: BodySampleConfig, threads: int,
+              progress: Progress) -> None:
     torch.set_num_threads(threads)
-    interactions_to_parquet(model_from_checkpoint(checkpoint), dataset, split, out, sampling)
+    interactions_to_parquet(model_from_checkpoint(checkpoint), dataset, split, out, sampling, progress=progress)
 
 
-def _run_jobs(jobs: list[tuple[Callable, tuple]], workers: int) -> None:
-    """Run `(function, args)` jobs, in `workers` parallel processes when > 1."""
-    if workers == 1:
-        for function, args in jobs:
-            function(*args)
-        return
-    with ProcessPoolExecutor(min(workers, len(jobs))) as pool:
-        for future in [pool.submit(function, *args) for function, args in jobs]:
-            future.result()
+def split_rows(dataset: Path, table: str, split: str, limit: int | None = None) -> int:
+    """Rows of a finished build's table in `split` (the first `limit`): a progress bar's total."""
+    rows = open_dataset(dataset).manifest.num_rows(table, split)
+    return rows if limit is None else min(rows, limit)
 
 
 def _sample_stages(cfg: TrainPipelineConfig, data: Path, runs: Path) -> None:
     """Sample the split with both navigation stages, then lift the nav-scene samples and generate
     the SAMP augmentation's split with both full-body stages (in parallel processes when
     `cfg.workers` > 1)."""
-    dataset = dataset_dir(data, LOCO3DFRONT)
+    dataset, sampaug = dataset_dir(data, LOCO3DFRONT), dataset_dir(data, SAMPAUG)
+    pairs = split_rows(dataset, "pairs", cfg.split)
     sampling = SampleConfig(cfg.split, sample_steps=cfg.sample_steps, guidance_scale=cfg.guidance_scale, seed=cfg.seed)
-    _run_jobs([(_sample_nav, (runs / s / "last.pt", dataset, samples_path(runs, s, cfg.split), sampling, cfg.threads))
-               for s in NAV], cfg.workers)
+    run_jobs([Job(_sample_nav, (runs / s / "last.pt", dataset, samples_path(runs, s, cfg.split), sampling, cfg.threads),
+                  pairs) for s in NAV], cfg.workers, f"make train: {cfg.split} trajectories", "pair")
     if not cfg.body:
         return
     body = BodySampleConfig(sample_steps=cfg.sample_steps, guidance_scale=cfg.guidance_scale, seed=cfg.seed)
     checkpoint = {stage: runs / stage / "last.pt" for stage in BODY}
-    jobs = [(_lift, (checkpoint["body-base"], samples_path(runs, "nav-scene", cfg.split), dataset,
-                     samples_path(runs, LIFT, cfg.split), dataclasses.replace(body, foot_planting=cfg.foot_planting),
-                     cfg.threads))]
-    jobs += [(_interact, (checkpoint[s], dataset_dir(data, SAMPAUG), cfg.split, samples_path(runs, s, cfg.split), body,
-                          cfg.threads)) for s in BODY]
-    _run_jobs(jobs, cfg.workers)
+    jobs = [Job(_lift, (checkpoint["body-base"], samples_path(runs, "nav-scene", cfg.split), dataset,
+                        samples_path(runs, LIFT, cfg.split), dataclasses.replace(body, foot_planting=cfg.foot_planting),
+                        cfg.threads), pairs)]
+    interactions = split_rows(sampaug, "interactions", cfg.split)
+    jobs += [Job(_interact, (checkpoint[s], sampaug, cfg.split, samples_path(runs, s, cfg.split), body, cfg.threads),
+                 interactions) for s in BODY]
+    run_jobs(jobs, cfg.workers, f"make train: {cfg.split} bodies", "motion")
 
 
 def samples_path(runs: Path, stage: str, split: str) -> Path:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import torch
 from torch.utils.data import Dataset
 
@@ -46,21 +47,28 @@ class Motions:
     sources: list[str]
 
 
+def _frames(batch: pa.RecordBatch, column: str, width: int) -> list[np.ndarray]:
+    """Each row's (num_frames, width) array of a list column, without Python lists."""
+    values = batch.column(column).flatten().to_numpy().reshape(-1, width)
+    return np.split(values, np.cumsum(batch.column("num_frames").to_numpy())[:-1])
+
+
 def _pairs_motions(folder: Path, split: str, max_frames: int, skipped: Counter) -> tuple[list, list, list]:
-    """(ids, texts, vectors) of the split's motions, one per `motion_id` (its first pair)."""
+    """(ids, texts, vectors) of the split's motions, one per `motion_id` (its first pair); the
+    other pairs of a motion (its other rooms) are dropped before their arrays are converted."""
     dataset = open_dataset(folder, LOCO3DFRONT)
     seen: set[str] = set()
     ids, texts, vectors = [], [], []
     for _, batch in dataset.iter_batches("pairs", split, PAIR_COLUMNS):
-        for row in batch.to_pylist():
-            if row["motion_id"] in seen:
-                continue
-            seen.add(row["motion_id"])
+        first = []
+        for motion_id in batch.column("motion_id").to_pylist():
+            first.append(motion_id not in seen)
+            seen.add(motion_id)
+        batch = batch.filter(pa.array(first))
+        rows = batch.select(["motion_id", "texts", "num_frames"]).to_pylist()
+        for row, root, features in zip(rows, _frames(batch, "root", ROOT_DIM), _frames(batch, "features", FEATURE_DIM)):
             if not _usable(row, max_frames, skipped):
                 continue
-            frames = row["num_frames"]
-            root = np.asarray(row["root"], dtype=np.float32).reshape(frames, ROOT_DIM)
-            features = np.asarray(row["features"], dtype=np.float32).reshape(frames, FEATURE_DIM)
             ids.append(row["motion_id"])
             texts.append(row["texts"])
             vectors.append(np.concatenate([root[:, :3], root[:, 4:5], root[:, 3:4], features], axis=1))
@@ -72,12 +80,13 @@ def _interaction_motions(folder: Path, split: str, max_frames: int, skipped: Cou
     dataset = open_dataset(folder, SAMPAUG)
     ids, texts, vectors = [], [], []
     for _, batch in dataset.iter_batches("interactions", split, INTERACTION_COLUMNS):
-        for row in batch.to_pylist():
+        rows = batch.select(["sample_id", "texts", "num_frames"]).to_pylist()
+        for row, vector in zip(rows, _frames(batch, "interaction", INTERACTION_DIM)):
             if not _usable(row, max_frames, skipped):
                 continue
             ids.append(row["sample_id"])
             texts.append(row["texts"])
-            vectors.append(np.asarray(row["interaction"], dtype=np.float32).reshape(row["num_frames"], INTERACTION_DIM))
+            vectors.append(vector)
     return ids, texts, vectors
 
 

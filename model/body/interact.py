@@ -19,6 +19,7 @@ from model.core.guidance import GuidanceTerm
 from model.body.guidance import interaction_goal_objective, penetration_objective
 from model.core.checkpoint import TrainedModel
 from model.core.text import TextEncoder, build_text_encoder
+from model.core.data import Progress
 from motion.geometry import transform_points
 from sampaug.sdf import MeshSDFBatch
 from motion.root import INTERACTION_DIM, ROOT_DIM
@@ -78,14 +79,16 @@ def placed_chairs(rows: list[dict], future_dir: str) -> dict[str, trimesh.Trimes
 
 
 def sample_interactions(trained: TrainedModel, rows: list[dict], cfg: BodySampleConfig,
-                        text_encoder: TextEncoder, guidance: GuidanceTerms | None = None) -> list[dict]:
+                        text_encoder: TextEncoder, guidance: GuidanceTerms | None = None,
+                        progress: Progress | None = None) -> list[dict]:
     """`model.interaction_samples` rows answering the SAMP augmentation `rows`, optionally with
     test-time guidance (`interaction_guidance`)."""
     stage = trained.config.stage
     if stage not in BODY_STAGES:
         raise ValueError(f"interactions need a body-base or body-object checkpoint, got {stage}")
     basis_points = trained.config.object.basis_points if stage == "body-object" else None
-    bodies = generate_bodies(trained, [interaction_request(r, basis_points) for r in rows], cfg, text_encoder, guidance)
+    bodies = generate_bodies(trained, [interaction_request(r, basis_points) for r in rows], cfg, text_encoder, guidance,
+                             progress)
     samples = []
     for body, row in zip(bodies, rows):
         vectors = body.vectors
@@ -102,7 +105,8 @@ def sample_interactions(trained: TrainedModel, rows: list[dict], cfg: BodySample
 
 def interactions_to_parquet(trained: TrainedModel, dataset: Path, split: str, out: Path, cfg: BodySampleConfig,
                             limit: int | None = None, text_encoder: TextEncoder | None = None,
-                            goal_weight: float = 0.0, penetration_weight: float = 0.0) -> Path:
+                            goal_weight: float = 0.0, penetration_weight: float = 0.0,
+                            progress: Progress | None = None) -> Path:
     """Generate with `trained` (a full-body stage) the interactions of the rows of `split` of the
     SAMP augmentation folder `dataset` (the first `limit` in shard order) and write
     `model.interaction_samples` to `out`; positive weights switch on the test-time guidance
@@ -114,5 +118,5 @@ def interactions_to_parquet(trained: TrainedModel, dataset: Path, split: str, ou
     if goal_weight > 0 or penetration_weight > 0:
         chairs = placed_chairs(rows, source.manifest.extra["future"]) if penetration_weight > 0 else {}
         guidance = interaction_guidance(rows, goal_weight, penetration_weight, chairs)
-    write_table_file(Path(out), sample_interactions(trained, rows, cfg, encoder, guidance), INTERACTION_SAMPLES)
+    write_table_file(Path(out), sample_interactions(trained, rows, cfg, encoder, guidance, progress), INTERACTION_SAMPLES)
     return Path(out)

@@ -22,6 +22,7 @@ from model.body.joints import LIFTING_DIMS
 from model.body.sampling import BodyRequest, BodySampleConfig, generate_bodies
 from model.core.checkpoint import TrainedModel
 from model.core.text import TextEncoder, build_text_encoder
+from model.core.data import Progress
 from motion.features import ROOT_LIN_VEL, ROOT_ROT_VEL, ROOT_Y
 from motion.geometry import rotate_about_y, transform_points, wrap_to_pi
 from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
@@ -71,18 +72,18 @@ class LiftedMotion:
 
 
 def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str], roots: Sequence[np.ndarray],
-         cfg: BodySampleConfig, text_encoder: TextEncoder) -> list[LiftedMotion]:
+         cfg: BodySampleConfig, text_encoder: TextEncoder, progress: Progress | None = None) -> list[LiftedMotion]:
     """Whole bodies whose pelvis follows each root trajectory (N_i, 5), from the body-base
     checkpoint `trained`."""
     if trained.config.stage != "body-base":
         raise ValueError(f"lifting needs a body-base checkpoint, got {trained.config.stage}")
     requests = [BodyRequest(sid, text, *lifting_known(root)) for sid, text, root in zip(sample_ids, texts, roots)]
     return [LiftedMotion(body.sample_id, body.text, body.vectors[:, ROOT_DIM:], np.asarray(root, np.float32), body.joints)
-            for body, root in zip(generate_bodies(trained, requests, cfg, text_encoder), roots)]
+            for body, root in zip(generate_bodies(trained, requests, cfg, text_encoder, progress=progress), roots)]
 
 
 def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, out: Path, cfg: BodySampleConfig,
-                    text_encoder: TextEncoder | None = None) -> Path:
+                    text_encoder: TextEncoder | None = None, progress: Progress | None = None) -> Path:
     """Lift with the body-base `trained` the root trajectories of a navigation samples file
     (`model.nav_samples`) of the pairs of the Loco-3D-FRONT folder `dataset`; write
     `model.body_samples` to `out` (Parquet), with the joints also in each pair's room frame."""
@@ -95,7 +96,7 @@ def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, ou
         raise ValueError(f"{trajectories}: {len(unknown)} samples are no pairs of {dataset}, e.g. {unknown[0]!r}")
     encoder = text_encoder or build_text_encoder(trained.config.text_encoder)
     lifted = lift(trained, [r["sample_id"] for r in rows], [r["text"] for r in rows],
-                  [NAV_SAMPLES.array(r, "root") for r in rows], cfg, encoder)
+                  [NAV_SAMPLES.array(r, "root") for r in rows], cfg, encoder, progress)
     write_table_file(Path(out), [{
         "sample_id": m.sample_id, "text": m.text, "num_frames": len(m.root), "features": m.features, "root": m.root,
         "joints": m.joints,

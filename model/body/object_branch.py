@@ -19,6 +19,7 @@ from model.body.joints import interaction_to_joints
 from model.core.config import ObjectConfig
 from model.core.control import ControlBranch
 from model.core.denoiser import MotionDenoiser, impose
+from model.core.diffusion import once_per_pair
 
 
 def body_bps(basis: torch.Tensor, center: torch.Tensor, joints: torch.Tensor) -> torch.Tensor:
@@ -62,7 +63,9 @@ class ObjectDenoiser(nn.Module):
         return torch.cat([human, chair], dim=-1)
 
     def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict) -> torch.Tensor:
-        residuals = self.control.residuals(xt, t, cond, self.signal(self.frame_signal(xt, cond)))
+        # B^n reads the noisy body, not the text: once for both halves of a classifier-free pair.
+        signal = once_per_pair(lambda x, c: self.signal(self.frame_signal(x, c)), xt, cond)
+        residuals = self.control.residuals(xt, t, cond, signal)
         return self.base(xt, t, cond, residuals=residuals)
 
     def prepare(self, cond: dict) -> dict:

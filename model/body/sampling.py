@@ -21,6 +21,7 @@ from model.body.known_blend import known_blend_correction
 from model.core.guidance import GuidanceTerm, x0_descent, x0_guidance
 from model.core.seeds import generators
 from model.core.text import TextEncoder
+from model.core.data import Progress
 from motion.root import INTERACTION_DIM, ROOT_DIM
 
 
@@ -91,8 +92,10 @@ GuidanceTerms = Callable[[Sequence[BodyRequest], int], list[GuidanceTerm]]
 
 @torch.no_grad()
 def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg: BodySampleConfig,
-                    text_encoder: TextEncoder, guidance: GuidanceTerms | None = None) -> list[GeneratedBody]:
-    """The motions of `requests`, in order, from a body-base or body-object checkpoint.
+                    text_encoder: TextEncoder, guidance: GuidanceTerms | None = None,
+                    progress: Progress | None = None) -> list[GeneratedBody]:
+    """The motions of `requests`, in order, from a body-base or body-object checkpoint;
+    `progress(n)` hears of every batch.
 
     `guidance(chunk, num_frames)` gives the weighted objectives (`model.core.guidance.GuidanceTerm`,
     on 268-d vectors in metres padded to `num_frames`) of each batch of requests: test-time
@@ -138,4 +141,6 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
             n = lengths[row]
             generated.append(GeneratedBody(request.sample_id, request.text, vectors[row, :n].astype(np.float32),
                                            joints[row, :n].astype(np.float32)))
+        if progress is not None:
+            progress(len(chunk))
     return generated

@@ -3,6 +3,7 @@ padding, and the step-indexed batch sampler (resumable runs see the same data)."
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Iterator
 
 import numpy as np
@@ -10,6 +11,9 @@ import torch
 from torch.utils.data import Sampler
 
 from motion.seeding import item_rng
+
+# Called with the number of items a loop just finished (e.g. a tqdm bar's `update`).
+Progress = Callable[[int], object]
 
 
 def caption_index(seed: int, sample_id: str, epoch: int, num_texts: int) -> int:

@@ -18,6 +18,8 @@ X0Guidance = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 X0Correction = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 
 TEXT_DROPPED = "text_dropped"
+# Set by `classifier_free`: the batch is twice the same samples, with and without their text.
+CFG_PAIR = "cfg_pair"
 
 
 def cosine_betas(num_steps: int, s: float = 0.008, max_beta: float = 0.999) -> np.ndarray:
@@ -273,11 +275,25 @@ def classifier_free(model: Denoiser, scale: float) -> Denoiser:
                    and value.shape[0] == batch else value for key, value in cond.items()}
         kept = cond.get(TEXT_DROPPED, torch.zeros(batch, dtype=torch.bool, device=xt.device))
         doubled[TEXT_DROPPED] = torch.cat([kept, torch.ones(batch, dtype=torch.bool, device=xt.device)])
+        doubled[CFG_PAIR] = True
         both = model(torch.cat([xt, xt]), torch.cat([t, t]), doubled)
         conditional, unconditional = both[:batch], both[batch:]
         return unconditional + scale * (conditional - unconditional)
 
     return guided
+
+
+def once_per_pair(function: Callable[[torch.Tensor, dict], torch.Tensor], xt: torch.Tensor,
+                  cond: dict) -> torch.Tensor:
+    """`function(xt, cond)` of a per-sample quantity that does not read the text: on the first
+    half of a classifier-free pair (`CFG_PAIR`), repeated for the second; else as is."""
+    if not cond.get(CFG_PAIR):
+        return function(xt, cond)
+    half = xt.shape[0] // 2
+    first = {key: value[:half] if isinstance(value, torch.Tensor) and value.ndim and value.shape[0] == 2 * half
+             else value for key, value in cond.items()}
+    out = function(xt[:half], first)
+    return torch.cat([out, out])
 
 
 def objective_guidance(objective: Callable[[torch.Tensor], torch.Tensor], alpha: float) -> X0Guidance:

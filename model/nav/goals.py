@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from model.nav.paths import WalkGrid
+from motion.geometry import rounded
 from sampaug.seat import Seat
 
 PELVIS_ABOVE_SEAT = 0.2  # metres: a seated pelvis joint above the seat top (SAMP's seated rows)
@@ -78,4 +79,4 @@ def approach(seat: Seat, grid: WalkGrid, reachable: np.ndarray, margin: float = 
                     goal = Pose(np.array([point[0], pelvis_height, point[1]]), heading_yaw(-direction))
                     return goal, sitting_pose(seat, forward)
     raise NoApproachError(f"no free floor within {max(APPROACH_DISTANCES):.1f} m in front of the seat at "
-                          f"{tuple(np.round(seat.centre, 2))} that the start can reach")
+                          f"{rounded(seat.centre)} that the start can reach")

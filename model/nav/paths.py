@@ -17,6 +17,8 @@ import numpy as np
 from scipy import ndimage
 from skimage.graph import route_through_array
 
+from motion.geometry import rounded
+
 FPS = 20
 # Walking speeds (m/s) by the words of the text; the first match wins.
 SPEEDS = ((r"\b(run|runs|running|jog|jogs|jogging|quickly|fast|hurr\w*)\b", 1.6),
@@ -81,9 +83,9 @@ def shortest_path(grid: WalkGrid, start: np.ndarray, goal: np.ndarray, margin: f
     """
     for name, point in (("start", start), ("goal", goal)):
         if not grid.free(point):
-            raise PathError(f"the {name} {tuple(np.round(point, 3))} is not on the walkable floor")
+            raise PathError(f"the {name} {rounded(point, 3)} is not on the walkable floor")
     if not grid.reachable(start)[grid.cell(goal)]:
-        raise PathError(f"no walkable route from {tuple(np.round(start, 3))} to {tuple(np.round(goal, 3))}")
+        raise PathError(f"no walkable route from {rounded(start, 3)} to {rounded(goal, 3)}")
     clearance = grid.clearance
     cost = np.where(grid.walkable, 1.0 + penalty * np.clip(1.0 - clearance / margin, 0.0, 1.0), np.inf)
     cells, _ = route_through_array(cost, grid.cell(start), grid.cell(goal), fully_connected=True, geometric=True)

@@ -19,6 +19,7 @@ from model.nav.guidance import floor_collision_objective, nav_goal_objective
 from model.nav.network import nav_condition, uses_floor_map
 from model.core.text import TextEncoder, build_text_encoder
 from model.core.seeds import generators
+from model.core.data import Progress
 
 @dataclass
 class SampleConfig:
@@ -49,10 +50,10 @@ class SampleConfig:
 
 
 def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: SampleConfig,
-                        text: TextEncoder) -> pa.Table:
+                        text: TextEncoder, progress: Progress | None = None) -> pa.Table:
     """One row per pair: `sample_id`, `text`, `num_frames`, `root` (T*5 float32, canonical metres,
     start and goal imposed) and `root_predicted` (the model's own x0 at the last denoising step,
-    before the imposition: goal errors are measured on it)."""
+    before the imposition: goal errors are measured on it). `progress(n)` hears of every batch."""
     run = trained.config
     diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.sample_steps or run.diffusion.sample_steps)
     scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
@@ -82,17 +83,19 @@ def sample_trajectories(trained: TrainedModel, dataset: NavPairDataset, cfg: Sam
             rows["num_frames"].append(length)
             rows["root"].append(root[i, :length].ravel())
             rows["root_predicted"].append(predicted[i, :length].ravel())
+        if progress is not None:
+            progress(len(batch["sample_ids"]))
     return conform_table(rows, NAV_SAMPLES, "samples")
 
 
 def sample_to_parquet(trained: TrainedModel, data: Path, out: Path, cfg: SampleConfig,
-                      text: TextEncoder | None = None) -> Path:
+                      text: TextEncoder | None = None, progress: Progress | None = None) -> Path:
     """Sample the pairs of `cfg.split` under `data` with `trained`, write `out` (Parquet)."""
     run = trained.config
     dataset = NavPairDataset(data, cfg.split, run.floor_crop if uses_floor_map(run) or cfg.collision_weight else None,
                              run.denoiser.max_frames, cfg.seed, (trained.mean, trained.std),
                              floor_distance=bool(cfg.collision_weight))
     with torch.no_grad():
-        table = sample_trajectories(trained, dataset, cfg, text or build_text_encoder(run.text_encoder))
+        table = sample_trajectories(trained, dataset, cfg, text or build_text_encoder(run.text_encoder), progress)
     write_table_file(Path(out), table, NAV_SAMPLES)
     return Path(out)

@@ -9,6 +9,8 @@ import json
 import os
 from pathlib import Path
 
+from tqdm import tqdm
+
 from contract.dataset import open_dataset
 from contract.tables import LOCO3DFRONT, SAMPAUG
 from pipelines.checks import (
@@ -124,6 +126,7 @@ def _train_stage(args: argparse.Namespace) -> int:
 def _sample(args: argparse.Namespace) -> int:
     from model.nav.sample import SampleConfig, sample_to_parquet  # noqa: PLC0415
     from model.stages.registry import NAV_STAGES  # noqa: PLC0415
+    from pipelines.train import split_rows  # noqa: PLC0415
 
     trained = input_model("--checkpoint", args.checkpoint, NAV_STAGES)
     dataset = input_dataset("--data", args.data, LOCO3DFRONT)
@@ -135,11 +138,14 @@ def _sample(args: argparse.Namespace) -> int:
     positive("--batch-size", cfg.batch_size)
     positive("--goal-weight", cfg.goal_weight, allow_zero=True)
     positive("--collision-weight", cfg.collision_weight, allow_zero=True)
-    return _print(str(sample_to_parquet(trained, dataset, args.out, cfg)))
+    with tqdm(total=split_rows(dataset, "pairs", cfg.split, cfg.limit), desc="sample", unit="pair", delay=2) as bar:
+        return _print(str(sample_to_parquet(trained, dataset, args.out, cfg, progress=bar.update)))
 
 
 def _lift(args: argparse.Namespace) -> int:
     from model.body.sampling import BodySampleConfig  # noqa: PLC0415
+    import pyarrow.parquet as pq  # noqa: PLC0415
+
     from model.body.lift import lift_to_parquet  # noqa: PLC0415
 
     trained = input_model("--checkpoint", args.checkpoint, ("body-base",))
@@ -150,7 +156,8 @@ def _lift(args: argparse.Namespace) -> int:
     positive("--sample-steps", cfg.sample_steps)
     positive("--batch-size", cfg.batch_size)
     try:
-        return _print(str(lift_to_parquet(trained, args.trajectories, dataset, args.out, cfg)))
+        with tqdm(total=pq.read_metadata(args.trajectories).num_rows, desc="lift", unit="motion", delay=2) as bar:
+            return _print(str(lift_to_parquet(trained, args.trajectories, dataset, args.out, cfg, progress=bar.update)))
     except ValueError as error:
         raise UsageError(f"--trajectories {error}") from None
 
@@ -158,6 +165,7 @@ def _lift(args: argparse.Namespace) -> int:
 def _interact(args: argparse.Namespace) -> int:
     from model.body.sampling import BodySampleConfig  # noqa: PLC0415
     from model.body.interact import BODY_STAGES, interactions_to_parquet  # noqa: PLC0415
+    from pipelines.train import split_rows  # noqa: PLC0415
 
     trained = input_model("--checkpoint", args.checkpoint, BODY_STAGES)
     dataset = input_dataset("--data", args.data, SAMPAUG)
@@ -168,8 +176,11 @@ def _interact(args: argparse.Namespace) -> int:
     positive("--sample-steps", cfg.sample_steps)
     positive("--goal-weight", args.goal_weight, allow_zero=True)
     positive("--penetration-weight", args.penetration_weight, allow_zero=True)
-    return _print(str(interactions_to_parquet(trained, dataset, args.split, args.out, cfg, args.limit,
-                                              goal_weight=args.goal_weight, penetration_weight=args.penetration_weight)))
+    with tqdm(total=split_rows(dataset, "interactions", args.split, args.limit), desc="interact", unit="motion",
+              delay=2) as bar:
+        return _print(str(interactions_to_parquet(trained, dataset, args.split, args.out, cfg, args.limit,
+                                                  goal_weight=args.goal_weight,
+                                                  penetration_weight=args.penetration_weight, progress=bar.update)))
 
 
 def _evaluate_body(args: argparse.Namespace) -> int:

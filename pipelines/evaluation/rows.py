@@ -8,11 +8,10 @@ reason and the command; adding a row is one line in `table_rows`.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipelines.train import LEDGER, settings_key
+from pipelines.train import trained_batch_size
 
 NAV_GROUND_TRUTH = "ground-truth-nav"
 INTERACTION_GROUND_TRUTH = "ground-truth-interaction"
@@ -51,9 +50,9 @@ def train_command(runs: Path, data: Path, run: str) -> str:
     ledger where there is one: a stage's config.json holds one worker's share)."""
     stage, flag = EXTRA_RUNS[run]
     command = f"python -m pipelines train-stage --config-file {runs}/{stage}/config.json {flag}"
-    ledger = Path(runs) / LEDGER
-    if ledger.is_file():
-        command += f" --batch-size {json.loads(ledger.read_text())['settings'][settings_key(stage)]['batch_size']}"
+    batch_size = trained_batch_size(Path(runs), stage)
+    if batch_size is not None:
+        command += f" --batch-size {batch_size}"
     return f"{command} --data {data} --out {runs}/{run}"
 
 

@@ -36,6 +36,7 @@ from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, INTERACTIONS, LOC
 from model.body import metrics as body_metrics
 from model.body.sampling import BodySampleConfig
 from model.core.config import LIFT_FOOT_PLANTING
+from model.core.data import Progress
 from model.nav.metrics import SplitEvaluator, summarise
 from model.evaluator.net import load_evaluator
 from model.body.interact import interactions_to_parquet
@@ -53,7 +54,8 @@ from pipelines.evaluation.rows import (
     table_rows,
     train_command,
 )
-from pipelines.train import LEDGER, LIFT, _run_jobs, samples_path
+from pipelines.jobs import Job, run_jobs
+from pipelines.train import LEDGER, LIFT, samples_path, split_rows
 
 log = logging.getLogger(__name__)
 SAMPLES = "samples"
@@ -162,17 +164,17 @@ class SampleCache:
 
 
 def _nav_job(checkpoint: Path, lifter: Path, dataset: Path, out: Path, lifted: Path, sampling: SampleConfig,
-             body: BodySampleConfig) -> None:
+             body: BodySampleConfig, progress: Progress) -> None:
     torch.set_num_threads(1)
-    sample_to_parquet(model_from_checkpoint(checkpoint), dataset, out, sampling)
-    lift_to_parquet(model_from_checkpoint(lifter), out, dataset, lifted, body)
+    sample_to_parquet(model_from_checkpoint(checkpoint), dataset, out, sampling, progress=progress)
+    lift_to_parquet(model_from_checkpoint(lifter), out, dataset, lifted, body, progress=progress)
 
 
 def _interaction_job(checkpoint: Path, dataset: Path, split: str, out: Path, body: BodySampleConfig,
-                     limit: int | None, goal_weight: float, penetration_weight: float) -> None:
+                     limit: int | None, goal_weight: float, penetration_weight: float, progress: Progress) -> None:
     torch.set_num_threads(1)
     interactions_to_parquet(model_from_checkpoint(checkpoint), dataset, split, out, body, limit, goal_weight=goal_weight,
-                            penetration_weight=penetration_weight)
+                            penetration_weight=penetration_weight, progress=progress)
 
 
 def row_commands(row: Row, data: Path, runs: Path, cache: SampleCache, cfg: EvalConfig, seed: str = "S") -> str:
@@ -195,6 +197,8 @@ def row_commands(row: Row, data: Path, runs: Path, cache: SampleCache, cfg: Eval
 def sample_rows(rows: list[Row], data: Path, runs: Path, cache: SampleCache, cfg: EvalConfig) -> None:
     """Sample every missing (row, seed) of the run rows, in `cfg.workers` processes."""
     nav_data, sampaug = dataset_dir(data, LOCO3DFRONT), dataset_dir(data, SAMPAUG)
+    pairs = split_rows(nav_data, "pairs", cfg.split, cfg.limit)
+    interactions = split_rows(sampaug, "interactions", cfg.split, cfg.limit)
     jobs = []
     for row in rows:
         for seed in cache.prepare(row):
@@ -204,15 +208,15 @@ def sample_rows(rows: list[Row], data: Path, runs: Path, cache: SampleCache, cfg
                 weights = (cfg.nav_goal_weight, cfg.collision_weight) if row.guided else (0.0, 0.0)
                 sampling = SampleConfig(cfg.split, cfg.limit, cfg.sample_steps, seed=seed, goal_weight=weights[0],
                                         collision_weight=weights[1])
-                jobs.append((_nav_job, (checkpoint, runs / LIFT_BASE / "last.pt", nav_data, cache.path(row, seed),
-                                        cache.path(row, seed, True), sampling,
-                                        dataclasses.replace(body, foot_planting=cfg.foot_planting))))
+                jobs.append(Job(_nav_job, (checkpoint, runs / LIFT_BASE / "last.pt", nav_data, cache.path(row, seed),
+                                           cache.path(row, seed, True), sampling,
+                                           dataclasses.replace(body, foot_planting=cfg.foot_planting)), 2 * pairs))
             else:
                 weights = (cfg.interaction_goal_weight, cfg.penetration_weight) if row.guided else (0.0, 0.0)
-                jobs.append((_interaction_job, (checkpoint, sampaug, cfg.split, cache.path(row, seed), body, cfg.limit,
-                                                *weights)))
+                jobs.append(Job(_interaction_job, (checkpoint, sampaug, cfg.split, cache.path(row, seed), body,
+                                                   cfg.limit, *weights), interactions))
     if jobs:
-        _run_jobs(jobs, cfg.workers)
+        run_jobs(jobs, cfg.workers, f"make eval: {len(jobs)} rows x seeds sampled", "motion")
 
 
 class Scorer:

@@ -155,10 +155,19 @@ def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
                  "foot_planting", "known_blend"):
         positive(f"--{name.replace('_', '-')}", getattr(cfg, name), allow_zero=True)
     checkpoints = stage_checkpoints(cfg.runs)
-    scene = prepare_scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
-                          cfg.path, cfg.margin, 196, cfg.nav_goal, cfg.sit_pose)
+    scene = _scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
+                   cfg.path, cfg.margin, cfg.nav_goal, cfg.sit_pose, Path(cfg.front).stat().st_mtime_ns)
     check_checkpoints(checkpoints)  # weights only: nothing in them runs, and no model is built yet
     return checkpoints, scene
+
+
+@functools.lru_cache(maxsize=16)
+def _scene(front: Path, future: Path, room: str, target: str, start: str, nav_text: str, interact_text: str,
+           path: str, margin: float, nav_goal: str, sit_pose: str, version: int) -> Scene:
+    """`prepare_scene`, once per process for the same request and house file version: a batch
+    or a benchmark checks every row first, then generates it."""
+    return prepare_scene(front, future, room, target, start, nav_text, interact_text, path, margin, 196, nav_goal,
+                         sit_pose)
 
 
 def _root(position_c: np.ndarray, yaw: float) -> np.ndarray:

@@ -22,7 +22,7 @@ from sampaug.seat import NoSeatError, Seat, find_seat
 from sampaug.watertight import ChairRejected
 
 
-@dataclass
+@dataclass(frozen=True)
 class Scene:
     """Everything of the request that does not need a model (world frame, metres)."""
 

@@ -6,6 +6,7 @@ import torch
 from model.core.checkpoint import load_checkpoint
 from model.stages.trained import model_from_checkpoint
 from model.core.config import with_stage
+from model.core.diffusion import TEXT_DROPPED, classifier_free
 from model.body.object_branch import body_bps
 from model.stages.registry import build_model
 from model.stages.train import train
@@ -42,6 +43,28 @@ def test_the_branch_starts_as_the_base_and_sees_the_noisy_body(make_config):
     assert not torch.allclose(signal[..., :16], moved[..., :16]) and torch.equal(signal[..., 16:], moved[..., 16:])
     signal[..., :16].sum().backward()
     assert xt.grad is not None and xt.grad.abs().sum() > 0
+
+
+def test_a_classifier_free_pair_computes_b_n_once_and_gives_the_same_output(make_config, monkeypatch):
+    cfg = _tiny_object_config(make_config)
+    model = build_model(cfg, torch.zeros(268), torch.ones(268), basis=torch.randn(16, 3)).eval()
+    for zero in model.control.zero_linears:  # a trained branch: its signal reaches the output
+        torch.nn.init.normal_(zero.weight, std=0.1)
+    xt = torch.randn(2, 6, 268)
+    cond = {"text": torch.randn(2, cfg.denoiser.text_dim), "known": torch.zeros(2, 6, 268),
+            "known_mask": torch.zeros(2, 6, 268), "valid": torch.ones(2, 6, dtype=torch.bool),
+            "bps_object": torch.rand(2, 16), "bps_center": torch.randn(2, 3)}
+    t = torch.tensor([10, 500])
+    batches = []
+    frame_signal = model.frame_signal
+    monkeypatch.setattr(model, "frame_signal", lambda x, c: batches.append(len(x)) or frame_signal(x, c))
+    with torch.no_grad():
+        paired = classifier_free(model, 2.5)(xt, t, cond)
+        doubled = {k: torch.cat([v, v]) for k, v in cond.items()}
+        doubled[TEXT_DROPPED] = torch.tensor([False, False, True, True])
+        both = model(torch.cat([xt, xt]), torch.cat([t, t]), doubled)
+    assert batches == [2, 4]  # B^n of 2 samples for the pair, of all 4 without the flag
+    torch.testing.assert_close(paired, both[2:] + 2.5 * (both[:2] - both[2:]))
 
 
 def test_body_object_fine_tunes_the_frozen_base(body_root, tmp_path, make_config):

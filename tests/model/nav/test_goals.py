@@ -33,8 +33,9 @@ def test_a_stool_may_be_approached_from_any_side_and_a_blocked_front_is_refused(
     goal, seated = approach(seat, grid, grid.reachable(np.array([0.5, 0.5])))
     assert goal.position[0] < 2.0 or abs(goal.position[2] - 2.0) > 0.3
     chair, grid = _room_with("dining", np.pi / 2, blocked_front=True)
-    with pytest.raises(NoApproachError, match="no free floor"):
+    with pytest.raises(NoApproachError, match=r"no free floor .* seat at \(2\.06, 2\.0\) that") as error:
         approach(chair, grid, grid.reachable(np.array([0.5, 0.5])))
+    assert "np." not in str(error.value)  # plain numbers, not numpy reprs
 
 
 def test_the_goal_keeps_the_preferred_distance_where_the_floor_allows():
