@@ -6,9 +6,9 @@ Sub-packages, from the bottom up:
   manifests, statistics, summaries) and the two dataset builds (`make datasets`).
 - `pipelines.train` (`make train`), `pipelines.generation` (`generate`, `generate-batch`),
   `pipelines.evaluation` (`make eval`), `pipelines.bench` (`make bench`), `pipelines.viewer`
-  (`view`): they may use `pipelines.build`, `pipelines.checks` and `pipelines.progress`.
+  (`view`): they may use `pipelines.build` and the helpers `pipelines.checks` (argument checks,
+  `UsageError`), `pipelines.progress` (shard bars) and `pipelines.jobs` (a stage's jobs in worker
+  processes under one bar).
 - `pipelines.cli.main`: the command-line faces (`python -m pipelines`); the only modules that parse
   arguments (import argparse), and none of the others imports them.
-
-`pipelines.checks` holds the argument checks and `UsageError` (one line, exit status 2).
 """

@@ -18,7 +18,7 @@ SAMPAUG_MAY_USE = {"loco3dfront.meshes", "loco3dfront.model_info"}
 SUBLAYERS = {
     "model": {"model.core": 0, "model.synthetic": 0, "model.nav": 1, "model.body": 1, "model.evaluator": 2,
               "model.stages": 2},
-    "pipelines": {"pipelines.checks": 0, "pipelines.progress": 0, "pipelines.build": 1, "pipelines.train": 2,
+    "pipelines": {"pipelines.checks": 0, "pipelines.progress": 0, "pipelines.jobs": 0, "pipelines.build": 1, "pipelines.train": 2,
                   "pipelines.generation": 2, "pipelines.viewer": 2, "pipelines.evaluation": 3, "pipelines.bench": 3,
                   "pipelines.cli": 4, "pipelines.__main__": 5},
 }
