@@ -14,6 +14,7 @@ from motion.mirror import mirror_caption, mirror_features, mirror_motion_id
 from motion.root import features_to_root
 from motion.seeding import item_rng
 
+
 @dataclass(frozen=True)
 class PairConfig:
     """How many rooms per clip and how each placement is tested.

@@ -17,29 +17,28 @@ import os
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import torch
 
 from contract.atomic import atomic_write_json
-from contract.dataset import dataset_dir
-from contract.dataset import open_dataset
+from contract.dataset import dataset_dir, open_dataset
 from contract.errors import DatasetError
 from contract.parquet import read_table_file
 from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, LOCO3DFRONT, PAIRS, SAMPAUG
-from model.core.config import LIFT_FOOT_PLANTING, RunConfig, preset
-from model.core.data import Progress
 from model.body import metrics as body_metrics
-from model.body.sampling import BodySampleConfig
-from model.nav.metrics import SplitEvaluator, summarise
 from model.body.interact import interactions_to_parquet
 from model.body.lift import lift_to_parquet
+from model.body.sampling import BodySampleConfig
+from model.core.config import LIFT_FOOT_PLANTING, RunConfig, preset
+from model.core.data import Progress
+from model.nav.metrics import SplitEvaluator, summarise
 from model.nav.sample import SampleConfig, sample_to_parquet
-from model.stages.trained import model_from_checkpoint
 from model.stages.registry import BASE_STAGES, needs_base_checkpoint
 from model.stages.train import train
+from model.stages.trained import model_from_checkpoint
 from motion.features import features_to_joints
 from motion.root import features_to_root
 from pipelines.jobs import Job, run_jobs

@@ -29,8 +29,17 @@ from model.core.diffusion import X0Correction
 from motion.features import RIC
 from motion.quality import SKATE_HEIGHT_M
 from motion.root import ROOT_DIM
-from motion.skeleton import (FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, LEFT_KNEE, RIGHT_ANKLE, RIGHT_FOOT,
-                             RIGHT_HIP, RIGHT_KNEE)
+from motion.skeleton import (
+    FOOT_JOINTS,
+    LEFT_ANKLE,
+    LEFT_FOOT,
+    LEFT_HIP,
+    LEFT_KNEE,
+    RIGHT_ANKLE,
+    RIGHT_FOOT,
+    RIGHT_HIP,
+    RIGHT_KNEE,
+)
 
 # How far a straightened leg may stretch to keep a held ankle (`two_bone_ik`).
 STRETCH = 1.05

@@ -12,17 +12,17 @@ import trimesh
 from contract.dataset import open_dataset
 from contract.parquet import write_table_file
 from contract.tables import INTERACTION_SAMPLES, INTERACTIONS, SAMPAUG
+from model.body.guidance import interaction_goal_objective, penetration_objective
 from model.body.joints import MASK_KINDS, known_masks
 from model.body.metrics import watertight_chair
 from model.body.sampling import BodyRequest, BodySampleConfig, GuidanceTerms, generate_bodies
-from model.core.guidance import GuidanceTerm
-from model.body.guidance import interaction_goal_objective, penetration_objective
 from model.core.checkpoint import TrainedModel
-from model.core.text import TextEncoder, build_text_encoder
 from model.core.data import Progress
+from model.core.guidance import GuidanceTerm
+from model.core.text import TextEncoder, build_text_encoder
 from motion.geometry import transform_points
-from sampaug.sdf import MeshSDFBatch
 from motion.root import INTERACTION_DIM, ROOT_DIM
+from sampaug.sdf import MeshSDFBatch
 
 COLUMNS = ["sample_id", "texts", "num_frames", "start_interaction", "goal_root", "bps_object", "bps_center",
            "canonical_to_world", "model_id", "object_to_world"]

@@ -21,8 +21,8 @@ from contract.tables import BODY_SAMPLES, LOCO3DFRONT, NAV_SAMPLES
 from model.body.joints import LIFTING_DIMS
 from model.body.sampling import BodyRequest, BodySampleConfig, generate_bodies
 from model.core.checkpoint import TrainedModel
-from model.core.text import TextEncoder, build_text_encoder
 from model.core.data import Progress
+from model.core.text import TextEncoder, build_text_encoder
 from motion.features import ROOT_LIN_VEL, ROOT_ROT_VEL, ROOT_Y
 from motion.geometry import rotate_about_y, transform_points, wrap_to_pi
 from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading

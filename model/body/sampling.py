@@ -13,15 +13,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from model.body.joints import interaction_to_joints
-from model.core.checkpoint import TrainedModel
-from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
 from model.body.foot_planting import foot_planting_correction
+from model.body.joints import interaction_to_joints
 from model.body.known_blend import known_blend_correction
+from model.core.checkpoint import TrainedModel
+from model.core.data import Progress
+from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
 from model.core.guidance import GuidanceTerm, x0_descent, x0_guidance
 from model.core.seeds import generators
 from model.core.text import TextEncoder
-from model.core.data import Progress
 from motion.root import INTERACTION_DIM, ROOT_DIM
 
 

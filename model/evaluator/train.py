@@ -39,6 +39,10 @@ from contract.tables import LOCO3DFRONT, SAMPAUG
 from model.body.data import MIN_STD, load_motions
 from model.core.checkpoint import save_checkpoint
 from model.core.data import StepBatchSampler, item_caption
+from model.core.optim import ema_update, learning_rate
+from model.core.seeds import step_seed
+from model.core.text import CachedTextEncoder, TextEncoder, build_text_encoder
+from model.evaluator.metrics import RETRIEVAL_BATCH, batch_retrieval
 from model.evaluator.net import (
     CHECKPOINT,
     CONFIG,
@@ -49,10 +53,6 @@ from model.evaluator.net import (
     TextMotionEvaluator,
     padded_batch,
 )
-from model.evaluator.metrics import RETRIEVAL_BATCH, batch_retrieval
-from model.core.text import CachedTextEncoder, TextEncoder, build_text_encoder
-from model.core.optim import ema_update, learning_rate
-from model.core.seeds import step_seed
 from motion.features import FEATURE_DIM
 
 log = logging.getLogger(__name__)

@@ -23,9 +23,9 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
+from model.core.goal_errors import ARRIVAL_ERRORS, GOAL_ERROR_UNITS, GOAL_ERRORS, arrival_errors, goal_errors
 from model.nav.data import NavPairDataset, load_room_maps
 from model.nav.floormap import RoomMap
-from model.core.goal_errors import ARRIVAL_ERRORS, GOAL_ERROR_UNITS, GOAL_ERRORS, arrival_errors, goal_errors
 from motion.root import ROOT_DIM
 
 PER_PAIR_COLUMNS = ["sample_id", "num_frames", *GOAL_ERRORS, *ARRIVAL_ERRORS, "off_floor_frames", "collision_ratio",

@@ -12,14 +12,15 @@ import torch
 from contract.parquet import conform_table, write_table_file
 from contract.tables import NAV_SAMPLES
 from model.core.checkpoint import TrainedModel
-from model.nav.data import NavPairDataset, collate
+from model.core.data import Progress
 from model.core.diffusion import GaussianDiffusion, classifier_free
 from model.core.guidance import GuidanceTerm, x0_guidance
+from model.core.seeds import generators
+from model.core.text import TextEncoder, build_text_encoder
+from model.nav.data import NavPairDataset, collate
 from model.nav.guidance import floor_collision_objective, nav_goal_objective
 from model.nav.network import nav_condition, uses_floor_map
-from model.core.text import TextEncoder, build_text_encoder
-from model.core.seeds import generators
-from model.core.data import Progress
+
 
 @dataclass
 class SampleConfig:

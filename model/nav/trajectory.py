@@ -10,12 +10,12 @@ import torch
 
 from model.core.checkpoint import TrainedModel
 from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
-from model.nav.floormap import outside_distance
 from model.core.guidance import GuidanceTerm, x0_guidance
-from model.nav.guidance import floor_collision_objective, nav_goal_objective
-from model.nav.network import nav_condition, uses_floor_map
 from model.core.seeds import generators
 from model.core.text import TextEncoder
+from model.nav.floormap import outside_distance
+from model.nav.guidance import floor_collision_objective, nav_goal_objective
+from model.nav.network import nav_condition, uses_floor_map
 
 
 @dataclass

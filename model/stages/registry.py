@@ -19,16 +19,16 @@ from torch.utils.data import Dataset
 
 from contract.dataset import dataset_dir
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from model.body.joints import MASK_KINDS, body_condition, draw_kinds, foot_contact_loss
 from model.body.data import BodyMotionDataset, ObjectInteractionDataset, body_collate, object_collate
+from model.body.guidance import chair_sdf, penetration_objective
+from model.body.joints import MASK_KINDS, body_condition, draw_kinds, foot_contact_loss
 from model.body.metrics import watertight_chair
+from model.body.object_branch import ObjectDenoiser
 from model.core.config import RunConfig
-from model.nav.data import NavPairDataset, collate
 from model.core.denoiser import build_denoiser
 from model.core.diffusion import X0Penalty
+from model.nav.data import NavPairDataset, collate
 from model.nav.network import build_nav_model, nav_condition, uses_floor_map
-from model.body.guidance import chair_sdf, penetration_objective
-from model.body.object_branch import ObjectDenoiser
 from model.nav.scene import floor_penetration
 from motion.root import INTERACTION_DIM, ROOT_DIM
 

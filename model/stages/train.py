@@ -29,13 +29,13 @@ from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from model.core.checkpoint import load_checkpoint, run_config, save_checkpoint
-from model.core.config import RunConfig, TrainConfig
+from model.core.config import RunConfig
 from model.core.data import StepBatchSampler
 from model.core.diffusion import TEXT_DROPPED, GaussianDiffusion, loss_terms
 from model.core.optim import ema_update, learning_rate
 from model.core.seeds import step_seed
-from model.stages.registry import BASE_STAGES, build_model, check_stage, needs_base_checkpoint, stage_data
 from model.core.text import CachedTextEncoder, TextEncoder, build_text_encoder
+from model.stages.registry import BASE_STAGES, build_model, check_stage, needs_base_checkpoint, stage_data
 
 LEGACY_LOSS_COLUMNS = ["step", "loss", "samples_per_s"]  # loss.csv before the loss was split into terms
 TEXT_CACHE = "text_embeddings.pt"

@@ -13,20 +13,19 @@ from pathlib import Path
 import torch
 from torch.utils.data import DataLoader
 
-from contract.dataset import dataset_dir
-from contract.dataset import open_dataset
+from contract.dataset import dataset_dir, open_dataset
 from contract.tables import LOCO3DFRONT, SAMPAUG
-from model.stages.trained import model_from_checkpoint
+from model.body.interact import interaction_request
 from model.body.sampling import BodySampleConfig, generate_bodies
 from model.core.config import RunConfig, preset
-from model.nav.data import NavPairDataset, collate
 from model.core.data import StepBatchSampler
 from model.core.diffusion import GaussianDiffusion, classifier_free
-from model.nav.network import nav_condition, uses_floor_map
-from model.body.interact import interaction_request
-from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
 from model.core.text import build_text_encoder
+from model.nav.data import NavPairDataset, collate
+from model.nav.network import nav_condition, uses_floor_map
 from model.stages.train import Trainer
+from model.stages.trained import model_from_checkpoint
+from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
 from pipelines.bench.targets import BenchTargets
 
 

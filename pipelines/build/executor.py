@@ -49,8 +49,8 @@ from contract.schema import SCHEMA_VERSION, TableSchema
 from contract.tables import StatsColumn
 from motion.skeleton import JOINT_NAMES
 from pipelines.build.markers import ShardMarker, TableFile, marker_dir, read_valid_marker, write_marker
-from pipelines.progress import ShardProgress
 from pipelines.build.stats import RunningStats, column_samples, merge_all
+from pipelines.progress import ShardProgress
 
 log = logging.getLogger(__name__)
 

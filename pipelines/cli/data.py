@@ -12,6 +12,7 @@ from pathlib import Path
 
 from contract.atomic import atomic_write_text
 from contract.tables import LOCO3DFRONT, SAMPAUG
+from pipelines.build.executor import ExecutorConfig
 from pipelines.checks import (
     UsageError,
     input_dataset,
@@ -21,7 +22,6 @@ from pipelines.checks import (
     output_file,
     positive,
 )
-from pipelines.build.executor import ExecutorConfig
 from pipelines.cli.options import add_options, values_from
 
 HUMANML3D_SPLIT_FILES = ("train.txt", "val.txt", "test.txt", "all.txt")

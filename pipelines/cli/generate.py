@@ -20,8 +20,8 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _generate_batch(args: argparse.Namespace) -> int:
-    from pipelines.generation.run import GenerateConfig  # noqa: PLC0415
     from pipelines.generation.batch import BatchConfig, run_batch  # noqa: PLC0415
+    from pipelines.generation.run import GenerateConfig  # noqa: PLC0415
 
     defaults = values_from(args, GenerateConfig, skip_none=True)
     defaults.pop("out")  # the batch's folder, not a row's

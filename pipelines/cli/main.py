@@ -39,13 +39,11 @@ class OneLineErrors(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with one subcommand per task."""
-    from pipelines.cli import ( # noqa: PLC0415
-        data as cli_data,
-        eval as cli_eval,
-        generate as cli_generate,
-        models as cli_model,
-        view as cli_view,
-    )
+    from pipelines.cli import data as cli_data  # noqa: PLC0415
+    from pipelines.cli import eval as cli_eval
+    from pipelines.cli import generate as cli_generate
+    from pipelines.cli import models as cli_model
+    from pipelines.cli import view as cli_view
 
     parser = OneLineErrors(prog="python -m pipelines", description=__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)

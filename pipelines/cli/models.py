@@ -17,14 +17,13 @@ from pipelines.checks import (
     UsageError,
     input_checkpoint,
     input_dataset,
-    input_model,
     input_file,
+    input_model,
     output_dir,
     output_file,
     positive,
 )
 from pipelines.cli.options import add_options, values_from
-
 
 PIPELINE_STAGES = ("nav_base", "nav_scene", "body_base", "body_object")
 
@@ -63,7 +62,7 @@ def _train(args: argparse.Namespace) -> int:
 
 def stage_config(args: argparse.Namespace):
     """The run config of `train-stage`: the config file or the preset, with the overrides."""
-    from model.core.config import ( # noqa: PLC0415
+    from model.core.config import (  # noqa: PLC0415
         DenoiserConfig,
         ObjectConfig,
         RunConfig,
@@ -143,10 +142,10 @@ def _sample(args: argparse.Namespace) -> int:
 
 
 def _lift(args: argparse.Namespace) -> int:
-    from model.body.sampling import BodySampleConfig  # noqa: PLC0415
     import pyarrow.parquet as pq  # noqa: PLC0415
 
     from model.body.lift import lift_to_parquet  # noqa: PLC0415
+    from model.body.sampling import BodySampleConfig  # noqa: PLC0415
 
     trained = input_model("--checkpoint", args.checkpoint, ("body-base",))
     input_file("--trajectories", args.trajectories, "navigation samples Parquet of `sample`")
@@ -163,8 +162,8 @@ def _lift(args: argparse.Namespace) -> int:
 
 
 def _interact(args: argparse.Namespace) -> int:
-    from model.body.sampling import BodySampleConfig  # noqa: PLC0415
     from model.body.interact import BODY_STAGES, interactions_to_parquet  # noqa: PLC0415
+    from model.body.sampling import BodySampleConfig  # noqa: PLC0415
     from pipelines.train import split_rows  # noqa: PLC0415
 
     trained = input_model("--checkpoint", args.checkpoint, BODY_STAGES)
@@ -230,7 +229,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _evaluator(args: argparse.Namespace) -> int:
-    from model.evaluator.net import ( # noqa: PLC0415
+    from model.evaluator.net import (  # noqa: PLC0415
         CHECKPOINT,
         METRICS,
         EvaluatorConfig,
@@ -280,6 +279,7 @@ def _bench_generate(args: argparse.Namespace) -> int:
 
 def add_commands(commands: argparse._SubParsersAction) -> None:
     """Register the model commands on `python -m pipelines`."""
+    from model.body.sampling import BodySampleConfig  # noqa: PLC0415
     from model.core.config import (
         LIFT_FOOT_PLANTING,
         PRESETS,
@@ -289,7 +289,6 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         ObjectConfig,
         TrainConfig,
     )
-    from model.body.sampling import BodySampleConfig  # noqa: PLC0415
     from model.nav.sample import SampleConfig  # noqa: PLC0415
     from pipelines.bench import BENCHMARKS  # noqa: PLC0415
     from pipelines.train import StageSettings, TrainPipelineConfig  # noqa: PLC0415

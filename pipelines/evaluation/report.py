@@ -4,7 +4,6 @@ as Markdown in the paper's layout, and a top-down figure of navigation samples p
 from __future__ import annotations
 
 import textwrap
-
 from pathlib import Path
 
 import matplotlib

@@ -34,14 +34,14 @@ from contract.dataset import dataset_dir, open_dataset
 from contract.parquet import read_table_file
 from contract.tables import BODY_SAMPLES, INTERACTION_SAMPLES, INTERACTIONS, LOCO3DFRONT, PAIRS, SAMPAUG
 from model.body import metrics as body_metrics
+from model.body.interact import interactions_to_parquet
+from model.body.lift import lift_to_parquet
 from model.body.sampling import BodySampleConfig
 from model.core.config import LIFT_FOOT_PLANTING
 from model.core.data import Progress
-from model.nav.metrics import SplitEvaluator, summarise
-from model.evaluator.net import load_evaluator
-from model.body.interact import interactions_to_parquet
-from model.body.lift import lift_to_parquet
 from model.evaluator.metrics import frechet_distance, score_samples
+from model.evaluator.net import load_evaluator
+from model.nav.metrics import SplitEvaluator, summarise
 from model.nav.sample import SampleConfig, sample_to_parquet
 from model.stages.trained import model_from_checkpoint
 from motion.features import features_to_joints

@@ -35,10 +35,10 @@ from contract.atomic import atomic_write_json
 from contract.jsonable import to_jsonable
 from contract.schema import Column, TableSchema
 from motion.seeding import item_seed_sequence
-from pipelines.checks import UsageError, input_file
 from pipelines.build.executor import BuildError, DatasetSpec, ExecutorConfig, ShardTask, plan_shards, run_build
-from pipelines.generation.run import GenerateConfig, Models, check_inputs, generate, load_models
 from pipelines.build.markers import marker_path
+from pipelines.checks import UsageError, input_file
+from pipelines.generation.run import GenerateConfig, Models, check_inputs, generate, load_models
 
 SPLIT = "rows"
 TABLE = "_rows"

@@ -31,17 +31,17 @@ import numpy as np
 import torch
 
 from contract.atomic import atomic_write_json
-from model.body.metrics import watertight_chair
-from model.body.sampling import BodySampleConfig, generate_bodies
-from model.core.config import LIFT_FOOT_PLANTING
-from model.core.checkpoint import TrainedModel
-from model.stages.trained import model_from_checkpoint
-from model.nav.floormap import RoomMap, crop_floor_map
 from model.body.interact import interaction_guidance, interaction_request
 from model.body.lift import lift
-from model.nav.trajectory import NavGuidance, NavRequest, sample_navigation
-from model.nav.paths import FPS, frames_for, resample_path
+from model.body.metrics import watertight_chair
+from model.body.sampling import BodySampleConfig, generate_bodies
+from model.core.checkpoint import TrainedModel
+from model.core.config import LIFT_FOOT_PLANTING
 from model.core.text import build_text_encoder
+from model.nav.floormap import RoomMap, crop_floor_map
+from model.nav.paths import FPS, frames_for, resample_path
+from model.nav.trajectory import NavGuidance, NavRequest, sample_navigation
+from model.stages.trained import model_from_checkpoint
 from motion.geometry import rigid_transform, transform_points, wrap_to_pi
 from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
 from pipelines.checks import UsageError, input_checkpoint, input_file, positive

@@ -14,6 +14,7 @@ import trimesh
 from scipy import ndimage
 from shapely.geometry import MultiPoint
 
+from contract.dataset import open_dataset
 from loco3dfront.build import LocoBuildConfig
 from loco3dfront.categories import blocks_walking
 from loco3dfront.front import read_house
@@ -24,7 +25,6 @@ from motion.mirror import mirror_caption, mirror_joints
 from motion.skeleton import FOOT_JOINTS, NUM_JOINTS
 from pipelines.build.executor import ExecutorConfig
 from pipelines.build.loco3dfront import build_loco3dfront
-from contract.dataset import open_dataset
 from tests.helpers import sources
 from tests.helpers.fingerprints import check_fingerprint
 from tests.helpers.other_kernels import compare_with_other_kernels

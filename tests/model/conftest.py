@@ -8,8 +8,8 @@ import pytest
 import torch
 
 from model.core.config import RunConfig, preset
-from model.synthetic import SyntheticConfig, write_synthetic_dataset
 from model.core.text import CachedTextEncoder, HashingTextEncoder
+from model.synthetic import SyntheticConfig, write_synthetic_dataset
 
 
 @pytest.fixture(autouse=True)

@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from contract.dataset import open_dataset
+from loco3dfront.meshes import RAW_MODEL_NAME, load_obj
 from motion.features import features_to_joints
 from motion.geometry import transform_points
 from motion.mirror import mirror_caption, mirror_joints
@@ -16,7 +18,6 @@ from motion.proxy import BodyProxy
 from motion.root import interaction_vector
 from motion.synth.dataset import take_id
 from pipelines.build.executor import ExecutorConfig
-from contract.dataset import open_dataset
 from pipelines.build.sampaug import build_sampaug
 from sampaug.bps import bps_distances, object_center
 from sampaug.build import CONTACT_REGIONS, SampAugBuildConfig, take_items
@@ -26,7 +27,6 @@ from sampaug.objects import placed_chair
 from sampaug.segment import SegmentConfig
 from sampaug.verify import verify_fit
 from sampaug.watertight import make_watertight
-from loco3dfront.meshes import RAW_MODEL_NAME, load_obj
 from tests.helpers import sources
 from tests.helpers.fingerprints import check_fingerprint
 from tests.helpers.other_kernels import compare_with_other_kernels

@@ -2,7 +2,6 @@ import numpy as np
 import pytest
 import torch
 
-from model.body.joints import interaction_to_joints
 from model.body.foot_planting import (
     STRETCH,
     foot_planting_correction,
@@ -11,11 +10,22 @@ from model.body.foot_planting import (
     planted_weights,
     two_bone_ik,
 )
+from model.body.joints import interaction_to_joints
 from motion.features import RIC
 from motion.quality import foot_skating_ratio
 from motion.root import INTERACTION_DIM, ROOT_DIM
-from motion.skeleton import (FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, LEFT_KNEE, NUM_JOINTS, RIGHT_ANKLE,
-                             RIGHT_FOOT, RIGHT_HIP, RIGHT_KNEE)
+from motion.skeleton import (
+    FOOT_JOINTS,
+    LEFT_ANKLE,
+    LEFT_FOOT,
+    LEFT_HIP,
+    LEFT_KNEE,
+    NUM_JOINTS,
+    RIGHT_ANKLE,
+    RIGHT_FOOT,
+    RIGHT_HIP,
+    RIGHT_KNEE,
+)
 
 
 def _gliding_body(frames: int = 8, speed: float = 0.03) -> torch.Tensor:

@@ -4,9 +4,9 @@ import pytest
 from contract.dataset import open_dataset
 from contract.parquet import read_table_file
 from contract.tables import INTERACTION_SAMPLES, INTERACTIONS
+from model.body.interact import interaction_guidance, interaction_request, interactions_to_parquet, placed_chairs
 from model.body.sampling import BodySampleConfig
 from model.core.config import with_stage
-from model.body.interact import interaction_guidance, interaction_request, interactions_to_parquet, placed_chairs
 from model.core.text import HashingTextEncoder
 from model.stages.train import train
 from model.stages.trained import model_from_checkpoint

@@ -5,12 +5,12 @@ import torch
 from contract.dataset import open_dataset
 from contract.parquet import read_table_file, write_table_file
 from contract.tables import BODY_SAMPLES, NAV_SAMPLES
-from model.stages.trained import model_from_checkpoint
-from model.core.config import with_stage
-from model.body.sampling import BodySampleConfig
 from model.body.lift import lift, lift_to_parquet, lifting_known, root_channels
+from model.body.sampling import BodySampleConfig
+from model.core.config import with_stage
 from model.core.text import HashingTextEncoder
 from model.stages.train import train
+from model.stages.trained import model_from_checkpoint
 from motion.features import joints_to_features
 from motion.geometry import transform_points
 from motion.root import features_to_root, interaction_vector

@@ -3,13 +3,13 @@ import csv
 import numpy as np
 import torch
 
+from model.body.object_branch import body_bps
 from model.core.checkpoint import load_checkpoint
-from model.stages.trained import model_from_checkpoint
 from model.core.config import with_stage
 from model.core.diffusion import TEXT_DROPPED, classifier_free
-from model.body.object_branch import body_bps
 from model.stages.registry import build_model
 from model.stages.train import train
+from model.stages.trained import model_from_checkpoint
 
 
 def test_body_bps_is_the_distance_to_the_nearest_joint_per_frame():

@@ -2,12 +2,12 @@ import numpy as np
 import torch
 import trimesh
 
+from model.body.guidance import chair_sdf, interaction_goal_objective, penetration_objective
+from model.body.lift import lifting_known
 from model.core.config import FloorCropConfig
 from model.core.diffusion import objective_guidance
 from model.core.guidance import GuidanceTerm, x0_descent, x0_guidance
 from model.nav.guidance import floor_collision_objective, nav_goal_objective
-from model.body.guidance import interaction_goal_objective, penetration_objective, chair_sdf
-from model.body.lift import lifting_known
 from motion.features import RIC
 from motion.root import INTERACTION_DIM, ROOT_DIM
 from sampaug.sdf import MeshSDFBatch

@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from model.core.checkpoint import save_checkpoint
+from model.core.text import HashingTextEncoder
 from model.evaluator.net import (
     EvaluatorConfig,
     EvaluatorNet,
@@ -13,7 +14,6 @@ from model.evaluator.net import (
     load_evaluator,
     padded_batch,
 )
-from model.core.text import HashingTextEncoder
 
 
 def _tiny() -> EvaluatorConfig:

@@ -9,6 +9,8 @@ import torch
 
 from contract.errors import DatasetError
 from contract.manifest import NormStats
+from model.core.text import CachedTextEncoder, HashingTextEncoder
+from model.evaluator.metrics import score_samples
 from model.evaluator.net import EvaluatorConfig, EvaluatorNetConfig, EvaluatorTrainConfig, load_evaluator
 from model.evaluator.train import (
     CaptionedMotions,
@@ -19,9 +21,7 @@ from model.evaluator.train import (
     text_to_motion_retrieval,
     train_evaluator,
 )
-from model.evaluator.metrics import score_samples
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
-from model.core.text import CachedTextEncoder, HashingTextEncoder
 
 
 def _tiny(steps: int) -> EvaluatorConfig:

@@ -7,8 +7,8 @@ import torch
 from contract.dataset import open_dataset
 from contract.errors import DatasetError
 from model.core.config import FloorCropConfig
-from model.nav.data import NavPairDataset, collate
 from model.core.data import StepBatchSampler, caption_index
+from model.nav.data import NavPairDataset, collate
 from model.nav.floormap import outside_distance
 from model.synthetic import SyntheticConfig, write_synthetic_dataset
 

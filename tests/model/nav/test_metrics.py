@@ -8,16 +8,16 @@ import pyarrow.parquet as pq
 import pytest
 import torch
 
+from contract.tables import NAV_SAMPLES
 from loco3dfront.build import LocoBuildConfig
 from loco3dfront.pairs import PairConfig
-from pipelines.cli.main import main
-from model.nav.metrics import SplitEvaluator, off_floor, pelvis_acceleration, summarise, world_pelvis_xz
 from model.core.goal_errors import arrival_errors, goal_errors
 from model.nav.floormap import RoomMap
-from contract.tables import NAV_SAMPLES
+from model.nav.metrics import SplitEvaluator, off_floor, pelvis_acceleration, summarise, world_pelvis_xz
 from motion.geometry import rigid_transform
 from pipelines.build.executor import ExecutorConfig
 from pipelines.build.loco3dfront import build_loco3dfront
+from pipelines.cli.main import main
 from tests.helpers import sources
 
 

@@ -1,9 +1,9 @@
 import torch
 
-from model.nav.network import build_nav_model, nav_condition, start_goal_known, uses_floor_map
-from model.stages.registry import needs_base_checkpoint
 from model.core.denoiser import MotionDenoiser
+from model.nav.network import build_nav_model, nav_condition, start_goal_known, uses_floor_map
 from model.nav.scene import ControlNetDenoiser, SingleSceneDenoiser
+from model.stages.registry import needs_base_checkpoint
 
 
 def test_start_and_goal_sit_on_first_and_last_valid_frame():

@@ -2,8 +2,8 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from pipelines.cli.main import main
 from contract.dataset import open_dataset
+from pipelines.cli.main import main
 
 
 @pytest.fixture(scope="module")

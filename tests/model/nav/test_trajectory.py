@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 import torch
 
-from model.stages.trained import model_from_checkpoint
-from model.nav.floormap import RoomMap, crop_floor_map
-from model.nav.trajectory import NavGuidance, NavRequest, path_blend, sample_navigation
-from model.nav.paths import resample_path
 from model.core.text import HashingTextEncoder
+from model.nav.floormap import RoomMap, crop_floor_map
+from model.nav.paths import resample_path
+from model.nav.trajectory import NavGuidance, NavRequest, path_blend, sample_navigation
+from model.stages.trained import model_from_checkpoint
 from tests.helpers.tiny_runs import train_tiny_runs
 
 

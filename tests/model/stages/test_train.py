@@ -8,10 +8,10 @@ import torch
 import torch.multiprocessing as mp
 
 from model.core.checkpoint import load_checkpoint
-from model.stages.trained import model_from_checkpoint
 from model.core.config import RunConfig, TrainConfig
-from model.stages.train import Trainer, train
 from model.core.optim import learning_rate
+from model.stages.train import Trainer, train
+from model.stages.trained import model_from_checkpoint
 
 
 def _losses(run) -> list[tuple[int, str]]:

@@ -10,11 +10,11 @@ import torch
 from model.evaluator.net import EvaluatorConfig, EvaluatorNetConfig, EvaluatorTrainConfig
 from model.evaluator.train import train_evaluator
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
-from pipelines.evaluation.run import EvalConfig, SampleCache, run_eval
-from pipelines.evaluation.report import mean_interval
 from pipelines.cli.main import build_parser, main
 from pipelines.cli.models import stage_config
+from pipelines.evaluation.report import mean_interval
 from pipelines.evaluation.rows import EXTRA_RUNS, table_rows, train_command
+from pipelines.evaluation.run import EvalConfig, SampleCache, run_eval
 from tests.helpers.tiny_runs import train_tiny_runs
 
 

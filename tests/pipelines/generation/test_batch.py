@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 
 import pipelines.generation.batch as batch
-from pipelines.generation.run import generate, load_models
 from pipelines.generation.batch import row_seed
+from pipelines.generation.run import generate, load_models
 from tests.helpers.tiny_runs import unloadable_runs
 from tests.pipelines.cli_helpers import assert_user_error, run
 
