@@ -36,8 +36,12 @@ LOCAL_ONLY = {"local_files_only": True, "trust_remote_code": False}
 
 
 def _offline() -> None:
+    """No network, and no "Loading weights" bar for a local read of a second."""
     os.environ["HF_HUB_OFFLINE"] = "1"
     os.environ["TRANSFORMERS_OFFLINE"] = "1"
+    from transformers.utils import logging as transformers_logging  # noqa: PLC0415
+
+    transformers_logging.disable_progress_bar()
 
 
 def _model_dir(path: Path) -> Path:
