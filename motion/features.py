@@ -57,6 +57,7 @@ from motion.skeleton import (
     RIGHT_KNEE,
     RIGHT_SHOULDER,
     bone_lengths,
+    on_skeleton,
     target_skeleton_positions,
 )
 
@@ -78,17 +79,6 @@ _XZ = np.array([1.0, 0.0, 1.0])
 
 
 @lru_cache(maxsize=1)
-def _path_matrix() -> np.ndarray:
-    """(22, 22) with [j, k] = 1 where bone k (joint k to its parent) lies on pelvis -> j."""
-    path = np.zeros((NUM_JOINTS, NUM_JOINTS))
-    for j in range(1, NUM_JOINTS):
-        k = j
-        while k > 0:
-            path[j, k] = 1.0
-            k = PARENTS[k]
-    return path
-
-
 @lru_cache(maxsize=1)
 def _ik_reference() -> np.ndarray:
     """For each joint 1..21, the index into [root, joint 1..21] its local rotation is relative to.
@@ -147,11 +137,11 @@ def retarget_to_target_skeleton(joints: np.ndarray) -> np.ndarray:
     positions without the NaN its IK gives for a bone exactly opposite its rest direction.
     """
     joints = _check_joints(joints, min_frames=1)
-    directions = _bone_directions(joints)
+    _bone_directions(joints)  # a bone of no length is an error here, not a rest direction
     target = bone_lengths(target_skeleton_positions())
     source = bone_lengths(joints[0])
     scale = (target[RIGHT_KNEE] + target[RIGHT_ANKLE]) / (source[RIGHT_KNEE] + source[RIGHT_ANKLE])
-    return joints[:, :1] * scale + _path_matrix() @ (directions * target[:, None])
+    return on_skeleton(joints, target, joints[:, 0] * scale)
 
 
 def canonicalize_joints(joints: np.ndarray) -> np.ndarray:
@@ -162,11 +152,25 @@ def canonicalize_joints(joints: np.ndarray) -> np.ndarray:
     """
     positions = retarget_to_target_skeleton(joints)
     positions[..., 1] -= positions[..., 1].min()
-    positions -= positions[0, 0] * _XZ
-    first = positions[0]
-    across = (first[RIGHT_HIP] - first[LEFT_HIP]) + (first[RIGHT_SHOULDER] - first[LEFT_SHOULDER])
-    forward = _unit(_forward_from_across(across), "first-frame facing")
-    return qrot(qbetween(forward, _Z_AXIS), positions)
+    return _facing_positive_z(positions)
+
+
+def _facing(frame: np.ndarray) -> np.ndarray:
+    """The unit horizontal forward of one pose (22, 3), from its hips and shoulders."""
+    across = (frame[RIGHT_HIP] - frame[LEFT_HIP]) + (frame[RIGHT_SHOULDER] - frame[LEFT_SHOULDER])
+    return _unit(_forward_from_across(across), "first-frame facing")
+
+
+def facing_heading(frame: np.ndarray) -> float:
+    """The heading (about +y, 0 facing +Z, positive towards +X) a pose (22, 3) faces."""
+    forward = _facing(np.asarray(frame, dtype=np.float64))
+    return float(np.arctan2(forward[0], forward[2]))
+
+
+def _facing_positive_z(positions: np.ndarray) -> np.ndarray:
+    """`positions` moved so that the first frame's pelvis is at the xz origin, facing +Z."""
+    positions = positions - positions[0, 0] * _XZ
+    return qrot(qbetween(_facing(positions[0]), _Z_AXIS), positions)
 
 
 def _root_rotations(positions: np.ndarray) -> np.ndarray:
@@ -237,6 +241,14 @@ def joints_to_features(joints: np.ndarray, feet_threshold: float = FEET_THRESHOL
     """HumanML3D features (T-1, 263) float32 of a (T, 22, 3) clip at 20 fps, in any placement."""
     joints = _check_joints(joints, min_frames=2)
     return canonical_joints_to_features(canonicalize_joints(joints), feet_threshold)
+
+
+def skeleton_joints_to_features(joints: np.ndarray, feet_threshold: float = FEET_THRESHOLD) -> np.ndarray:
+    """HumanML3D features (T-1, 263) of a (T, 22, 3) clip already on the target skeleton and on
+    its floor (y = 0): unlike `joints_to_features`, the pelvis height is kept as it is (a clip
+    whose lowest joint is above the floor, e.g. a person seated, keeps its height)."""
+    joints = _check_joints(joints, min_frames=2)
+    return canonical_joints_to_features(_facing_positive_z(joints), feet_threshold)
 
 
 def _check_features(features: np.ndarray) -> np.ndarray:

@@ -95,6 +95,33 @@ def bone_lengths(joints: np.ndarray) -> np.ndarray:
 
 
 @lru_cache(maxsize=1)
+def bone_path_matrix() -> np.ndarray:
+    """(22, 22) with [j, k] = 1 where bone k (joint k to its parent) lies on pelvis -> j."""
+    path = np.zeros((NUM_JOINTS, NUM_JOINTS))
+    for j in range(1, NUM_JOINTS):
+        k = j
+        while k > 0:
+            path[j, k] = 1.0
+            k = PARENTS[k]
+    path.setflags(write=False)
+    return path
+
+
+def on_skeleton(joints: np.ndarray, lengths: np.ndarray | None = None, pelvis: np.ndarray | None = None) -> np.ndarray:
+    """Joints (..., 22, 3) moved onto a skeleton: every bone keeps its direction from its
+    parent and takes its length (`lengths` (22,), default the target skeleton's), the pelvis
+    stays (or goes to `pelvis` (..., 3)). A bone of no length takes its rest direction."""
+    joints = np.asarray(joints, dtype=np.float64)
+    lengths = bone_lengths(target_skeleton_positions()) if lengths is None else np.asarray(lengths)
+    bones = np.zeros_like(joints)
+    bones[..., 1:, :] = joints[..., 1:, :] - joints[..., PARENTS[1:], :]
+    norm = np.linalg.norm(bones, axis=-1, keepdims=True)
+    directions = np.where(norm > 1e-9, bones / np.maximum(norm, 1e-12), RAW_OFFSETS)
+    root = joints[..., :1, :] if pelvis is None else np.asarray(pelvis, dtype=np.float64)[..., None, :]
+    return root + bone_path_matrix() @ (directions * lengths[:, None])
+
+
+@lru_cache(maxsize=1)
 def target_offsets() -> np.ndarray:
     """HumanML3D's target offsets: raw directions times target bone lengths, shape (22, 3)."""
     offsets = RAW_OFFSETS * bone_lengths(target_skeleton_positions())[:, None]

@@ -9,6 +9,6 @@ Sub-packages, from the bottom up:
   (`view`): they may use `pipelines.build` and the helpers `pipelines.checks` (argument checks,
   `UsageError`), `pipelines.progress` (shard bars) and `pipelines.jobs` (a stage's jobs in worker
   processes under one bar).
-- `pipelines.cli.main`: the command-line faces (`python -m pipelines`); the only modules that parse
+- `pipelines.cli`: the command-line faces (`python -m pipelines`); the only modules that parse
   arguments (import argparse), and none of the others imports them.
 """

@@ -4,5 +4,5 @@
 (`interact`, `object_branch`), the goal and penetration objectives (`guidance`) and metrics
 (`metrics`).
 
-Imports `model.core` only (never `model.nav.network`).
+Imports `model.core` only (never `model.nav`).
 """

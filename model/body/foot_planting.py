@@ -41,8 +41,9 @@ from motion.skeleton import (
     RIGHT_KNEE,
 )
 
-# How far a straightened leg may stretch to keep a held ankle (`two_bone_ik`).
-STRETCH = 1.05
+# How far a straightened leg may stretch to keep a held ankle (`two_bone_ik`): not at all, a
+# foot the leg cannot reach is released.
+STRETCH = 1.0
 # FOOT_JOINTS order (left ankle, right ankle, left toe, right toe): the other joint of each foot.
 FOOT_PARTNER = [2, 3, 0, 1]
 LEGS = ((LEFT_HIP, LEFT_KNEE, LEFT_ANKLE, LEFT_FOOT), (RIGHT_HIP, RIGHT_KNEE, RIGHT_ANKLE, RIGHT_FOOT))
@@ -57,28 +58,33 @@ def planted_weights(feet: torch.Tensor, valid: torch.Tensor, height: float = SKA
     return torch.sigmoid((height - highest) / softness) * steps
 
 
-def hold_planted(positions: torch.Tensor, weights: torch.Tensor, stiffness: float) -> torch.Tensor:
-    """(B, N, F, C) positions moved to the minimiser of |p - positions|^2 + stiffness *
-    sum_n weights_n |p_{n+1} - p_n|^2 (`weights` (B, N - 1, F)), per joint and channel."""
+def hold_planted(positions: torch.Tensor, weights: torch.Tensor, stiffness: float,
+                 anchors: torch.Tensor | None = None) -> torch.Tensor:
+    """(B, N, F, C) positions moved to the minimiser of sum_n a_n |p_n - positions_n|^2 +
+    stiffness * sum_n weights_n |p_{n+1} - p_n|^2 (`weights` (B, N - 1, F)), per joint and
+    channel; `anchors` a (B, N) weighs each frame's own position (default 1; large: the frame
+    stays where it is)."""
     w = stiffness * weights.permute(0, 2, 1)  # (B, F, N - 1)
-    diagonal = torch.ones(*w.shape[:2], w.shape[-1] + 1, dtype=w.dtype, device=w.device)
+    anchor = (torch.ones(w.shape[0], w.shape[-1] + 1, dtype=w.dtype, device=w.device) if anchors is None
+              else anchors.to(w))[:, None].expand(-1, w.shape[1], -1)  # (B, F, N)
+    diagonal = anchor.clone()
     diagonal[..., :-1] += w
     diagonal[..., 1:] += w
     system = torch.diag_embed(diagonal) - torch.diag_embed(w, 1) - torch.diag_embed(w, -1)
     # Cholesky (the system is symmetric positive definite): LU's row swaps failed in MKL
     # (SLASWP, parameter 6) and hung after a change of torch's thread count.
     factor = torch.linalg.cholesky(system)
-    return torch.cholesky_solve(positions.permute(0, 2, 1, 3), factor).permute(0, 2, 1, 3)
+    target = positions.permute(0, 2, 1, 3) * anchor[..., None]
+    return torch.cholesky_solve(target, factor).permute(0, 2, 1, 3)
 
 
 def two_bone_ik(hip: torch.Tensor, knee: torch.Tensor, ankle: torch.Tensor, target: torch.Tensor,
                 stretch: float = STRETCH) -> tuple[torch.Tensor, torch.Tensor]:
     """(knee, ankle), each (..., 3): the leg hip-knee-ankle moved so that the ankle is at `target`,
     the thigh and shin keeping their lengths and the knee bent in the plane of hip, target and
-    the old knee. A target beyond the leg's reach straightens the leg, which may stretch by the
-    factor `stretch` at most (the predicted bone lengths vary by a few centimetres anyway); further
-    out the ankle stops on the line to the target (it lifts off, as a heel does at the end of a
-    stance)."""
+    the old knee. A target beyond the leg's reach straightens the leg (stretched by the factor
+    `stretch` at most; 1: not at all) and the ankle stops on the line to the target (it lifts off,
+    as a heel does at the end of a stance)."""
     thigh = (knee - hip).norm(dim=-1, keepdim=True)
     shin = (ankle - knee).norm(dim=-1, keepdim=True)
     reach = target - hip

@@ -25,7 +25,7 @@ from model.core.data import Progress
 from model.core.text import TextEncoder, build_text_encoder
 from motion.features import ROOT_LIN_VEL, ROOT_ROT_VEL, ROOT_Y
 from motion.geometry import rotate_about_y, transform_points, wrap_to_pi
-from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
+from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading, split_interaction_vector
 
 
 def root_channels(root: np.ndarray) -> np.ndarray:
@@ -62,13 +62,16 @@ def lifting_known(root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class LiftedMotion:
-    """One lifted motion in its canonical frame."""
+    """One lifted motion in its canonical frame: the body's features, joints and own root (its
+    pelvis and the heading its features turn by), beside the trajectory it was given."""
 
     sample_id: str
     text: str
     features: np.ndarray  # (N, 263)
     root: np.ndarray  # (N, 5), the given trajectory
     joints: np.ndarray  # (N, 22, 3)
+    network_joints: np.ndarray  # (N, 22, 3), before the skeleton (`model.body.skeleton`)
+    body_root: np.ndarray  # (N, 5) navigation layout
 
 
 def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str], roots: Sequence[np.ndarray],
@@ -78,8 +81,10 @@ def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str],
     if trained.config.stage != "body-base":
         raise ValueError(f"lifting needs a body-base checkpoint, got {trained.config.stage}")
     requests = [BodyRequest(sid, text, *lifting_known(root)) for sid, text, root in zip(sample_ids, texts, roots)]
-    return [LiftedMotion(body.sample_id, body.text, body.vectors[:, ROOT_DIM:], np.asarray(root, np.float32), body.joints)
-            for body, root in zip(generate_bodies(trained, requests, cfg, text_encoder, progress=progress), roots)]
+    bodies = generate_bodies(trained, requests, cfg, text_encoder, progress=progress)
+    return [LiftedMotion(body.sample_id, body.text, body.vectors[:, ROOT_DIM:], np.asarray(root, np.float32), body.joints,
+                         body.network_joints, split_interaction_vector(body.vectors)[0])
+            for body, root in zip(bodies, roots)]
 
 
 def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, out: Path, cfg: BodySampleConfig,

@@ -16,6 +16,7 @@ import torch
 from model.body.foot_planting import foot_planting_correction
 from model.body.joints import interaction_to_joints
 from model.body.known_blend import known_blend_correction
+from model.body.skeleton import settle_body
 from model.core.checkpoint import TrainedModel
 from model.core.data import Progress
 from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
@@ -39,6 +40,9 @@ class BodySampleConfig:
             0 leaves it out).
         known_blend: frames over which the miss of each known value (start pose, goal pelvis)
             is faded into the frames around it at every step (`model.body.known_blend`; 0: none).
+        skeleton: put each output on the dataset's skeleton with its feet planted by its legs,
+            and give it the features of that body (`model.body.skeleton`); False returns the
+            network's own joints and features (to look at the network alone).
     """
 
     sample_steps: int | None = None
@@ -48,6 +52,7 @@ class BodySampleConfig:
     device: str = "cuda" if torch.cuda.is_available() else "cpu"
     foot_planting: float = 0.0
     known_blend: int = 0
+    skeleton: bool = True
 
 
 @dataclass
@@ -64,12 +69,27 @@ class BodyRequest:
 
 @dataclass
 class GeneratedBody:
-    """One generated motion in its canonical frame: (N, 268) vectors and (N, 22, 3) joints."""
+    """One generated motion in its canonical frame: (N, 268) vectors and (N, 22, 3) joints of the
+    output body, and the network's own joints (`interaction_to_joints` of its vectors)."""
 
     sample_id: str
     text: str
     vectors: np.ndarray
     joints: np.ndarray
+    network_joints: np.ndarray
+
+
+def _output_body(request: BodyRequest, vectors: np.ndarray, joints: np.ndarray, skeleton: bool) -> GeneratedBody:
+    """The body of one sampled motion: on the skeleton (`settle_body`) unless `skeleton` is off;
+    a pose that gives no features keeps the network's vectors beside the settled joints."""
+    network = joints.astype(np.float32)
+    vectors = vectors.astype(np.float32)
+    if not skeleton:
+        return GeneratedBody(request.sample_id, request.text, vectors, network, network)
+    # Frames whose whole pose is imposed (e.g. the start pose) keep their feet.
+    pinned = np.asarray(request.mask)[:, POSE_CHANNELS].all(axis=-1)
+    body, settled = settle_body(network, pinned)
+    return GeneratedBody(request.sample_id, request.text, vectors if settled is None else settled, body, network)
 
 
 def chain(corrections: Sequence[X0Correction]) -> X0Correction | None:
@@ -139,8 +159,7 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
         vectors = vectors.cpu().numpy()
         for row, request in enumerate(chunk):
             n = lengths[row]
-            generated.append(GeneratedBody(request.sample_id, request.text, vectors[row, :n].astype(np.float32),
-                                           joints[row, :n].astype(np.float32)))
+            generated.append(_output_body(request, vectors[row, :n], joints[row, :n], cfg.skeleton))
         if progress is not None:
             progress(len(chunk))
     return generated

@@ -2,5 +2,5 @@
 encoders (`net`), its training on both datasets (`train`) and the text-to-motion metrics on its
 embeddings (`metrics`: FID, R-precision, diversity, multimodality).
 
-Imports `model.core` and `model.body.joints.data` (the motions it embeds).
+Imports `model.core` and `model.body.data` (the motions it embeds).
 """

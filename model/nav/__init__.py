@@ -5,5 +5,5 @@ Loco-3D-FRONT pairs and `floormap` their crops, `sample` generates a split, `tra
 trajectory with the test-time controls, `guidance` holds J_g and J_c, `paths` shortest routes
 on a walkable grid, `goals` the approach to a seat, `metrics` Table 1's trajectory part.
 
-Imports `model.core` only (never `model.body.joints`).
+Imports `model.core` only (never `model.body`).
 """

@@ -2,5 +2,5 @@
 training loop with EMA, checkpoints and DDP (`train`), and a stage rebuilt from its checkpoint
 (`trained`).
 
-The top of `model`: may import `model.core`, `model.nav.network`, `model.body.joints`.
+The top of `model`: may import `model.core`, `model.nav`, `model.body`.
 """

@@ -259,8 +259,9 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
                   BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu", foot_planting=cfg.foot_planting),
                   encoders["lifting"])[0]
     lap("lifting")
+    # The interaction starts from the last lifted body: its pelvis and the heading its features turn by.
     int_to_world, vectors, int_joints = _interact(cfg, scene, models["interaction"], encoders["interaction"],
-                                                  nav_to_world, root[-1], lifted.features[-1])
+                                                  nav_to_world, lifted.body_root[-1], lifted.features[-1])
     lap("interaction")
     lifted_world, interaction_world = transform_points(nav_to_world, lifted.joints), transform_points(int_to_world, int_joints)
     joints = np.concatenate([lifted_world, interaction_world[1:]])

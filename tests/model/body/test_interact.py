@@ -1,9 +1,11 @@
 import numpy as np
+import torch
 import pytest
 
 from contract.dataset import open_dataset
 from contract.parquet import read_table_file
 from contract.tables import INTERACTION_SAMPLES, INTERACTIONS
+from model.body.joints import interaction_to_joints
 from model.body.interact import interaction_guidance, interaction_request, interactions_to_parquet, placed_chairs
 from model.body.sampling import BodySampleConfig
 from model.core.config import with_stage
@@ -36,9 +38,11 @@ def test_interactions_start_at_the_start_pose_and_end_on_the_goal_pelvis(body_ro
         row = rows[sample["sample_id"]]
         root = INTERACTION_SAMPLES.array(sample, "root")
         np.testing.assert_allclose(root[0], INTERACTIONS.array(row, "start_root"), atol=1e-4)
-        np.testing.assert_allclose(root[-1], INTERACTIONS.array(row, "goal_root"), atol=1e-4)
-        np.testing.assert_allclose(INTERACTION_SAMPLES.array(sample, "features")[0],
-                                   INTERACTIONS.array(row, "start_interaction")[5:], atol=1e-4)
+        # The goal pelvis is imposed; the heading is the one the body's features turn by.
+        np.testing.assert_allclose(root[-1, :3], INTERACTIONS.array(row, "goal_root")[:3], atol=1e-4)
+        np.testing.assert_allclose(np.hypot(root[:, 3], root[:, 4]), 1.0, atol=1e-5)
+        start = interaction_to_joints(torch.from_numpy(INTERACTIONS.array(row, "start_interaction"))).numpy()
+        np.testing.assert_allclose(INTERACTION_SAMPLES.array(sample, "joints")[0], start, atol=1e-3)
         assert sample["model_id"] == row["model_id"]
         np.testing.assert_allclose(INTERACTION_SAMPLES.array(sample, "joints")[:, 0], root[:, :3], atol=1e-5)
 
@@ -53,7 +57,7 @@ def test_guided_interactions_keep_their_constraints_and_change_the_motion(body_r
     plain, guided = run("plain"), run("guided", goal_weight=1000.0, penetration_weight=10.0)
     for sample_id, root in guided.items():
         assert np.isfinite(root).all()
-        np.testing.assert_allclose(root[[0, -1]], plain[sample_id][[0, -1]], atol=1e-4)
+        np.testing.assert_allclose(root[[0, -1], :3], plain[sample_id][[0, -1], :3], atol=1e-4)  # imposed pelvis
         assert not np.allclose(root[1:-1], plain[sample_id][1:-1])
 
 

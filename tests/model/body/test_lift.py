@@ -56,7 +56,8 @@ def test_lifting_puts_the_pelvis_on_the_trajectory(body_root, body_checkpoint, t
         np.testing.assert_allclose(joints[:, 0], root[:, :3], atol=1e-5)
         c2w = np.asarray(pair["canonical_to_world"]).reshape(4, 4)
         np.testing.assert_allclose(BODY_SAMPLES.array(row, "joints_world"), transform_points(c2w, joints), atol=1e-4)
-        np.testing.assert_allclose(BODY_SAMPLES.array(row, "features")[:-1, :4], root_channels(root)[:-1], atol=1e-4)
+        # The features are the body's: its pelvis height is the trajectory's.
+        np.testing.assert_allclose(BODY_SAMPLES.array(row, "features")[:, 3], root[:, 1], atol=1e-4)
 
 
 def test_lifting_refuses_other_checkpoints_and_is_seeded(body_root, body_checkpoint, tmp_path, make_config):

@@ -1,0 +1,86 @@
+"""The generated body on the dataset's skeleton, its feet planted on the floor by its legs.
+
+The network's joints (`interaction_to_joints`: the features' root-relative positions) have bone
+lengths that change from frame to frame; every dataset row has the uniform skeleton's (HumanML3D's
+target). `settle_body` turns them into a body:
+
+1. every bone keeps the direction the network gave it and takes its skeleton length, the pelvis
+   staying where the sampler put it (`motion.skeleton.on_skeleton`);
+2. a foot near the floor is held still (`foot_planting.hold_planted`, the exact solve) and no foot
+   joint goes below the floor; the leg reaches the held foot by two-bone IK with the thigh and
+   shin at their skeleton lengths, and a foot the leg cannot reach is released (the ankle stops on
+   the line to it), never reached by stretching; the toe moves with its ankle.
+
+Every bone then has its skeleton length in every frame. The interaction vectors are recomputed
+from these joints (`body_vectors`: HumanML3D's features of the body and the heading they turn by),
+so positions, rotations, velocities and foot contacts of the output agree, as the dataset's do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from model.body.foot_planting import FOOT_PARTNER, LEGS, hold_planted, planted_weights, two_bone_ik
+from motion.features import facing_heading, recover_root, skeleton_joints_to_features
+from motion.quality import SKATE_HEIGHT_M
+from motion.skeleton import FOOT_JOINTS, on_skeleton
+
+# Stiffness of the held feet (`hold_planted`): at 1000 a planted foot moves under a millimetre.
+PLANT_STIFFNESS = 1000.0
+# The weight of an imposed frame's own foot positions (`hold_planted`'s anchors): it stays put.
+PINNED = 1e6
+
+
+def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor | None = None,
+               stiffness: float = PLANT_STIFFNESS, height: float = SKATE_HEIGHT_M) -> torch.Tensor:
+    """(B, N, 22, 3) joints on a skeleton with the planted feet held and every foot joint on or
+    above the floor (y = 0), moved by the legs at their lengths (see the module docstring);
+    the feet of `pinned` (B, N) frames (an imposed pose) stay where they are."""
+    feet = list(FOOT_JOINTS)
+    weights = planted_weights(joints[:, :, feet], valid, height)
+    weights = torch.maximum(weights, weights[..., FOOT_PARTNER])  # a foot is held as a whole
+    anchors = None if pinned is None else 1.0 + PINNED * pinned.to(joints.dtype)
+    targets = joints[:, :, feet].clone()
+    targets[..., 0::2] = hold_planted(joints[:, :, feet, 0::2], weights, stiffness, anchors)
+    moved = joints.clone()
+    for index, (hip, knee, ankle, toe) in enumerate(LEGS):
+        ankle_target, toe_target = targets[:, :, index], targets[:, :, index + 2]
+        lift = torch.relu(-torch.minimum(ankle_target[..., 1], toe_target[..., 1]))  # onto the floor
+        ankle_target = ankle_target + torch.stack([torch.zeros_like(lift), lift, torch.zeros_like(lift)], -1)
+        moved[:, :, knee], moved[:, :, ankle] = two_bone_ik(joints[:, :, hip], joints[:, :, knee],
+                                                             joints[:, :, ankle], ankle_target)
+        moved[:, :, toe] = joints[:, :, toe] + moved[:, :, ankle] - joints[:, :, ankle]
+    return moved
+
+
+def body_vectors(body: np.ndarray) -> np.ndarray:
+    """(N, 268) interaction vectors of a body on the skeleton (N >= 2, y up, floor at 0): the
+    HumanML3D features of its joints (one frame extrapolated at the end, as features need N + 1
+    frames) and, as the dataset's vectors have, the pelvis and the heading those features turn
+    by, so that `interaction_to_joints` gives the body back.
+
+    Raises ValueError where the pose gives no features (no horizontal facing at all)."""
+    extended = np.concatenate([body, 2 * body[-1:] - body[-2:-1]])
+    features = skeleton_joints_to_features(extended)
+    heading = facing_heading(body[0]) + recover_root(features)[0]
+    return np.concatenate([body[:, 0], np.sin(heading)[:, None], np.cos(heading)[:, None], features],
+                          axis=1).astype(np.float32)
+
+
+def settle_body(joints: np.ndarray, pinned: np.ndarray | None = None,
+                plant: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """(joints (N, 22, 3), vectors (N, 268)) of one generated motion's network joints (N >= 2,
+    canonical frame): on the skeleton, feet planted by the legs when `plant` (the feet of the
+    `pinned` (N,) frames kept), and the body's interaction vectors (`body_vectors`; None where
+    the pose gives none)."""
+    body = on_skeleton(joints)
+    if plant:
+        valid = torch.ones(1, len(body), dtype=torch.bool)
+        pins = None if pinned is None else torch.as_tensor(np.asarray(pinned, bool))[None]
+        body = plant_legs(torch.from_numpy(body)[None], valid, pins)[0].numpy()
+    try:
+        vectors = body_vectors(body)
+    except ValueError:
+        vectors = None
+    return body.astype(np.float32), vectors

@@ -1,0 +1,56 @@
+"""The output body: the dataset's skeleton in every frame, feet planted by the legs, its own
+features."""
+
+import numpy as np
+import torch
+
+from model.body.joints import interaction_to_joints
+from model.body.skeleton import settle_body
+from motion.quality import foot_skating_ratio
+from motion.skeleton import FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, target_skeleton_positions
+from motion.synth.locomotion import synthesize_locomotion
+
+LENGTHS = bone_lengths(target_skeleton_positions())
+
+
+def _walk(frames: int = 80) -> np.ndarray:
+    return synthesize_locomotion("000001", 0).joints[:frames].astype(np.float64)
+
+
+def test_a_network_body_with_wrong_bones_and_sliding_feet_becomes_a_skeleton_that_stands():
+    walk = _walk()
+    rng = np.random.default_rng(0)
+    stretched = walk + rng.normal(0.0, 0.02, walk.shape)  # bones off by centimetres in every frame
+    stretched[..., [0, 2]] += np.linspace(0, 0.3, len(walk))[:, None, None] * (np.arange(22) != 0)[None, :, None]
+    stretched[:, list(FOOT_JOINTS), 1] -= 0.03  # feet in the floor
+    body, vectors = settle_body(stretched)
+    ratio = bone_lengths(body)[:, 1:] / LENGTHS[1:]
+    assert np.abs(ratio - 1).max() < 1e-5
+    np.testing.assert_allclose(body[:, 0], stretched[:, 0], atol=1e-6)  # the pelvis stays
+    assert body[:, list(FOOT_JOINTS), 1].min() > -1e-6
+    assert foot_skating_ratio(body) < foot_skating_ratio(stretched)
+    # The vectors are the body's: their joints are its joints.
+    np.testing.assert_allclose(interaction_to_joints(torch.from_numpy(vectors)).numpy(), body, atol=2e-3)
+
+
+def test_a_foot_the_leg_cannot_reach_is_released_not_reached_by_stretching():
+    stand = np.repeat(_walk(1), 30, axis=0)
+    moving = stand.copy()
+    away = np.linspace(0.0, 1.0, 30)[:, None]  # the body slides a metre, the feet stay planted
+    body_joints = [j for j in range(22) if j not in FOOT_JOINTS]
+    moving[:, body_joints, 0] += away
+    body, _ = settle_body(moving)
+    reach = np.linalg.norm(body[:, LEFT_ANKLE] - body[:, LEFT_HIP], axis=-1)
+    assert reach.max() <= LENGTHS[4] + LENGTHS[7] + 1e-6  # thigh + shin, never more
+    assert np.abs(bone_lengths(body)[:, 1:] / LENGTHS[1:] - 1).max() < 1e-5
+    assert abs(body[-1, LEFT_ANKLE, 0] - stand[-1, LEFT_ANKLE, 0]) > 0.1  # released: it follows
+
+
+def test_an_imposed_frame_keeps_its_feet():
+    walk = _walk(40)
+    pinned = np.zeros(40, bool)
+    pinned[0] = True
+    drifting = walk.copy()
+    drifting[1:, list(FOOT_JOINTS), 0] += 0.05  # the next frames' feet elsewhere
+    body, _ = settle_body(drifting, pinned)
+    np.testing.assert_allclose(body[0, list(FOOT_JOINTS)], walk[0, list(FOOT_JOINTS)], atol=1e-4)
