@@ -28,7 +28,9 @@ import pyarrow as pa
 # start_pose -> start_interaction, goal_pelvis ([x, y, z, sin, cos]) -> goal_root (the root
 # layout, as in pairs) and start_root added; chairs object_id -> model_id; fixed-shape columns
 # as fixed-size lists; doc and shape in every field's metadata.
-SCHEMA_VERSION = "2.0"
+# 2.1: body_samples and interaction_samples add joints_network (the network's own joints beside
+# the output body on the skeleton).
+SCHEMA_VERSION = "2.1"
 
 META_SCHEMA_VERSION = b"tesmo.schema_version"
 META_DATASET = b"tesmo.dataset"

@@ -156,28 +156,34 @@ NAV_SAMPLES = TableSchema(MODEL, "nav_samples", "generated root trajectories, on
                                   "errors are measured on it)", (FRAMES, ROOT_DIM)),
 ), key=("sample_id",))
 
+NETWORK_JOINTS = Column("joints_network", F32, "the network's own joints (of its features' root-relative positions), "
+                        "canonical frame, before the body is put on the skeleton", (FRAMES, NUM_JOINTS, 3))
 BODY_SAMPLES = TableSchema(MODEL, "body_samples", "generated whole-body motions, one per row they answer (python -m "
                            "pipelines lift)", (
     Column("sample_id", STR, "the row it answers (a pair's sample_id for lifted navigation)"),
     Column("text", STR, "the caption the motion was generated from"),
     Column(FRAMES, I32, "N: frames"),
-    Column("features", F32, "HumanML3D features of the generated body", (FRAMES, FEATURE_DIM)),
+    Column("features", F32, "HumanML3D features of the generated body (those of `joints`)", (FRAMES, FEATURE_DIM)),
     Column("root", F32, ROOT_DOC + " (for lifting: the given trajectory)", (FRAMES, ROOT_DIM)),
-    Column("joints", F32, "22 SMPL joints in HumanML3D order, canonical frame", (FRAMES, NUM_JOINTS, 3)),
+    Column("joints", F32, "22 SMPL joints in HumanML3D order, canonical frame: the body on the dataset's skeleton",
+           (FRAMES, NUM_JOINTS, 3)),
     Column("joints_world", F32, "the joints mapped by the row's canonical_to_world (the room frame for pairs)",
            (FRAMES, NUM_JOINTS, 3)),
+    NETWORK_JOINTS,
 ), key=("sample_id",))
 
 INTERACTION_SAMPLES = TableSchema(MODEL, "interaction_samples", "generated interactions, one per SAMP augmentation "
                                   "row, with that row's chair (python -m pipelines interact)", (
     *BODY_SAMPLES.columns[:4],
     Column("root", F32, ROOT_DOC, (FRAMES, ROOT_DIM)),
-    Column("joints", F32, "22 SMPL joints in HumanML3D order, canonical frame", (FRAMES, NUM_JOINTS, 3)),
+    Column("joints", F32, "22 SMPL joints in HumanML3D order, canonical frame: the body on the dataset's skeleton",
+           (FRAMES, NUM_JOINTS, 3)),
     Column("joints_world", F32, "the joints mapped by the row's canonical_to_world (the take's floor frame, where "
                                 "the chair stands)", (FRAMES, NUM_JOINTS, 3)),
     Column("model_id", STR, "3D-FUTURE model id of the row's chair"),
     Column("object_to_world", F64, "row-major: the chair's raw_model.obj vertices -> world frame, as in the row",
            (4, 4)),
+    NETWORK_JOINTS,
 ), key=("sample_id",))
 
 

@@ -41,6 +41,7 @@ from motion.rotations import (
     qmul,
     qrot,
     quaternion_to_cont6d,
+    quaternion_to_matrix,
 )
 from motion.skeleton import (
     FEET_LEFT,
@@ -281,6 +282,38 @@ def recover_root(features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     position = np.cumsum(rotate_about_y(step, heading), axis=-2)
     position[..., 1] = features[..., 3]
     return heading, position
+
+
+def _cont6d_to_matrix(cont6d: np.ndarray) -> np.ndarray:
+    """HumanML3D's `cont6d_to_matrix`: Gram-Schmidt of the two stored columns, (..., 3, 3)."""
+    x = cont6d[..., 0:3] / np.linalg.norm(cont6d[..., 0:3], axis=-1, keepdims=True).clip(1e-9)
+    z = np.cross(x, cont6d[..., 3:6])
+    z = z / np.linalg.norm(z, axis=-1, keepdims=True).clip(1e-9)
+    return np.stack([x, np.cross(z, x), z], axis=-1)
+
+
+def features_to_joints_by_rotations(features: np.ndarray) -> np.ndarray:
+    """HumanML3D's `recover_from_rot`: (..., N, 263) -> (..., N, 22, 3) float32 joints by forward
+    kinematics of the target skeleton from the features' 6-D local rotations and recovered root,
+    with the IK's chains (each restarting from the root rotation). On consistent features it
+    equals `features_to_joints`; on a network's it is the body its rotations describe, with
+    every bone at its length."""
+    features = _check_features(features)
+    heading, position = recover_root(features)
+    half = -heading / 2.0  # the root quaternion (cos a, 0, sin a, 0) turns the world by 2a = -heading
+    zeros = np.zeros_like(half)
+    root = quaternion_to_matrix(np.stack([np.cos(half), zeros, np.sin(half), zeros], axis=-1))
+    local = _cont6d_to_matrix(features[..., ROT6D].reshape(features.shape[:-1] + (NUM_JOINTS - 1, 6)))
+    lengths = bone_lengths(target_skeleton_positions())
+    reference = _ik_reference()
+    rotations = [root]
+    joints = [position]
+    for joint in range(1, NUM_JOINTS):
+        # with_root[k] is the root rotation for k = 0 and joint k's rotation otherwise.
+        rotation = rotations[reference[joint - 1]] @ local[..., joint - 1, :, :]
+        rotations.append(rotation)
+        joints.append(joints[PARENTS[joint]] + lengths[joint] * (rotation @ RAW_OFFSETS[joint]))
+    return np.stack(joints, axis=-2).astype(np.float32)
 
 
 def features_to_joints(features: np.ndarray) -> np.ndarray:

@@ -249,14 +249,15 @@ def _body_metrics(cfg: TrainPipelineConfig, data: Path, runs: Path) -> dict:
     for row in pairs.to_pylist():
         if row["sample_id"] in lifted_ids:
             features = PAIRS.array(row, "features")
-            truth.append({"sample_id": row["sample_id"], "num_frames": row["num_frames"],
+            truth.append({"sample_id": row["sample_id"], "num_frames": row["num_frames"], "features": features,
                           "root": features_to_root(features), "joints": features_to_joints(features)})
+    truth_summary = body_metrics.summarise_lifting(body_metrics.lifting_metrics(truth))
     result: dict = {"lift": {**body_metrics.summarise_lifting(lifted),
-                             "ground_truth_foot_skating_ratio":
-                                 body_metrics.summarise_lifting(body_metrics.lifting_metrics(truth))["foot_skating_ratio"]}}
+                             **{f"ground_truth_{name}": value for name, value in truth_summary.items()
+                                if name not in ("samples", "frames")}}}
     sampaug = open_dataset(dataset_dir(data, SAMPAUG), SAMPAUG)
     rows = sampaug.table("interactions", split, columns=["sample_id", "num_frames", "root", "joints_world", "model_id",
-                                                         "object_to_world", "goal_root"]).to_pylist()
+                                                         "object_to_world", "goal_root", "features"]).to_pylist()
     by_id = {r["sample_id"]: r for r in rows}
     future = str(sampaug.source_folder("future"))
     interaction = {"ground_truth": body_metrics.summarise_interactions(body_metrics.interaction_metrics(rows, by_id, future))}

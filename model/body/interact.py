@@ -99,6 +99,7 @@ def sample_interactions(trained: TrainedModel, rows: list[dict], cfg: BodySample
             "features": vectors[:, ROOT_DIM:], "root": root, "joints": body.joints,
             "joints_world": transform_points(to_world, body.joints).astype(np.float32),
             "model_id": row["model_id"], "object_to_world": INTERACTIONS.array(row, "object_to_world"),
+            "joints_network": body.network_joints,
         })
     return samples
 

@@ -106,5 +106,6 @@ def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, ou
         "sample_id": m.sample_id, "text": m.text, "num_frames": len(m.root), "features": m.features, "root": m.root,
         "joints": m.joints,
         "joints_world": transform_points(np.asarray(to_world[m.sample_id]).reshape(4, 4), m.joints).astype(np.float32),
+        "joints_network": m.network_joints,
     } for m in lifted], BODY_SAMPLES)
     return Path(out)

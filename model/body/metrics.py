@@ -1,5 +1,9 @@
 """Metrics of generated whole bodies (paper §4.2): interaction goal errors, penetration against
-the chair, foot skating, and how closely a lifted body follows its trajectory.
+the chair, foot skating, and how closely a lifted body follows its trajectory; and whether the
+body is a body (`QUALITY`): frames off the dataset's skeleton, frames of an implausible pose
+(`motion.quality.implausible_frames`) and how far its features agree with one another
+(`motion.quality.feature_consistency`), for the output body and, where a samples file has them,
+the network's own joints (`network_` columns).
 
 Penetration is measured against the exact chair mesh, made watertight as the build makes it
 (`sampaug.watertight.make_watertight`) and placed by the row's `object_to_world`, with the body
@@ -21,13 +25,42 @@ import trimesh
 from loco3dfront.meshes import RAW_MODEL_NAME, load_obj
 from model.core.goal_errors import GOAL_ERRORS, arrival_errors
 from motion.proxy import BodyProxy
-from motion.quality import foot_skating_ratio
+from motion.quality import feature_consistency, foot_skating_ratio, implausible_frames, off_skeleton_frames
 from sampaug.sdf import exact_signed_distance
 from sampaug.watertight import make_watertight
 
 PENETRATION_DEPTH_M = 0.03
 INTERACTION_COLUMNS = ["sample_id", "num_frames", *GOAL_ERRORS, "penetration_m", "penetrating_frame",
                        "foot_skating_ratio"]
+# Per sample: frame counts of each check, and the features' agreement (metres).
+IMPLAUSIBLE = ("knee_backwards", "elbow_folded", "hip_range", "shoulder_range", "foot_below_floor", "limb_in_torso",
+               "any")
+QUALITY = ("off_skeleton_frames", *(f"implausible_{name}_frames" for name in IMPLAUSIBLE),
+           "rotation_consistency_m", "velocity_consistency_m")
+
+
+def body_quality(joints: np.ndarray, features: np.ndarray | None = None, prefix: str = "") -> dict[str, float]:
+    """`QUALITY` of one motion's joints (N, 22, 3; floor at y = 0) and features (N, 263; None:
+    no consistency columns), each name with `prefix`."""
+    flags = implausible_frames(joints)
+    values: dict[str, float] = {"off_skeleton_frames": int(off_skeleton_frames(joints).sum())}
+    values.update({f"implausible_{name}_frames": int(flags[name].sum()) for name in IMPLAUSIBLE})
+    if features is not None:
+        agreement = feature_consistency(features)
+        values["rotation_consistency_m"] = agreement["rotations_m"]
+        values["velocity_consistency_m"] = agreement["velocities_m"]
+    return {f"{prefix}{name}": value for name, value in values.items()}
+
+
+def _sample_quality(sample: dict, joints: np.ndarray) -> dict[str, float]:
+    """`body_quality` of a samples row's output body and, when it has them, its network joints."""
+    frames = sample["num_frames"]
+    features = None if sample.get("features") is None else np.asarray(sample["features"], np.float64).reshape(frames, -1)
+    values = body_quality(joints, features)
+    if sample.get("joints_network") is not None:
+        network = np.asarray(sample["joints_network"], dtype=np.float64).reshape(frames, 22, 3)
+        values.update(body_quality(network, prefix="network_"))
+    return values
 
 
 def penetration(mesh: trimesh.Trimesh, points: np.ndarray, depth: float = PENETRATION_DEPTH_M) -> tuple[float, float]:
@@ -66,8 +99,10 @@ def interaction_metrics(samples: list[dict], rows: dict[str, dict], future_dir: 
         chair = watertight_chair(future_dir, sample["model_id"]).copy()
         chair.apply_transform(np.asarray(sample["object_to_world"], dtype=np.float64).reshape(4, 4))
         value, ratio = penetration(chair, proxy.pose(joints))
-        out.append([sample["sample_id"], frames, *arrival_errors(root, goal), value, ratio, foot_skating_ratio(joints)])
-    return pd.DataFrame(out, columns=INTERACTION_COLUMNS)
+        row = dict(zip(INTERACTION_COLUMNS, [sample["sample_id"], frames, *arrival_errors(root, goal), value, ratio,
+                                             foot_skating_ratio(joints)]))
+        out.append({**row, **_sample_quality(sample, joints)})
+    return pd.DataFrame(out)
 
 
 def lifting_metrics(lifted: list[dict]) -> pd.DataFrame:
@@ -79,15 +114,30 @@ def lifting_metrics(lifted: list[dict]) -> pd.DataFrame:
         frames = sample["num_frames"]
         joints = np.asarray(sample["joints"], dtype=np.float64).reshape(frames, 22, 3)
         root = np.asarray(sample["root"], dtype=np.float64).reshape(frames, 5)
-        out.append([sample["sample_id"], frames, float(np.linalg.norm(joints[:, 0] - root[:, :3], axis=-1).max()),
-                    foot_skating_ratio(joints)])
-    return pd.DataFrame(out, columns=["sample_id", "num_frames", "pelvis_distance_m", "foot_skating_ratio"])
+        out.append({"sample_id": sample["sample_id"], "num_frames": frames,
+                    "pelvis_distance_m": float(np.linalg.norm(joints[:, 0] - root[:, :3], axis=-1).max()),
+                    "foot_skating_ratio": foot_skating_ratio(joints), **_sample_quality(sample, joints)})
+    return pd.DataFrame(out)
 
 
 def _pooled(per_sample: pd.DataFrame, column: str) -> float:
     """A per-sample ratio pooled over all frames."""
     frames = per_sample["num_frames"]
     return float((per_sample[column] * frames).sum() / max(int(frames.sum()), 1))
+
+
+def summarise_quality(per_sample: pd.DataFrame) -> dict:
+    """The `QUALITY` frame counts as shares of all frames, and the consistencies' means, for each
+    prefix present (the output body, and `network_`)."""
+    frames = max(int(per_sample["num_frames"].sum()), 1)
+    summary = {}
+    for column in per_sample.columns:
+        name = column.removeprefix("network_")
+        if name.endswith("_frames") and name in QUALITY:
+            summary[column.replace("_frames", "_ratio")] = float(per_sample[column].sum() / frames)
+        elif name in QUALITY:
+            summary[column] = float(per_sample[column].mean())
+    return summary
 
 
 def summarise_interactions(per_sample: pd.DataFrame) -> dict:
@@ -99,7 +149,7 @@ def summarise_interactions(per_sample: pd.DataFrame) -> dict:
     summary["penetration_m"] = float(per_sample["penetration_m"].mean())
     summary["penetration_ratio"] = _pooled(per_sample, "penetrating_frame")
     summary["foot_skating_ratio"] = _pooled(per_sample, "foot_skating_ratio")
-    return summary
+    return {**summary, **summarise_quality(per_sample)}
 
 
 def summarise_lifting(per_sample: pd.DataFrame) -> dict:
@@ -107,4 +157,4 @@ def summarise_lifting(per_sample: pd.DataFrame) -> dict:
     return {"samples": int(len(per_sample)), "frames": int(per_sample["num_frames"].sum()),
             "max_pelvis_distance_m": float(per_sample["pelvis_distance_m"].max()),
             "mean_pelvis_distance_m": float(per_sample["pelvis_distance_m"].mean()),
-            "foot_skating_ratio": _pooled(per_sample, "foot_skating_ratio")}
+            "foot_skating_ratio": _pooled(per_sample, "foot_skating_ratio"), **summarise_quality(per_sample)}

@@ -33,6 +33,10 @@ COLUMNS = {
     "r_precision_top3": "R-prec. top-3 ↑",
     "diversity": "diversity →",
     "foot_skating_ratio": "foot skating ↓",
+    "off_skeleton_ratio": "off skeleton ↓",
+    "implausible_any_ratio": "implausible ↓",
+    "network_off_skeleton_ratio": "network: off skeleton",
+    "network_implausible_any_ratio": "network: implausible",
 }
 
 

@@ -261,9 +261,8 @@ class Scorer:
         metrics = _nav_metrics(summarise(self.split.score(roots)))
         metrics.update(self._truth_text_metrics(self.nav_truth, seed))
         joints = [{"sample_id": r["sample_id"], "num_frames": r["num_frames"], "root": np.zeros((r["num_frames"], 5)),
-                   "joints": features_to_joints(r["features"])} for r in self.nav_truth]
-        metrics["foot_skating_ratio"] = body_metrics.summarise_lifting(body_metrics.lifting_metrics(joints))[
-            "foot_skating_ratio"]
+                   "joints": features_to_joints(r["features"]), "features": r["features"]} for r in self.nav_truth]
+        metrics.update(_body_columns(body_metrics.summarise_lifting(body_metrics.lifting_metrics(joints))))
         return metrics
 
     def nav(self, trajectories: Path, lifted: Path, seed: int) -> dict[str, float]:
@@ -271,15 +270,14 @@ class Scorer:
         metrics = _nav_metrics(summarise(self.split.score(*self.split.read_samples(trajectories))))
         bodies = read_table_file(lifted, BODY_SAMPLES).to_pylist()
         metrics.update(self._text_metrics(bodies, self.nav_truth, seed))
-        metrics["foot_skating_ratio"] = body_metrics.summarise_lifting(body_metrics.lifting_metrics(bodies))[
-            "foot_skating_ratio"]
+        metrics.update(_body_columns(body_metrics.summarise_lifting(body_metrics.lifting_metrics(bodies))))
         return metrics
 
     def _geometry(self, samples: list[dict]) -> dict[str, float]:
         summary = body_metrics.summarise_interactions(
             body_metrics.interaction_metrics(samples, self.interaction_by_id, self.future))
-        return {name: summary[name] for name in ("position_error_m", "orientation_error_rad", "height_error_m",
-                                                 "penetration_m", "penetration_ratio", "foot_skating_ratio")}
+        names = ("position_error_m", "orientation_error_rad", "height_error_m", "penetration_m", "penetration_ratio")
+        return {**{name: summary[name] for name in names}, **_body_columns(summary)}
 
     @cached_property
     def _truth_geometry(self) -> dict[str, float]:
@@ -293,6 +291,13 @@ class Scorer:
     def interaction_ground_truth(self, seed: int) -> dict[str, float]:
         """Table 2's metrics of the ground-truth rows (`_truth_text_metrics` for FID etc.)."""
         return {**self._truth_geometry, **self._truth_text_metrics(self.interaction_truth, seed)}
+
+
+def _body_columns(summary: dict) -> dict[str, float]:
+    """Foot skating and whether the body is a body (output, and the network's own where known)."""
+    names = ("foot_skating_ratio", "off_skeleton_ratio", "implausible_any_ratio", "network_off_skeleton_ratio",
+             "network_implausible_any_ratio")
+    return {name: summary[name] for name in names if name in summary}
 
 
 def _nav_metrics(summary: dict) -> dict[str, float]:

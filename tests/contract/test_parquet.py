@@ -12,7 +12,7 @@ from contract.parquet import (
     read_table_file,
     write_table_file,
 )
-from contract.schema import Column, TableSchema
+from contract.schema import SCHEMA_VERSION, Column, TableSchema
 
 TABLE = TableSchema("d", "pairs", "items", (
     Column("item_id", pa.string(), "id"),
@@ -37,7 +37,7 @@ def test_parquet_is_deterministic_documented_and_row_grouped(tmp_path):
     assert rows == 600 and meta.num_row_groups == 3
     assert meta.row_group(0).column(1).compression == "ZSTD"
     schema = pq.read_schema(path)
-    assert schema.metadata[b"tesmo.schema_version"] == b"2.0" and schema.metadata[b"tesmo.table"] == b"pairs"
+    assert schema.metadata[b"tesmo.schema_version"] == SCHEMA_VERSION.encode() and schema.metadata[b"tesmo.table"] == b"pairs"
     assert json.loads(schema.field("values").metadata[b"shape"]) == ["num_frames", 2]
     assert schema.field("values").metadata[b"doc"] == b"values"
     assert schema.field("pose").type == pa.list_(pa.float64(), 4)
@@ -79,7 +79,7 @@ def test_reader_refuses_other_versions_and_types_naming_the_file(tmp_path):
     old = conform_table(_rows(2), TABLE, "x").replace_schema_metadata({b"tesmo.schema_version": b"1.0"})
     pq.write_table(old, tmp_path / "old.parquet")
     with pytest.raises(SchemaVersionError, match=r"old.parquet: written with schema version '1.0', this reader "
-                                                 r"expects '2.0'"):
+                                                 r"expects '2.1'"):
         read_table_file(tmp_path / "old.parquet", TABLE)
     other = TableSchema("d", "pairs", "items", (Column("item_id", pa.int32(), "id"),))
     with pytest.raises(DatasetError, match=r"a.parquet: column 'item_id' is string, the contract says int32"):

@@ -47,3 +47,58 @@ def test_acceleration_limits_and_bone_lengths():
     assert quality.bone_length_deviation(standing(4)) == 0.0
     assert quality.ACCELERATION_LIMITS.shape == (22,)
     np.testing.assert_allclose(quality.root_speed(standing(3)), 0.0)
+
+
+def _standing(frames: int = 4) -> np.ndarray:
+    from motion.features import features_to_joints, joints_to_features
+    from motion.skeleton import target_skeleton_positions
+
+    pose = np.repeat(target_skeleton_positions()[None], frames + 1, axis=0)
+    return features_to_joints(joints_to_features(pose)).astype(np.float64)
+
+
+def test_the_target_skeleton_and_its_mirror_are_on_the_skeleton_and_a_stretched_leg_is_not():
+    from motion.mirror import mirror_joints
+    from motion.quality import off_skeleton_frames
+
+    stand = _standing()
+    assert not off_skeleton_frames(stand).any() and not off_skeleton_frames(mirror_joints(stand)).any()
+    stretched = stand.copy()
+    stretched[2:, 7, 1] -= 0.02  # a shin 5 % longer from frame 2 on
+    np.testing.assert_array_equal(off_skeleton_frames(stretched), [False, False, True, True])
+
+
+def test_implausible_poses_are_flagged_and_a_standing_body_is_not():
+    from motion.quality import implausible_frames
+
+    stand = _standing()
+    assert not implausible_frames(stand)["any"].any()
+    cases = {}
+    knee = stand.copy()
+    knee[:, 4, 2] -= 0.12  # the left knee pushed behind the line from hip to ankle: the toes point +z
+    cases["knee_backwards"] = knee
+    floor = stand.copy()
+    floor[:, 10, 1] = -0.05
+    cases["foot_below_floor"] = floor
+    torso = stand.copy()
+    torso[:, 20] = (stand[:, 3] + stand[:, 6]) / 2  # a wrist in the belly
+    cases["limb_in_torso"] = torso
+    hip = stand.copy()
+    hip[:, [4, 7, 10]] = stand[:, [1]] + (stand[:, [4, 7, 10]] - stand[:, [1]]) * [1, -1, -1]  # the leg up behind
+    cases["hip_range"] = hip
+    for check, pose in cases.items():
+        flags = implausible_frames(pose)
+        assert flags[check].all() and flags["any"].all(), check
+
+
+def test_a_body_s_features_agree_and_a_network_s_need_not():
+    from motion.features import ROT6D, joints_to_features
+    from motion.quality import feature_consistency
+    from motion.synth.locomotion import synthesize_locomotion
+
+    features = joints_to_features(synthesize_locomotion("000001", 0).joints)
+    agreeing = feature_consistency(features)
+    assert agreeing["rotations_m"] < 1e-4 and agreeing["velocities_m"] < 1e-4
+    noisy = features.copy()
+    noisy[:, ROT6D] += np.random.default_rng(0).normal(0.0, 0.2, noisy[:, ROT6D].shape)
+    assert feature_consistency(noisy)["rotations_m"] > 0.02

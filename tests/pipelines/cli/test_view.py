@@ -25,7 +25,8 @@ def _body_samples(tmp_path, pair):
     path = tmp_path / "lift" / "test_samples.parquet"
     write_table_file(path, [{"sample_id": pair["sample_id"], "text": "walk", "num_frames": pair["num_frames"],
                              "features": pair["features"], "root": pair["root"], "joints": pair["joints_world"],
-                             "joints_world": pair["joints_world"]}], BODY_SAMPLES)
+                             "joints_world": pair["joints_world"],
+                             "joints_network": pair["joints_world"]}], BODY_SAMPLES)
     return path
 
 

@@ -99,7 +99,7 @@ def _samples(tmp_path, view_data, shift=0.25):
     common = {"sample_id": pair["sample_id"], "text": "walk", "num_frames": pair["num_frames"]}
     body = tmp_path / "lift" / "samples.parquet"
     write_table_file(body, [{**common, "features": pair["features"], "root": pair["root"], "joints": joints,
-                             "joints_world": joints}], BODY_SAMPLES)
+                             "joints_world": joints, "joints_network": joints}], BODY_SAMPLES)
     nav = tmp_path / "nav" / "samples.parquet"
     write_table_file(nav, [{**common, "root": pair["root"], "root_predicted": pair["root"]}], NAV_SAMPLES)
     return pair, joints, body, nav
