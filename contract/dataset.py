@@ -22,7 +22,7 @@ from contract.manifest import (
     read_manifest_json,
 )
 from contract.parquet import iter_table_batches, read_table_file
-from contract.schema import SCHEMA_VERSION, TableSchema, version_accepted
+from contract.schema import TableSchema, version_accepted
 from contract.tables import DATASETS, DatasetContract
 
 
@@ -135,15 +135,15 @@ def open_dataset(path: Path, dataset: str | None = None, *, stage: str = "", ver
     found = data.get("manifest_format")
     if found != MANIFEST_FORMAT:
         raise DatasetError(f"{manifest_path}: manifest_format {found!r}, this reader handles {MANIFEST_FORMAT}")
-    version = str(data.get("schema_version"))
-    if not version_accepted(version):
-        raise SchemaVersionError(f"{manifest_path}: written with schema version {version!r}, this reader expects "
-                                 f"{SCHEMA_VERSION!r}; rebuild the dataset with this version of the toolkit")
     name = data.get("dataset")
     known = {contract.name: contract} if contract is not None else DATASETS
     if name not in known or (dataset is not None and name != dataset):
         expected = repr(dataset) if dataset is not None else f"one of {sorted(known)}"
         raise DatasetError(f"{manifest_path}: dataset {name!r}, expected {expected}")
+    version, since = str(data.get("schema_version")), known[name].since
+    if not version_accepted(version, since):
+        raise SchemaVersionError(f"{manifest_path}: written with schema version {version!r}, this reader expects "
+                                 f"{since!r}; rebuild the dataset with this version of the toolkit")
     try:
         manifest = Manifest.from_json(data)
     except (KeyError, TypeError, ValueError) as exc:

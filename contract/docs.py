@@ -37,7 +37,8 @@ def schema_markdown() -> str:
             lines += ["", f"Normalisation statistics in the manifest (train split): {stats}."]
         for table in contract.tables:
             key = ", ".join(f"`{name}`" for name in table.key)
-            lines += ["", f"### `{table.name}`", "", f"{table.doc[0].upper()}{table.doc[1:]}; key {key}.", "",
+            lines += ["", f"### `{table.name}`", "",
+                      f"{table.doc[0].upper()}{table.doc[1:]}; key {key}; columns as of version {table.since}.", "",
                       "| column | type | doc |", "|---|---|---|"]
             lines += [f"| `{c.name}` | {_type_text(c)} | {_cell(c.doc)} |" for c in table.columns]
     return "\n".join(lines) + "\n"

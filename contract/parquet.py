@@ -20,7 +20,6 @@ from contract.atomic import atomic_write_bytes, sha256_bytes
 from contract.errors import DatasetError, SchemaVersionError
 from contract.schema import (
     META_SCHEMA_VERSION,
-    SCHEMA_VERSION,
     TableSchema,
     version_accepted,
 )
@@ -108,9 +107,10 @@ def file_version(path: Path) -> str:
 
 
 def open_table_file(path: Path, table: TableSchema, columns: Sequence[str] | None = None,
-                    expected: str = SCHEMA_VERSION) -> pq.ParquetFile:
-    """Open one file of `table`, checking its contract version and the types of `columns`
-    (default: all of the table's)."""
+                    expected: str | None = None) -> pq.ParquetFile:
+    """Open one file of `table`, checking its contract version (at least `expected`, default the
+    table's `since`) and the types of `columns` (default: all of the table's)."""
+    expected = table.since if expected is None else expected
     found = file_version(path)
     if not version_accepted(found, expected):
         raise SchemaVersionError(f"{path}: written with schema version {found or 'none'!r}, this reader expects "

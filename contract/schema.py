@@ -95,14 +95,16 @@ class Column:
 
 @dataclass(frozen=True)
 class TableSchema:
-    """A table of a dataset: its columns in storage order, what one row is and which columns
-    name it (`key`: unique per row, except in rejects tables, where an item may repeat)."""
+    """A table of a dataset: its columns in storage order, what one row is, which columns name it
+    (`key`: unique per row, except in rejects tables, where an item may repeat) and the contract
+    version its columns last changed in (`since`: files of it or a later minor version read)."""
 
     dataset: str
     name: str
     doc: str
     columns: tuple[Column, ...]
     key: tuple[str, ...] = ()
+    since: str = "2.0"
 
     def __post_init__(self) -> None:
         names = [c.name for c in self.columns]

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
-from contract.schema import Column, TableSchema
+from contract.schema import Column, TableSchema, version_tuple
 from motion.features import FEATURE_DIM
 from motion.root import INTERACTION_DIM, ROOT_DIM
 from motion.skeleton import NUM_JOINTS
@@ -170,7 +170,7 @@ BODY_SAMPLES = TableSchema(MODEL, "body_samples", "generated whole-body motions,
     Column("joints_world", F32, "the joints mapped by the row's canonical_to_world (the room frame for pairs)",
            (FRAMES, NUM_JOINTS, 3)),
     NETWORK_JOINTS,
-), key=("sample_id",))
+), key=("sample_id",), since="2.1")
 
 INTERACTION_SAMPLES = TableSchema(MODEL, "interaction_samples", "generated interactions, one per SAMP augmentation "
                                   "row, with that row's chair (python -m pipelines interact)", (
@@ -184,7 +184,7 @@ INTERACTION_SAMPLES = TableSchema(MODEL, "interaction_samples", "generated inter
     Column("object_to_world", F64, "row-major: the chair's raw_model.obj vertices -> world frame, as in the row",
            (4, 4)),
     NETWORK_JOINTS,
-), key=("sample_id",))
+), key=("sample_id",), since="2.1")
 
 
 @dataclass(frozen=True)
@@ -204,6 +204,11 @@ class DatasetContract:
     doc: str
     tables: tuple[TableSchema, ...]
     stats: tuple[tuple[str, StatsColumn], ...] = ()
+
+    @property
+    def since(self) -> str:
+        """The oldest contract version whose builds hold every table as this reader knows it."""
+        return max((table.since for table in self.tables), key=version_tuple)
 
     def table(self, name: str) -> TableSchema:
         for table in self.tables:

@@ -67,7 +67,7 @@ def test_tables_columns_splits_rows_and_errors(built):
 def test_an_older_schema_version_is_refused_naming_file_and_versions(built, tmp_path):
     copy = _copy(built, tmp_path / "old", schema_version="1.0")
     with pytest.raises(SchemaVersionError, match=r"old/manifest.json: written with schema version '1.0', this reader "
-                                                 r"expects '2.1'; rebuild"):
+                                                 r"expects '2.0'; rebuild"):
         open_dataset(copy, contract=FAKE)
     # A shard of an older version under a current manifest: the shard is named.
     copy = _copy(built, tmp_path / "mixed")
@@ -75,7 +75,7 @@ def test_an_older_schema_version_is_refused_naming_file_and_versions(built, tmp_
     table = pq.read_table(shard)
     pq.write_table(table.replace_schema_metadata({**table.schema.metadata, b"tesmo.schema_version": b"1.0"}), shard)
     with pytest.raises(SchemaVersionError, match=r"pairs/test-00000-of-00001.parquet: written with schema version "
-                                                 r"'1.0', this reader expects '2.1'"):
+                                                 r"'1.0', this reader expects '2.0'"):
         open_dataset(copy, contract=FAKE).table("pairs")
     # A newer minor version only adds columns: accepted.
     open_dataset(_copy(built, tmp_path / "newer", schema_version="2.7"), contract=FAKE)

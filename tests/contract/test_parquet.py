@@ -79,10 +79,21 @@ def test_reader_refuses_other_versions_and_types_naming_the_file(tmp_path):
     old = conform_table(_rows(2), TABLE, "x").replace_schema_metadata({b"tesmo.schema_version": b"1.0"})
     pq.write_table(old, tmp_path / "old.parquet")
     with pytest.raises(SchemaVersionError, match=r"old.parquet: written with schema version '1.0', this reader "
-                                                 r"expects '2.1'"):
+                                                 r"expects '2.0'"):
         read_table_file(tmp_path / "old.parquet", TABLE)
     other = TableSchema("d", "pairs", "items", (Column("item_id", pa.int32(), "id"),))
     with pytest.raises(DatasetError, match=r"a.parquet: column 'item_id' is string, the contract says int32"):
         read_table_file(path, other)
     with pytest.raises(DatasetError, match="cannot open"):
         read_table_file(tmp_path / "missing.parquet", TABLE)
+
+
+def test_a_table_reads_files_from_the_version_it_last_changed_in(tmp_path):
+    """A minor version that adds columns to one table leaves the files of the others readable."""
+    path = tmp_path / "t.parquet"
+    old = conform_table(_rows(2), TABLE, "x").replace_schema_metadata({b"tesmo.schema_version": b"2.0"})
+    pq.write_table(old, path)
+    assert read_table_file(path, TABLE).num_rows == 2  # TABLE has not changed since 2.0
+    newer = TableSchema("d", "pairs", "items", TABLE.columns, since="2.1")
+    with pytest.raises(SchemaVersionError, match=r"written with schema version '2.0', this reader expects '2.1'"):
+        read_table_file(path, newer)
