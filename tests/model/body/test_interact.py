@@ -10,6 +10,7 @@ from model.body.interact import interaction_guidance, interaction_request, inter
 from model.body.sampling import BodySampleConfig
 from model.core.config import with_stage
 from model.core.text import HashingTextEncoder
+from motion.quality import off_skeleton_frames
 from model.stages.train import train
 from model.stages.trained import model_from_checkpoint
 
@@ -45,6 +46,8 @@ def test_interactions_start_at_the_start_pose_and_end_on_the_goal_pelvis(body_ro
         np.testing.assert_allclose(INTERACTION_SAMPLES.array(sample, "joints")[0], start, atol=1e-3)
         assert sample["model_id"] == row["model_id"]
         np.testing.assert_allclose(INTERACTION_SAMPLES.array(sample, "joints")[:, 0], root[:, :3], atol=1e-5)
+        assert not off_skeleton_frames(INTERACTION_SAMPLES.array(sample, "joints")).any()
+        assert off_skeleton_frames(INTERACTION_SAMPLES.array(sample, "joints_network")).any()  # a 1-step network's
 
 
 def test_guided_interactions_keep_their_constraints_and_change_the_motion(body_root, object_checkpoint, tmp_path):

@@ -9,6 +9,7 @@ from model.body.lift import lift, lift_to_parquet, lifting_known, root_channels
 from model.body.sampling import BodySampleConfig
 from model.core.config import with_stage
 from model.core.text import HashingTextEncoder
+from motion.quality import off_skeleton_frames
 from model.stages.train import train
 from model.stages.trained import model_from_checkpoint
 from motion.features import joints_to_features
@@ -56,6 +57,7 @@ def test_lifting_puts_the_pelvis_on_the_trajectory(body_root, body_checkpoint, t
         np.testing.assert_allclose(joints[:, 0], root[:, :3], atol=1e-5)
         c2w = np.asarray(pair["canonical_to_world"]).reshape(4, 4)
         np.testing.assert_allclose(BODY_SAMPLES.array(row, "joints_world"), transform_points(c2w, joints), atol=1e-4)
+        assert not off_skeleton_frames(joints).any()  # the dataset's skeleton in every frame
         # The features are the body's: its pelvis height is the trajectory's.
         np.testing.assert_allclose(BODY_SAMPLES.array(row, "features")[:, 3], root[:, 1], atol=1e-4)
 

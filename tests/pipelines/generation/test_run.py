@@ -6,6 +6,8 @@ import open3d as o3d
 import pytest
 import trimesh
 
+from motion.formats.bvh import read_bvh
+from motion.quality import off_skeleton_frames
 from pipelines.generation.scene import is_seating
 from sampaug.sdf import raycasting_scene
 from tests.helpers.tiny_runs import unloadable_runs
@@ -31,6 +33,9 @@ def test_generate_writes_a_motion_from_the_start_to_seated_on_the_chair(runs, ho
     joints = np.load(folder / "motion.npy")
     assert joints.shape == (report["num_frames"], 22, 3) and np.isfinite(joints).all()
     assert np.load(folder / "features.npy").shape == (len(joints), 263)
+    assert not off_skeleton_frames(joints).any()  # walking, and sitting, on the dataset's skeleton
+    bvh = read_bvh(folder / "motion.bvh", 20.0).joints
+    assert not off_skeleton_frames(bvh).any()
     assert {"scene", "navigation", "lifting", "interaction", "writing"} <= set(report["seconds"])
     assert report["seconds"]["model_loading"] > 0
     ranges = report["frame_ranges"]
