@@ -79,12 +79,14 @@ def hold_planted(positions: torch.Tensor, weights: torch.Tensor, stiffness: floa
 
 
 def two_bone_ik(hip: torch.Tensor, knee: torch.Tensor, ankle: torch.Tensor, target: torch.Tensor,
-                stretch: float = STRETCH) -> tuple[torch.Tensor, torch.Tensor]:
+                stretch: float = STRETCH, toes: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """(knee, ankle), each (..., 3): the leg hip-knee-ankle moved so that the ankle is at `target`,
     the thigh and shin keeping their lengths and the knee bent in the plane of hip, target and
     the old knee. A target beyond the leg's reach straightens the leg (stretched by the factor
     `stretch` at most; 1: not at all) and the ankle stops on the line to the target (it lifts off,
-    as a heel does at the end of a stance)."""
+    as a heel does at the end of a stance). With `toes` (..., 3), the foot's forward direction,
+    the knee bends forwards (towards the toes' side of the hip-ankle line, as a knee does): an old
+    knee behind that line, or on it, would bend it backwards."""
     thigh = (knee - hip).norm(dim=-1, keepdim=True)
     shin = (ankle - knee).norm(dim=-1, keepdim=True)
     reach = target - hip
@@ -97,6 +99,12 @@ def two_bone_ik(hip: torch.Tensor, knee: torch.Tensor, ankle: torch.Tensor, targ
     across = (thigh ** 2 - along ** 2).clamp(min=0.0).sqrt()
     bend = knee - hip
     bend = bend - (bend * axis).sum(-1, keepdim=True) * axis
+    if toes is not None:
+        forward = toes - (toes * axis).sum(-1, keepdim=True) * axis
+        behind = (bend * forward).sum(-1, keepdim=True) < 0
+        flat = bend.norm(dim=-1, keepdim=True) < 0.02 * thigh  # a straight leg: no plane to keep
+        bend = torch.where(behind, -bend, bend)
+        bend = torch.where(flat, forward, bend)
     bend = bend / bend.norm(dim=-1, keepdim=True).clamp(min=1e-6)
     return hip + along * axis + across * bend, hip + distance * axis
 

@@ -117,7 +117,7 @@ def interactions_to_parquet(trained: TrainedModel, dataset: Path, split: str, ou
     encoder = text_encoder or build_text_encoder(trained.config.text_encoder)
     guidance = None
     if goal_weight > 0 or penetration_weight > 0:
-        chairs = placed_chairs(rows, source.manifest.extra["future"]) if penetration_weight > 0 else {}
+        chairs = placed_chairs(rows, str(source.source_folder("future"))) if penetration_weight > 0 else {}
         guidance = interaction_guidance(rows, goal_weight, penetration_weight, chairs)
     write_table_file(Path(out), sample_interactions(trained, rows, cfg, encoder, guidance, progress), INTERACTION_SAMPLES)
     return Path(out)

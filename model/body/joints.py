@@ -15,7 +15,7 @@ import torch
 from motion.features import FOOT_CONTACT, RIC
 from motion.proxy import BodyProxy
 from motion.root import INTERACTION_DIM, ROOT_DIM
-from motion.skeleton import FEET_LEFT, FEET_RIGHT, NUM_JOINTS
+from motion.skeleton import FEET_LEFT, FEET_RIGHT, NUM_JOINTS, PARENTS
 
 
 def interaction_to_joints(vector: torch.Tensor) -> torch.Tensor:
@@ -50,6 +50,36 @@ def foot_contact_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torc
     contact = target[:, :-1, ROOT_DIM + FOOT_CONTACT.start: ROOT_DIM + FOOT_CONTACT.stop] > 0.5
     weight = (contact & (valid[:, 1:] & valid[:, :-1])[..., None]).to(predicted.dtype)
     return ((velocity ** 2).sum(dim=-1) * weight).sum() / weight.sum().clamp(min=1.0)
+
+
+def joint_position_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """MDM's position loss: the mean squared distance (m^2) between the predicted and the target
+    joints (of (B, N, 268) unnormalised vectors) over the valid frames."""
+    error = ((interaction_to_joints(predicted) - interaction_to_joints(target)) ** 2).sum(-1).mean(-1)
+    weight = valid.to(error.dtype)
+    return (error * weight).sum() / weight.sum().clamp(min=1.0)
+
+
+def joint_velocity_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """MDM's velocity loss on the joints: the mean squared difference (m^2 per frame^2) of the
+    predicted and the target joints' frame-to-frame steps over the valid steps."""
+    steps = (interaction_to_joints(predicted).diff(dim=1) - interaction_to_joints(target).diff(dim=1)) ** 2
+    weight = (valid[:, 1:] & valid[:, :-1]).to(steps.dtype)
+    return (steps.sum(-1).mean(-1) * weight).sum() / weight.sum().clamp(min=1.0)
+
+
+def bone_length_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """The mean squared difference (m^2) between the predicted bones' lengths and the target
+    body's (the dataset's skeleton, or its mirror for mirrored rows) over the valid frames."""
+    parents = torch.as_tensor(PARENTS[1:])
+
+    def lengths(vector: torch.Tensor) -> torch.Tensor:
+        joints = interaction_to_joints(vector)
+        return (joints[..., 1:, :] - joints[..., parents, :]).norm(dim=-1)
+
+    error = ((lengths(predicted) - lengths(target)) ** 2).mean(-1)
+    weight = valid.to(error.dtype)
+    return (error * weight).sum() / weight.sum().clamp(min=1.0)
 
 
 # What a training sample is conditioned on (paper §3.3-3.4): one base serves the interaction

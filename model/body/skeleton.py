@@ -48,8 +48,9 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
         ankle_target, toe_target = targets[:, :, index], targets[:, :, index + 2]
         lift = torch.relu(-torch.minimum(ankle_target[..., 1], toe_target[..., 1]))  # onto the floor
         ankle_target = ankle_target + torch.stack([torch.zeros_like(lift), lift, torch.zeros_like(lift)], -1)
+        toes = joints[:, :, toe] - joints[:, :, ankle]
         moved[:, :, knee], moved[:, :, ankle] = two_bone_ik(joints[:, :, hip], joints[:, :, knee],
-                                                             joints[:, :, ankle], ankle_target)
+                                                             joints[:, :, ankle], ankle_target, toes=toes)
         moved[:, :, toe] = joints[:, :, toe] + moved[:, :, ankle] - joints[:, :, ankle]
     return moved
 

@@ -177,6 +177,12 @@ class TrainConfig:
         foot_contact_weight: body stages: weight of MDM's foot-contact loss (mean squared
             velocity, m/frame, of the predicted foot joints at the frames where the ground truth's
             contact labels hold them planted; `model.body.joints.foot_contact_loss`).
+        joint_position_weight: body stages: weight of MDM's position loss (mean squared distance,
+            m^2, of the predicted x0's joints to the ground truth's; `joint_position_loss`).
+        joint_velocity_weight: body stages: weight of MDM's velocity loss on those joints
+            (`model.body.joints.joint_velocity_loss`).
+        bone_length_weight: body stages: weight of the squared difference (m^2) of the
+            predicted bones' lengths to the ground truth body's (`bone_length_loss`).
         collision_weight: weight of the paper's collision objective J_c (mean distance, m, of
             the predicted pelvis off the walkable floor; `model.nav.scene.floor_penetration`) added
             to the loss of stages that read floor maps (the paper applies J_c only as test-time
@@ -211,6 +217,9 @@ class TrainConfig:
     acceleration_weight: float = 0.0
     root_weight: float = 1.0
     foot_contact_weight: float = 0.0
+    joint_position_weight: float = 0.0
+    joint_velocity_weight: float = 0.0
+    bone_length_weight: float = 0.0
     collision_weight: float = 0.0
     penetration_weight: float = 0.0
     penetration_margin: float = 0.01

@@ -21,7 +21,15 @@ from contract.dataset import dataset_dir
 from contract.tables import LOCO3DFRONT, SAMPAUG
 from model.body.data import BodyMotionDataset, ObjectInteractionDataset, body_collate, object_collate
 from model.body.guidance import chair_sdf, penetration_objective
-from model.body.joints import MASK_KINDS, body_condition, draw_kinds, foot_contact_loss
+from model.body.joints import (
+    MASK_KINDS,
+    body_condition,
+    bone_length_loss,
+    draw_kinds,
+    foot_contact_loss,
+    joint_position_loss,
+    joint_velocity_loss,
+)
 from model.body.metrics import watertight_chair
 from model.body.object_branch import ObjectDenoiser
 from model.core.config import RunConfig
@@ -139,7 +147,7 @@ def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | 
         return body_condition(batch, text, kinds)
 
     return StageData(dataset, dataset.lengths, body_collate, "motion", dataset.mean, dataset.std, condition,
-                     _used(_foot_contact(cfg, dataset.mean, dataset.std)), channel_weight=_root_weight(cfg))
+                     _body_losses(cfg, dataset.mean, dataset.std), channel_weight=_root_weight(cfg))
 
 
 def _object_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | None) -> StageData:
@@ -154,7 +162,7 @@ def _object_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats 
                 "bps_center": batch["bps_center"]}
 
     return StageData(dataset, dataset.lengths, object_collate, "motion", dataset.mean, dataset.std, condition,
-                     _used(_foot_contact(cfg, dataset.mean, dataset.std), _chair_penetration(cfg, dataset, device)),
+                     _body_losses(cfg, dataset.mean, dataset.std) + _used(_chair_penetration(cfg, dataset, device)),
                      basis=torch.from_numpy(dataset.basis), channel_weight=_root_weight(cfg))
 
 
@@ -165,15 +173,23 @@ def _root_weight(cfg: RunConfig) -> torch.Tensor:
     return weight
 
 
-def _foot_contact(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> PenaltyTerm:
-    """The body stages' foot-contact loss of the predicted x0."""
+def _body_losses(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> list[PenaltyTerm]:
+    """The body stages' losses on the joints of the predicted x0 (in metres, against the ground
+    truth's): MDM's foot contact, position and velocity, and the bone lengths."""
 
-    def penalty(batch: dict) -> Penalty:
-        scale, shift = std.to(batch["motion"].device), mean.to(batch["motion"].device)
-        target = batch["motion"] * scale + shift
-        return lambda x0: foot_contact_loss(x0 * scale + shift, target, batch["valid"])
+    def term(name: str, weight: float, loss: Callable) -> PenaltyTerm:
+        def penalty(batch: dict) -> Penalty:
+            scale, shift = std.to(batch["motion"].device), mean.to(batch["motion"].device)
+            target = batch["motion"] * scale + shift
+            return lambda x0: loss(x0 * scale + shift, target, batch["valid"])
 
-    return PenaltyTerm("foot_contact", cfg.train.foot_contact_weight, penalty)
+        return PenaltyTerm(name, weight, penalty)
+
+    tc = cfg.train
+    return _used(term("foot_contact", tc.foot_contact_weight, foot_contact_loss),
+                 term("joint_position", tc.joint_position_weight, joint_position_loss),
+                 term("joint_velocity", tc.joint_velocity_weight, joint_velocity_loss),
+                 term("bone_length", tc.bone_length_weight, bone_length_loss))
 
 
 def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset, device: torch.device) -> PenaltyTerm | None:

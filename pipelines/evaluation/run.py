@@ -237,7 +237,7 @@ class Scorer:
         self.interaction_truth = [{**r, "text": r["texts"][0], "features": INTERACTIONS.array(r, "features")}
                                   for r in rows]
         self.interaction_by_id = {r["sample_id"]: r for r in rows}
-        self.future = sampaug.manifest.extra["future"]
+        self.future = str(sampaug.source_folder("future"))
 
     def _text_metrics(self, samples: list[dict], truth: list[dict], seed: int) -> dict[str, float]:
         scored = score_samples(self.evaluator, samples, [r["features"] for r in truth], self.cfg.repeats, seed)

@@ -87,3 +87,22 @@ def test_proxy_points_equal_the_numpy_proxy_and_differentiate():
     np.testing.assert_allclose(points.detach().numpy(), BodyProxy.default().pose(joints), atol=1e-9)
     points[..., 1].sum().backward()
     assert torch.isfinite(torch_joints.grad).all() and torch_joints.grad.abs().sum() > 0
+
+
+def test_the_joint_losses_are_zero_on_the_target_and_see_what_each_measures():
+    from model.body.joints import bone_length_loss, joint_position_loss, joint_velocity_loss
+    from motion.root import interaction_vector
+    from motion.features import joints_to_features
+    from motion.synth.locomotion import synthesize_locomotion
+
+    target = torch.from_numpy(interaction_vector(joints_to_features(synthesize_locomotion("000001", 0).joints)))[None]
+    valid = torch.ones(1, target.shape[1], dtype=torch.bool)
+    for loss in (joint_position_loss, joint_velocity_loss, bone_length_loss):
+        assert float(loss(target, target, valid)) < 1e-10
+    moved = target.clone()
+    moved[..., 0] += 0.1  # the whole body 10 cm along x: same bones and steps, other positions
+    assert float(joint_position_loss(moved, target, valid)) == pytest.approx(0.01, rel=1e-4)
+    assert float(joint_velocity_loss(moved, target, valid)) < 1e-10 and float(bone_length_loss(moved, target, valid)) < 1e-10
+    stretched = target.clone()
+    stretched[..., 5 + 4: 5 + 67] *= 1.1  # the root-relative positions 10 % further out: longer bones
+    assert float(bone_length_loss(stretched, target, valid)) > 1e-4
