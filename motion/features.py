@@ -81,7 +81,7 @@ _XZ = np.array([1.0, 0.0, 1.0])
 
 @lru_cache(maxsize=1)
 @lru_cache(maxsize=1)
-def _ik_reference() -> np.ndarray:
+def ik_reference() -> np.ndarray:
     """For each joint 1..21, the index into [root, joint 1..21] its local rotation is relative to.
 
     HumanML3D restarts every kinematic chain from the root rotation, so the first joint of each
@@ -192,7 +192,7 @@ def _local_rotations_cont6d(positions: np.ndarray, root_rotations: np.ndarray) -
     """HumanML3D's IK local rotations of joints 1..21 as cont6d, (T, 21, 6)."""
     global_rotations = qbetween(RAW_OFFSETS[1:], _bone_directions(positions)[:, 1:])
     with_root = np.concatenate([root_rotations[:, None], global_rotations], axis=1)
-    local = qmul(qinv(with_root[:, _ik_reference()]), global_rotations)
+    local = qmul(qinv(with_root[:, ik_reference()]), global_rotations)
     return quaternion_to_cont6d(local)
 
 
@@ -305,7 +305,7 @@ def features_to_joints_by_rotations(features: np.ndarray) -> np.ndarray:
     root = quaternion_to_matrix(np.stack([np.cos(half), zeros, np.sin(half), zeros], axis=-1))
     local = _cont6d_to_matrix(features[..., ROT6D].reshape(features.shape[:-1] + (NUM_JOINTS - 1, 6)))
     lengths = bone_lengths(target_skeleton_positions())
-    reference = _ik_reference()
+    reference = ik_reference()
     rotations = [root]
     joints = [position]
     for joint in range(1, NUM_JOINTS):

@@ -12,10 +12,18 @@ from __future__ import annotations
 
 import torch
 
-from motion.features import FOOT_CONTACT, RIC
+from motion.features import FOOT_CONTACT, RIC, ROT6D, ik_reference
 from motion.proxy import BodyProxy
 from motion.root import INTERACTION_DIM, ROOT_DIM
-from motion.skeleton import FEET_LEFT, FEET_RIGHT, NUM_JOINTS, PARENTS
+from motion.skeleton import (
+    FEET_LEFT,
+    FEET_RIGHT,
+    NUM_JOINTS,
+    PARENTS,
+    RAW_OFFSETS,
+    bone_lengths,
+    target_skeleton_positions,
+)
 
 
 def interaction_to_joints(vector: torch.Tensor) -> torch.Tensor:
@@ -35,6 +43,37 @@ def interaction_to_joints(vector: torch.Tensor) -> torch.Tensor:
     return torch.cat([pelvis[..., None, :], joints], dim=-2)
 
 
+def _cont6d_to_matrix(cont6d: torch.Tensor) -> torch.Tensor:
+    """HumanML3D's 6-D rotations (..., 6) as matrices (..., 3, 3) by Gram-Schmidt."""
+    x = torch.nn.functional.normalize(cont6d[..., 0:3], dim=-1, eps=1e-9)
+    z = torch.nn.functional.normalize(torch.cross(x, cont6d[..., 3:6], dim=-1), dim=-1, eps=1e-9)
+    return torch.stack([x, torch.cross(z, x, dim=-1), z], dim=-1)
+
+
+def rotations_to_joints(vector: torch.Tensor, lengths: torch.Tensor | None = None) -> torch.Tensor:
+    """(..., N, 268) interaction vectors -> (..., N, 22, 3) joints by forward kinematics of the
+    skeleton (`lengths` (..., 22) per body, default the target skeleton's) from the features' 6-D
+    local rotations, the pelvis and heading of the first 5 dims (as `features_to_joints_by_rotations`
+    does with the recovered root): every bone has its length whatever the network predicts."""
+    if lengths is None:
+        lengths = torch.as_tensor(bone_lengths(target_skeleton_positions()), dtype=vector.dtype, device=vector.device)
+    heading = torch.nn.functional.normalize(vector[..., 3:5], dim=-1, eps=1e-9)  # (sin, cos)
+    sin, cos, zero, one = heading[..., 0], heading[..., 1], torch.zeros_like(heading[..., 0]), torch.ones_like(heading[..., 0])
+    # HumanML3D's root rotation turns the world into the heading frame: by -heading about +y.
+    root = torch.stack([torch.stack([cos, zero, -sin], -1), torch.stack([zero, one, zero], -1),
+                        torch.stack([sin, zero, cos], -1)], -2)
+    local = _cont6d_to_matrix(vector[..., ROOT_DIM + ROT6D.start: ROOT_DIM + ROT6D.stop]
+                              .reshape(*vector.shape[:-1], NUM_JOINTS - 1, 6))
+    offsets = torch.as_tensor(RAW_OFFSETS, dtype=vector.dtype, device=vector.device)
+    reference = ik_reference()
+    rotations, joints = [root], [vector[..., :3]]
+    for joint in range(1, NUM_JOINTS):
+        rotation = rotations[int(reference[joint - 1])] @ local[..., joint - 1, :, :]
+        rotations.append(rotation)
+        joints.append(joints[int(PARENTS[joint])] + lengths[..., joint, None] * (rotation @ offsets[joint]))
+    return torch.stack(joints, dim=-2)
+
+
 def foot_contact_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
     """MDM's foot-contact loss: the mean squared velocity (m/frame) of the predicted foot joints
     (ankles and toes, HumanML3D's contact order) over the frame steps where the target's contact
@@ -52,32 +91,53 @@ def foot_contact_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torc
     return ((velocity ** 2).sum(dim=-1) * weight).sum() / weight.sum().clamp(min=1.0)
 
 
+def _posed(vector: torch.Tensor) -> torch.Tensor:
+    """The joints of (..., N, 268) vectors relative to the pelvis: the pose, without the path."""
+    joints = interaction_to_joints(vector)
+    return joints - joints[..., :1, :]
+
+
 def joint_position_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-    """MDM's position loss: the mean squared distance (m^2) between the predicted and the target
-    joints (of (B, N, 268) unnormalised vectors) over the valid frames."""
-    error = ((interaction_to_joints(predicted) - interaction_to_joints(target)) ** 2).sum(-1).mean(-1)
+    """MDM's position loss on the pose: the mean squared distance (m^2) between the predicted and
+    the target joints relative to their pelvis (of (B, N, 268) unnormalised vectors) over the valid
+    frames (the path has the root channels' own MSE)."""
+    error = ((_posed(predicted) - _posed(target)) ** 2).sum(-1).mean(-1)
     weight = valid.to(error.dtype)
     return (error * weight).sum() / weight.sum().clamp(min=1.0)
 
 
 def joint_velocity_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-    """MDM's velocity loss on the joints: the mean squared difference (m^2 per frame^2) of the
-    predicted and the target joints' frame-to-frame steps over the valid steps."""
-    steps = (interaction_to_joints(predicted).diff(dim=1) - interaction_to_joints(target).diff(dim=1)) ** 2
+    """MDM's velocity loss on the pose: the mean squared difference (m^2 per frame^2) of the
+    predicted and the target pelvis-relative joints' frame-to-frame steps over the valid steps."""
+    steps = (_posed(predicted).diff(dim=1) - _posed(target).diff(dim=1)) ** 2
     weight = (valid[:, 1:] & valid[:, :-1]).to(steps.dtype)
     return (steps.sum(-1).mean(-1) * weight).sum() / weight.sum().clamp(min=1.0)
+
+
+def _bone_lengths(joints: torch.Tensor) -> torch.Tensor:
+    """(..., 22) each joint's bone length (0 for the pelvis)."""
+    parents = torch.as_tensor(PARENTS[1:])
+    bones = (joints[..., 1:, :] - joints[..., parents, :]).norm(dim=-1)
+    return torch.cat([torch.zeros_like(bones[..., :1]), bones], dim=-1)
 
 
 def bone_length_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
     """The mean squared difference (m^2) between the predicted bones' lengths and the target
     body's (the dataset's skeleton, or its mirror for mirrored rows) over the valid frames."""
-    parents = torch.as_tensor(PARENTS[1:])
+    error = ((_bone_lengths(interaction_to_joints(predicted)) - _bone_lengths(interaction_to_joints(target)))[..., 1:]
+             ** 2).mean(-1)
+    weight = valid.to(error.dtype)
+    return (error * weight).sum() / weight.sum().clamp(min=1.0)
 
-    def lengths(vector: torch.Tensor) -> torch.Tensor:
-        joints = interaction_to_joints(vector)
-        return (joints[..., 1:, :] - joints[..., parents, :]).norm(dim=-1)
 
-    error = ((lengths(predicted) - lengths(target)) ** 2).mean(-1)
+def rotation_position_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """The position loss through the rotations: the mean squared distance (m^2) between the
+    pelvis-relative joints of the predicted 6-D rotations (`rotations_to_joints`, on the target
+    body's own bone lengths) and the target's, over the valid frames. It makes the rotations
+    describe the body the positions do, so that forward kinematics of them is the body."""
+    joints = interaction_to_joints(target)
+    posed = rotations_to_joints(predicted, _bone_lengths(joints))
+    error = (((posed - posed[..., :1, :]) - (joints - joints[..., :1, :])) ** 2).sum(-1).mean(-1)
     weight = valid.to(error.dtype)
     return (error * weight).sum() / weight.sum().clamp(min=1.0)
 

@@ -183,6 +183,9 @@ class TrainConfig:
             (`model.body.joints.joint_velocity_loss`).
         bone_length_weight: body stages: weight of the squared difference (m^2) of the
             predicted bones' lengths to the ground truth body's (`bone_length_loss`).
+        rotation_position_weight: body stages: weight of the position loss through the 6-D
+            rotations (forward kinematics of them against the ground truth's joints, m^2;
+            `model.body.joints.rotation_position_loss`): the rotations then describe the body.
         collision_weight: weight of the paper's collision objective J_c (mean distance, m, of
             the predicted pelvis off the walkable floor; `model.nav.scene.floor_penetration`) added
             to the loss of stages that read floor maps (the paper applies J_c only as test-time
@@ -220,6 +223,7 @@ class TrainConfig:
     joint_position_weight: float = 0.0
     joint_velocity_weight: float = 0.0
     bone_length_weight: float = 0.0
+    rotation_position_weight: float = 0.0
     collision_weight: float = 0.0
     penetration_weight: float = 0.0
     penetration_margin: float = 0.01

@@ -29,6 +29,7 @@ from model.body.joints import (
     foot_contact_loss,
     joint_position_loss,
     joint_velocity_loss,
+    rotation_position_loss,
 )
 from model.body.metrics import watertight_chair
 from model.body.object_branch import ObjectDenoiser
@@ -175,7 +176,8 @@ def _root_weight(cfg: RunConfig) -> torch.Tensor:
 
 def _body_losses(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> list[PenaltyTerm]:
     """The body stages' losses on the joints of the predicted x0 (in metres, against the ground
-    truth's): MDM's foot contact, position and velocity, and the bone lengths."""
+    truth's): MDM's foot contact, position and velocity, the bone lengths, and the positions
+    through the rotations."""
 
     def term(name: str, weight: float, loss: Callable) -> PenaltyTerm:
         def penalty(batch: dict) -> Penalty:
@@ -189,7 +191,8 @@ def _body_losses(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> list[
     return _used(term("foot_contact", tc.foot_contact_weight, foot_contact_loss),
                  term("joint_position", tc.joint_position_weight, joint_position_loss),
                  term("joint_velocity", tc.joint_velocity_weight, joint_velocity_loss),
-                 term("bone_length", tc.bone_length_weight, bone_length_loss))
+                 term("bone_length", tc.bone_length_weight, bone_length_loss),
+                 term("rotation_position", tc.rotation_position_weight, rotation_position_loss))
 
 
 def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset, device: torch.device) -> PenaltyTerm | None:

@@ -100,9 +100,25 @@ def test_the_joint_losses_are_zero_on_the_target_and_see_what_each_measures():
     for loss in (joint_position_loss, joint_velocity_loss, bone_length_loss):
         assert float(loss(target, target, valid)) < 1e-10
     moved = target.clone()
-    moved[..., 0] += 0.1  # the whole body 10 cm along x: same bones and steps, other positions
-    assert float(joint_position_loss(moved, target, valid)) == pytest.approx(0.01, rel=1e-4)
-    assert float(joint_velocity_loss(moved, target, valid)) < 1e-10 and float(bone_length_loss(moved, target, valid)) < 1e-10
+    moved[..., 0] += 0.1  # the whole body 10 cm along x: the same pose, bones and steps
+    assert max(float(loss(moved, target, valid)) for loss in (joint_position_loss, joint_velocity_loss,
+                                                                bone_length_loss)) < 1e-10
+    raised = target.clone()
+    raised[..., 5 + 4: 5 + 67: 3] += 0.1  # every joint but the pelvis 10 cm along x (the ric channels)
+    assert float(joint_position_loss(raised, target, valid)) == pytest.approx(0.01 * 21 / 22, rel=1e-3)
     stretched = target.clone()
     stretched[..., 5 + 4: 5 + 67] *= 1.1  # the root-relative positions 10 % further out: longer bones
     assert float(bone_length_loss(stretched, target, valid)) > 1e-4
+
+
+def test_forward_kinematics_of_the_rotations_is_the_body_of_consistent_vectors():
+    from model.body.joints import rotation_position_loss, rotations_to_joints
+    from motion.features import ROT6D
+
+    vector = torch.from_numpy(interaction_vector(joints_to_features(synthesize_locomotion("000001", 0).joints))).double()
+    np.testing.assert_allclose(rotations_to_joints(vector).numpy(), interaction_to_joints(vector).numpy(), atol=1e-6)
+    valid = torch.ones(1, len(vector), dtype=torch.bool)
+    assert float(rotation_position_loss(vector[None], vector[None], valid)) < 1e-12
+    turned = vector.clone()
+    turned[:, ROOT_DIM + ROT6D.start: ROOT_DIM + ROT6D.start + 6] = torch.tensor([1.0, 0, 0, 0, 0, 1.0])  # left hip
+    assert float(rotation_position_loss(turned[None], vector[None], valid)) > 1e-3
