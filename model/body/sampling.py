@@ -23,6 +23,7 @@ from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_fre
 from model.core.guidance import GuidanceTerm, x0_descent, x0_guidance
 from model.core.seeds import generators
 from model.core.text import TextEncoder
+from motion.features import ROT6D
 from motion.root import INTERACTION_DIM, ROOT_DIM
 
 
@@ -88,7 +89,7 @@ def _output_body(request: BodyRequest, vectors: np.ndarray, joints: np.ndarray, 
         return GeneratedBody(request.sample_id, request.text, vectors, network, network)
     # Frames whose whole pose is imposed (e.g. the start pose) keep their feet.
     pinned = np.asarray(request.mask)[:, POSE_CHANNELS].all(axis=-1)
-    body, settled = settle_body(network, pinned)
+    body, settled = settle_body(network, pinned, rotations=vectors[:, ROOT_DIM + ROT6D.start:ROOT_DIM + ROT6D.stop])
     return GeneratedBody(request.sample_id, request.text, vectors if settled is None else settled, body, network)
 
 

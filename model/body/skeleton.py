@@ -13,7 +13,11 @@ target). `settle_body` turns them into a body:
 
 Every bone then has its skeleton length in every frame. The interaction vectors are recomputed
 from these joints (`body_vectors`: HumanML3D's features of the body and the heading they turn by),
-so positions, rotations, velocities and foot contacts of the output agree, as the dataset's do.
+so positions, velocities and foot contacts of the output agree, as the dataset's do; the 6-D
+rotations stay the network's. HumanML3D's IK reads a joint's rotation off the directions of its
+bones, which positions leave under-determined (the twist of a limb, the short hip, collar and
+shoulder bones): recomputed, they move away from the rotations the data has (the lifted bodies'
+FID went from 0.53 to 1.01 under the `make train` evaluator; keeping the network's, 0.72).
 """
 
 from __future__ import annotations
@@ -22,8 +26,9 @@ import numpy as np
 import torch
 
 from model.body.foot_planting import FOOT_PARTNER, LEGS, hold_planted, planted_weights, two_bone_ik
-from motion.features import facing_heading, recover_root, skeleton_joints_to_features
+from motion.features import ROT6D, facing_heading, recover_root, skeleton_joints_to_features
 from motion.quality import SKATE_HEIGHT_M
+from motion.root import ROOT_DIM
 from motion.skeleton import FOOT_JOINTS, on_skeleton
 
 # Stiffness of the held feet (`hold_planted`): at 1000 a planted foot moves under a millimetre.
@@ -69,11 +74,12 @@ def body_vectors(body: np.ndarray) -> np.ndarray:
                           axis=1).astype(np.float32)
 
 
-def settle_body(joints: np.ndarray, pinned: np.ndarray | None = None,
-                plant: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+def settle_body(joints: np.ndarray, pinned: np.ndarray | None = None, plant: bool = True,
+                rotations: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """(joints (N, 22, 3), vectors (N, 268)) of one generated motion's network joints (N >= 2,
     canonical frame): on the skeleton, feet planted by the legs when `plant` (the feet of the
-    `pinned` (N,) frames kept), and the body's interaction vectors (`body_vectors`; None where
+    `pinned` (N,) frames kept), and the body's interaction vectors (`body_vectors`, with the
+    network's (N, 126) 6-D `rotations` in place of the recomputed ones when given; None where
     the pose gives none)."""
     body = on_skeleton(joints)
     if plant:
@@ -83,5 +89,7 @@ def settle_body(joints: np.ndarray, pinned: np.ndarray | None = None,
     try:
         vectors = body_vectors(body)
     except ValueError:
-        vectors = None
+        return body.astype(np.float32), None
+    if rotations is not None:
+        vectors[:, ROOT_DIM + ROT6D.start:ROOT_DIM + ROT6D.stop] = rotations
     return body.astype(np.float32), vectors

@@ -304,7 +304,10 @@ def _small(stage: str) -> RunConfig:
     Loco-3D-FRONT motions skate on 9% of their frames, against 3% with 2 and unfitted). The
     object branch weighs the known start and goal 200 (the base 20): at 20 it ended 0.19 m from
     the goal pelvis, at 200 0.12 m. It trains with the chair penetration J_p at weight 0.03
-    (0.1 and 1 pushed the bodies off their goals: 0.16 and 0.21 m).
+    (0.1 and 1 pushed the bodies off their goals: 0.16 and 0.21 m). The body stages train with
+    MDM's geometric losses on the joints of the predicted features (positions, velocities, bone
+    lengths, positions through the 6-D rotations), weighted so that together they are about half
+    the feature MSE in the first hundred steps (at 20/100/100/20 they outweighed it).
     """
     navigation = stage.startswith("nav-")
     return RunConfig(
@@ -319,7 +322,8 @@ def _small(stage: str) -> RunConfig:
                           ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
                           known_weight=200.0 if stage == "body-object" else 20.0,
                           collision_weight=100.0, root_weight=20.0,
-                          foot_contact_weight=10.0,
+                          foot_contact_weight=10.0, joint_position_weight=10.0, joint_velocity_weight=50.0,
+                          bone_length_weight=50.0, rotation_position_weight=5.0,
                           penetration_weight=0.03 if stage == "body-object" else 0.0),
     )
 

@@ -6,7 +6,9 @@ import torch
 
 from model.body.joints import interaction_to_joints
 from model.body.skeleton import settle_body
+from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
+from motion.root import ROOT_DIM
 from motion.skeleton import FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, target_skeleton_positions
 from motion.synth.locomotion import synthesize_locomotion
 
@@ -31,6 +33,18 @@ def test_a_network_body_with_wrong_bones_and_sliding_feet_becomes_a_skeleton_tha
     assert foot_skating_ratio(body) < foot_skating_ratio(stretched)
     # The vectors are the body's: their joints are its joints.
     np.testing.assert_allclose(interaction_to_joints(torch.from_numpy(vectors)).numpy(), body, atol=2e-3)
+
+
+def test_the_networks_rotations_stay_in_the_vectors_when_given_and_the_rest_is_the_bodys():
+    walk = _walk()
+    rotations = np.random.default_rng(1).normal(size=(len(walk), 126)).astype(np.float32)
+    _, recomputed = settle_body(walk)
+    body, kept = settle_body(walk, rotations=rotations)
+    np.testing.assert_array_equal(kept[:, ROOT_DIM + ROT6D.start:ROOT_DIM + ROT6D.stop], rotations)
+    others = np.ones(kept.shape[1], bool)
+    others[ROOT_DIM + ROT6D.start:ROOT_DIM + ROT6D.stop] = False
+    np.testing.assert_array_equal(kept[:, others], recomputed[:, others])
+    np.testing.assert_allclose(interaction_to_joints(torch.from_numpy(kept)).numpy(), body, atol=2e-3)
 
 
 def test_a_foot_the_leg_cannot_reach_is_released_not_reached_by_stretching():
