@@ -313,7 +313,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
 
     render = commands.add_parser("render", help="stick-figure animation of a .npy or .bvh motion")
     render.add_argument("input", type=Path, help="joints .npy (T, 22, 3), features .npy or .bvh")
-    render.add_argument("--out", type=Path, required=True, help="animation (.gif, or .mp4 with ffmpeg)")
+    render.add_argument("--out", type=Path, required=True, help="animation: .mp4 (H.264, 640 px) or .gif (320 px)")
     render.add_argument("--strip", type=Path, default=None, help="also write a strip of frames (PNG)")
     render.add_argument("--fps", type=int, default=20, help="frames per second of the animation (default: %(default)s)")
     render.set_defaults(run=_render)

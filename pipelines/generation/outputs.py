@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import shutil
 from pathlib import Path
 
 import matplotlib
@@ -18,7 +17,7 @@ from loco3dfront.render import plot_room, shadow_outlines  # noqa: E402
 from model.body.metrics import penetration  # noqa: E402
 from motion.formats.bvh import write_bvh_from_joints  # noqa: E402
 from motion.proxy import BodyProxy  # noqa: E402
-from motion.render import save_animation  # noqa: E402
+from motion.render import save_animation, save_contact_sheet  # noqa: E402
 from pipelines.generation.scene import Scene  # noqa: E402
 from sampaug.sdf import raycasting_scene  # noqa: E402
 
@@ -111,10 +110,13 @@ def write_outputs(cfg, scene: Scene, joints: np.ndarray, features: np.ndarray) -
     return files
 
 
-def write_video(scene: Scene, joints: np.ndarray, out: Path) -> Path:
-    """`out`/motion.mp4 (motion.gif without ffmpeg): the skeleton among the furniture within 2 m
-    of its path."""
+def write_video(scene: Scene, joints: np.ndarray, out: Path, fps: float = 20.0) -> dict[str, Path]:
+    """`out`/motion.mp4 (H.264, 640 px) and `out`/contact_sheet.png (6 frames evenly spaced, the
+    first and the last included, 3 x 2 panels of 480 px), both the skeleton among the furniture
+    within 2 m of its path drawn the same way (`motion.render.MotionView`); returns them by name."""
     near = [item.mesh().triangles for item in scene.room.furniture
             if np.linalg.norm(item.to_world[[0, 2], 3] - joints[:, 0][:, [0, 2]], axis=-1).min() < 2.0]
-    name = "motion.mp4" if shutil.which("ffmpeg") else "motion.gif"
-    return save_animation(joints, Path(out) / name, triangles=np.concatenate(near) if near else None)
+    triangles = np.concatenate(near) if near else None
+    out = Path(out)
+    return {"video": save_animation(joints, out / "motion.mp4", fps=fps, triangles=triangles),
+            "contact_sheet": save_contact_sheet(joints, out / "contact_sheet.png", fps=fps, triangles=triangles)}

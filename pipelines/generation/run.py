@@ -9,13 +9,17 @@ so the joined motion has `N_nav + N_interaction - 1` frames.
 
 Output folder (read by `python -m pipelines view`):
 
-    motion.npy     (N, 22, 3) float32 joints, HumanML3D order, world frame (metres, y up)
-    features.npy   (N, 263) float32 HumanML3D features of the stages, joined
-    motion.bvh     the joints through the SMPL-skeleton BVH writer (20 fps)
-    topdown.png    floor map, furniture, route, trajectory coloured by time, seat, start
-    motion.mp4     3-D view of the skeleton among the furniture (motion.gif without ffmpeg)
-    report.json    inputs, seed, seconds per stage (model_loading apart), frame ranges, metrics
-    config.json    the resolved GenerateConfig
+    motion.npy         (N, 22, 3) float32 joints, HumanML3D order, world frame (metres, y up)
+    features.npy       (N, 263) float32 HumanML3D features of the stages, joined
+    motion.bvh         the joints through the SMPL-skeleton BVH writer (20 fps)
+    topdown.png        floor map, furniture, route, trajectory coloured by time, seat, start
+    motion.mp4         3-D view of the skeleton among the furniture (H.264 yuv420p, 640 px, 20 fps)
+    contact_sheet.png  6 frames of that view, evenly spaced, first and last included (3 x 2)
+    report.json        inputs, seed, seconds per stage (model_loading apart), frame ranges,
+                       metrics, the folder's files by name
+    config.json        the resolved GenerateConfig
+
+motion.mp4 and contact_sheet.png are written unless `video` is off (`--no-video`).
 """
 
 from __future__ import annotations
@@ -85,7 +89,7 @@ class GenerateConfig:
         known_blend: frames over which the interaction's misses of its imposed start pose and
             goal pelvis are faded into the frames around them (`model.body.known_blend`; 0: off).
         guidance_scale: classifier-free guidance (None: each checkpoint's).
-        video: write the 3-D animation.
+        video: write the 3-D animation motion.mp4 and the contact sheet contact_sheet.png (6 frames).
         threads: torch CPU threads (None: torch's default).
     """
 
@@ -278,11 +282,12 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
         "metrics": metrics(scene, joints, transform_points(nav_to_world, np.insert(predicted[:, [0, 2]], 1, 0.0, axis=1)),
                            lifted.joints, root, n_nav, interaction_world[0]),
     }
-    write_outputs(cfg, scene, joints.astype(np.float32), features.astype(np.float32))
+    files = write_outputs(cfg, scene, joints.astype(np.float32), features.astype(np.float32))
     lap("writing")
     if cfg.video:
-        write_video(scene, joints, cfg.out)
+        files.update(write_video(scene, joints, cfg.out, FPS))
         lap("video")
+    report["files"] = {name: path.name for name, path in {**files, "report": Path(cfg.out) / "report.json"}.items()}
     stages = ("navigation", "lifting", "interaction")
     report["seconds"] = {**seconds, "stages_total": round(sum(seconds[k] for k in stages), 3),
                          "total_without_model_loading": round(sum(v for k, v in seconds.items() if k != "model_loading"), 3)}

@@ -1,6 +1,7 @@
 import json
 import shutil
 
+import matplotlib.image
 import numpy as np
 import open3d as o3d
 import pytest
@@ -10,6 +11,7 @@ from motion.formats.bvh import read_bvh
 from motion.quality import off_skeleton_frames
 from pipelines.generation.scene import is_seating
 from sampaug.sdf import raycasting_scene
+from tests.helpers.media import video_meta
 from tests.helpers.tiny_runs import unloadable_runs
 from tests.pipelines.cli_helpers import assert_user_error, run
 
@@ -26,11 +28,18 @@ def test_generate_writes_a_motion_from_the_start_to_seated_on_the_chair(runs, ho
     status, out, err = run(capsys, *_args(runs, house, tmp_path / "out"))
     assert status == 0, err
     folder = tmp_path / "out"
-    names = {"motion.npy", "features.npy", "motion.bvh", "topdown.png", "report.json", "config.json"}
-    assert names <= {p.name for p in folder.iterdir()}
-    assert {"motion.mp4", "motion.gif"} & {p.name for p in folder.iterdir()}
+    names = {"motion.npy", "features.npy", "motion.bvh", "topdown.png", "report.json", "config.json", "motion.mp4",
+             "contact_sheet.png"}
+    written = {p.name for p in folder.iterdir()}
+    assert names <= written and "motion.gif" not in written
     report = json.loads((folder / "report.json").read_text())
+    assert set(report["files"].values()) == written and report["files"]["video"] == "motion.mp4"
+    assert report["files"]["contact_sheet"] == "contact_sheet.png"
     joints = np.load(folder / "motion.npy")
+    meta, frames = video_meta(folder / "motion.mp4")  # H.264, 640 px, every frame
+    assert meta["size"] == (640, 640) and meta["codec"] == "h264" and frames == len(joints)
+    assert matplotlib.image.imread(folder / "contact_sheet.png").shape[:2] == (960, 1440)  # 3 x 2 of 480 px
+    assert report["seconds"]["video"] > 0
     assert joints.shape == (report["num_frames"], 22, 3) and np.isfinite(joints).all()
     assert np.load(folder / "features.npy").shape == (len(joints), 263)
     assert not off_skeleton_frames(joints).any()  # walking, and sitting, on the dataset's skeleton
@@ -59,6 +68,8 @@ def test_generate_follows_a_user_path_with_blend_zero(runs, house, tmp_path, cap
     status, _, err = run(capsys, *_args(runs, house, tmp_path / "a", "--no-video", "--blend", "0", "--seed", "3"))
     assert status == 0, err
     report = json.loads((tmp_path / "a" / "report.json").read_text())
+    assert not {"motion.mp4", "contact_sheet.png"} & {p.name for p in (tmp_path / "a").iterdir()}
+    assert not {"video", "contact_sheet"} & set(report["files"])
     assert report["metrics"]["navigation"]["collision_ratio"] == 0.0  # the route itself
 
 
