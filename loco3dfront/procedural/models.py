@@ -17,13 +17,13 @@ from loco3dfront import categories as cat
 from motion.seeding import item_rng
 
 
-def _box(size: tuple[float, float, float], center: tuple[float, float, float]) -> trimesh.Trimesh:
+def box_part(size: tuple[float, float, float], center: tuple[float, float, float]) -> trimesh.Trimesh:
     mesh = trimesh.creation.box(extents=size)
     mesh.apply_translation(center)
     return mesh
 
 
-def _cylinder(radius: float, bottom: float, top: float, sections: int = 20) -> trimesh.Trimesh:
+def cylinder_part(radius: float, bottom: float, top: float, sections: int = 20) -> trimesh.Trimesh:
     """A vertical cylinder on the y axis from y=bottom to y=top."""
     mesh = trimesh.creation.cylinder(radius=radius, height=top - bottom, sections=sections)
     mesh.apply_transform(trimesh.transformations.rotation_matrix(-np.pi / 2, [1, 0, 0]))
@@ -40,7 +40,7 @@ def _union(parts: list[trimesh.Trimesh]) -> trimesh.Trimesh:
 def _legs(width: float, depth: float, height: float, leg: float) -> list[trimesh.Trimesh]:
     inset_x, inset_z = width / 2 - leg / 2, depth / 2 - leg / 2
     return [
-        _box((leg, height, leg), (sx * inset_x, height / 2, sz * inset_z))
+        box_part((leg, height, leg), (sx * inset_x, height / 2, sz * inset_z))
         for sx in (-1, 1)
         for sz in (-1, 1)
     ]
@@ -50,7 +50,7 @@ def table(rng: np.random.Generator, width: tuple[float, float], depth: tuple[flo
     """Four legs and a top."""
     w, d, h = rng.uniform(*width), rng.uniform(*depth), rng.uniform(*height)
     top = rng.uniform(0.03, 0.05)
-    return _union([_box((w, top, d), (0, h - top / 2, 0)), *_legs(w, d, h - top + 0.005, rng.uniform(0.04, 0.07))])
+    return _union([box_part((w, top, d), (0, h - top / 2, 0)), *_legs(w, d, h - top + 0.005, rng.uniform(0.04, 0.07))])
 
 
 def chair(rng: np.random.Generator, arms: bool = False) -> trimesh.Trimesh:
@@ -58,17 +58,17 @@ def chair(rng: np.random.Generator, arms: bool = False) -> trimesh.Trimesh:
     w = rng.uniform(0.42, 0.5) + (0.25 if arms else 0.0)
     d, seat = rng.uniform(0.45, 0.55), rng.uniform(0.42, 0.48)
     back = rng.uniform(0.8, 0.95) if not arms else rng.uniform(0.75, 0.9)
-    parts = [_box((w, 0.05, d), (0, seat - 0.025, 0)), *_legs(w, d, seat - 0.045, 0.04)]
-    parts.append(_box((w, back - seat + 0.05, 0.05), (0, (seat + back) / 2 - 0.025, -d / 2 + 0.025)))
+    parts = [box_part((w, 0.05, d), (0, seat - 0.025, 0)), *_legs(w, d, seat - 0.045, 0.04)]
+    parts.append(box_part((w, back - seat + 0.05, 0.05), (0, (seat + back) / 2 - 0.025, -d / 2 + 0.025)))
     if arms:
-        parts += [_box((0.1, 0.25, d), (sx * (w / 2 - 0.05), seat + 0.1, 0)) for sx in (-1, 1)]
+        parts += [box_part((0.1, 0.25, d), (sx * (w / 2 - 0.05), seat + 0.1, 0)) for sx in (-1, 1)]
     return _union(parts)
 
 
 def stool(rng: np.random.Generator) -> trimesh.Trimesh:
     """A round seat on a pedestal."""
     r, h = rng.uniform(0.17, 0.23), rng.uniform(0.42, 0.5)
-    return _union([_cylinder(r, h - 0.05, h), _cylinder(0.04, 0.04, h - 0.04), _cylinder(r * 0.8, 0.0, 0.05)])
+    return _union([cylinder_part(r, h - 0.05, h), cylinder_part(0.04, 0.04, h - 0.04), cylinder_part(r * 0.8, 0.0, 0.05)])
 
 
 def sofa(rng: np.random.Generator, seats: int) -> trimesh.Trimesh:
@@ -77,9 +77,9 @@ def sofa(rng: np.random.Generator, seats: int) -> trimesh.Trimesh:
     d, base, back = rng.uniform(0.8, 0.95), rng.uniform(0.38, 0.45), rng.uniform(0.75, 0.9)
     arm = rng.uniform(0.15, 0.22)
     return _union([
-        _box((w, base, d), (0, base / 2, 0)),
-        _box((w, back, 0.22), (0, back / 2, -d / 2 + 0.11)),
-        *[_box((arm, base + 0.2, d), (sx * (w / 2 - arm / 2), (base + 0.2) / 2, 0)) for sx in (-1, 1)],
+        box_part((w, base, d), (0, base / 2, 0)),
+        box_part((w, back, 0.22), (0, back / 2, -d / 2 + 0.11)),
+        *[box_part((arm, base + 0.2, d), (sx * (w / 2 - arm / 2), (base + 0.2) / 2, 0)) for sx in (-1, 1)],
     ])
 
 
@@ -89,8 +89,8 @@ def bed(rng: np.random.Generator, width: tuple[float, float]) -> trimesh.Trimesh
     frame = rng.uniform(0.45, 0.55)
     head = rng.uniform(0.9, 1.2)
     return _union([
-        _box((w, frame, length), (0, frame / 2, 0)),
-        _box((w + 0.04, head, 0.08), (0, head / 2, -length / 2 + 0.04)),
+        box_part((w, frame, length), (0, frame / 2, 0)),
+        box_part((w + 0.04, head, 0.08), (0, head / 2, -length / 2 + 0.04)),
     ])
 
 
@@ -98,7 +98,7 @@ def cabinet(rng: np.random.Generator, width: tuple[float, float], depth: tuple[f
     """A closed box on a recessed plinth."""
     w, d, h = rng.uniform(*width), rng.uniform(*depth), rng.uniform(*height)
     plinth = 0.08
-    return _union([_box((w - 0.04, plinth + 0.01, d - 0.04), (0, (plinth + 0.01) / 2, 0)), _box((w, h - plinth, d), (0, plinth + (h - plinth) / 2, 0))])
+    return _union([box_part((w - 0.04, plinth + 0.01, d - 0.04), (0, (plinth + 0.01) / 2, 0)), box_part((w, h - plinth, d), (0, plinth + (h - plinth) / 2, 0))])
 
 
 def open_shelf(rng: np.random.Generator, width: tuple[float, float], height: tuple[float, float]) -> trimesh.Trimesh:
@@ -107,11 +107,11 @@ def open_shelf(rng: np.random.Generator, width: tuple[float, float], height: tup
     t = 0.02
     boards = int(h // 0.38)
     parts = [
-        _box((t, h, d), (-w / 2 + t / 2, h / 2, 0)),
-        _box((t, h, d), (w / 2 - t / 2, h / 2, 0)),
-        _box((w, h, t), (0, h / 2, -d / 2 + t / 2)),
+        box_part((t, h, d), (-w / 2 + t / 2, h / 2, 0)),
+        box_part((t, h, d), (w / 2 - t / 2, h / 2, 0)),
+        box_part((w, h, t), (0, h / 2, -d / 2 + t / 2)),
     ]
-    parts += [_box((w, t, d), (0, y, 0)) for y in np.linspace(t / 2, h - t / 2, boards + 1)]
+    parts += [box_part((w, t, d), (0, y, 0)) for y in np.linspace(t / 2, h - t / 2, boards + 1)]
     return _union(parts)
 
 
@@ -121,29 +121,29 @@ def plant(rng: np.random.Generator) -> trimesh.Trimesh:
     leaves = rng.uniform(0.25, 0.4)
     ball = trimesh.creation.icosphere(subdivisions=2, radius=leaves)
     ball.apply_translation([0, pot_h + leaves * 0.9, 0])
-    return _union([_cylinder(pot_r, 0.0, pot_h), _cylinder(0.02, pot_h - 0.05, pot_h + 0.2), ball])
+    return _union([cylinder_part(pot_r, 0.0, pot_h), cylinder_part(0.02, pot_h - 0.05, pot_h + 0.2), ball])
 
 
 def floor_lamp(rng: np.random.Generator) -> trimesh.Trimesh:
     """Base disc, pole and a shade."""
     h = rng.uniform(1.4, 1.75)
-    return _union([_cylinder(0.16, 0.0, 0.03), _cylinder(0.015, 0.02, h - 0.2), _cylinder(rng.uniform(0.16, 0.22), h - 0.25, h)])
+    return _union([cylinder_part(0.16, 0.0, 0.03), cylinder_part(0.015, 0.02, h - 0.2), cylinder_part(rng.uniform(0.16, 0.22), h - 0.25, h)])
 
 
 def pendant_lamp(rng: np.random.Generator) -> trimesh.Trimesh:
     """A shade hanging on a cord; the model's top (y = height) mounts on the ceiling."""
     drop = rng.uniform(0.4, 0.65)
-    return _union([_cylinder(rng.uniform(0.15, 0.3), 0.0, 0.2), _cylinder(0.01, 0.19, drop), _cylinder(0.06, drop - 0.02, drop)])
+    return _union([cylinder_part(rng.uniform(0.15, 0.3), 0.0, 0.2), cylinder_part(0.01, 0.19, drop), cylinder_part(0.06, drop - 0.02, drop)])
 
 
 def ceiling_lamp(rng: np.random.Generator) -> trimesh.Trimesh:
     """A flat disc; its top mounts on the ceiling."""
-    return _cylinder(rng.uniform(0.2, 0.35), 0.0, rng.uniform(0.08, 0.14), sections=24)
+    return cylinder_part(rng.uniform(0.2, 0.35), 0.0, rng.uniform(0.08, 0.14), sections=24)
 
 
 def rug(rng: np.random.Generator) -> trimesh.Trimesh:
     """A thin slab on the floor."""
-    return _box((rng.uniform(1.4, 2.4), 0.01, rng.uniform(1.0, 1.8)), (0, 0.005, 0))
+    return box_part((rng.uniform(1.4, 2.4), 0.01, rng.uniform(1.0, 1.8)), (0, 0.005, 0))
 
 
 @dataclass(frozen=True)
@@ -185,16 +185,13 @@ KINDS: dict[str, Kind] = {
 
 @dataclass(frozen=True, eq=False)
 class CatalogModel:
-    """One built model: its model_id, kind and model-space mesh."""
+    """One built model: its model_id, kind name, model-space mesh, and the kind's labels and
+    placement rule."""
 
     model_id: str
     kind: str
     mesh: trimesh.Trimesh
-
-    @property
-    def labels(self) -> Kind:
-        """The kind's labels and placement rule."""
-        return KINDS[self.kind]
+    labels: Kind
 
     @property
     def extents(self) -> np.ndarray:
@@ -216,6 +213,6 @@ def build_catalog(seed: int, variants_per_kind: int) -> dict[str, list[CatalogMo
         for variant in range(variants_per_kind):
             rng = item_rng(seed, f"model/{kind}/{variant}")
             model_id = uuid_from_rng(rng)
-            models.append(CatalogModel(model_id=model_id, kind=kind, mesh=spec.build(rng)))
+            models.append(CatalogModel(model_id=model_id, kind=kind, mesh=spec.build(rng), labels=spec))
         catalog[kind] = models
     return catalog

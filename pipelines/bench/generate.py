@@ -1,13 +1,22 @@
 """Benchmark of `generate` on trained runs (`python -m pipelines bench-generate`): seconds per
-motion with model loading apart, and the report's metrics, at each respaced step count, on the
-same rooms, seats, starts and seeds.
+motion with model loading apart, and the report's metrics, at each respaced step count, on two
+room sets with the same seats, starts and seeds at every step count:
 
-The rooms are the first `motions` rooms (house files in name order) whose seat `generate`
-accepts (a seat, a free approach, a start within reach); the refused ones are counted.
+- `default`: the first `motions` rooms (house files of the build's 3D-FRONT sources in name
+  order) whose seat `generate` accepts (a seat, a free approach, a start within reach), one
+  motion each; the refused ones are counted.
+- `heldout`: rooms no build or tuning reads (`loco3dfront.heldout`: hand-made layouts, furniture
+  of other shapes with loose parts and holes, a seat type the SAMP augmentation never fits), up
+  to `per_room` seats each that `generate` accepts.
+
+Each set's summary holds what the acceptance reads: walking collision (the pelvis off the floor
+map's free cells; the body inside the room's meshes), the interaction's frames with a body point
+more than 3 cm inside the target seat, the share of runs seated on it and of smooth joins.
 """
 
 from __future__ import annotations
 
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -15,6 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from loco3dfront.front import read_house
+from loco3dfront.heldout import write_heldout
+from loco3dfront.heldout.houses import SUMMARY_NAME
+from loco3dfront.procedural.dataset import FRONT_DIR, FUTURE_DIR
 from pipelines.checks import UsageError
 from pipelines.generation.run import (
     GenerateConfig,
@@ -28,27 +40,54 @@ from pipelines.generation.scene import is_seating
 
 NAV_TEXT = "a person walks to the chair"
 INTERACT_TEXT = "a person sits down on the chair"
+ROOM_SETS = ("default", "heldout")
+CONTACT_SHEET = "contact_sheet.png"
 
 
-def seated_rooms(runs: Path, front: Path, future: Path, motions: int) -> tuple[list[GenerateConfig], int]:
-    """Configs (no output folder yet) of the first `motions` rooms `generate` accepts, and how
-    many rooms with seating it refused on the way."""
+def _accepted(cfg: GenerateConfig) -> bool:
+    try:
+        check_inputs(cfg)
+    except UsageError:
+        return False
+    return True
+
+
+def _seat_configs(runs: Path, front: Path, future: Path, per_room: int | None = None,
+                  rooms: int | None = None) -> tuple[list[GenerateConfig], int]:
+    """Configs (no output folder yet) of the seats `generate` accepts in the houses of `front`
+    (name order): with `per_room` None, one motion per room at the seat `auto` picks, for the
+    first `rooms` rooms; else up to `per_room` seats of every room, each targeted by its
+    instance id. Also how many rooms (or seats) with seating it refused."""
     accepted, refused = [], 0
     for house in sorted(Path(front).glob("*.json")):
         for room in read_house(house, future).rooms:
-            if len(accepted) == motions:
+            if rooms is not None and len(accepted) == rooms:
                 return accepted, refused
-            if not any(is_seating(item) for item in room.furniture):
+            seats = [item.instance_id for item in room.furniture if is_seating(item)]
+            if not seats:
                 continue
-            cfg = GenerateConfig(runs, house, future, room.room_id, NAV_TEXT, INTERACT_TEXT, Path("unused"),
-                                 video=False, threads=1)
-            try:
-                check_inputs(cfg)
-            except UsageError:
-                refused += 1
-                continue
-            accepted.append(cfg)
+            targets = ["auto"] if per_room is None else seats
+            taken = 0
+            for target in targets:
+                cfg = GenerateConfig(runs, house, future, room.room_id, NAV_TEXT, INTERACT_TEXT, Path("unused"),
+                                     target=target, video=False, threads=1)
+                if not _accepted(cfg):
+                    refused += 1
+                    continue
+                accepted.append(cfg)
+                taken += 1
+                if per_room is not None and taken == per_room:
+                    break
     return accepted, refused
+
+
+def heldout_folder(folder: Path) -> tuple[Path, Path]:
+    """The held-out houses' (3D-FRONT, 3D-FUTURE-model) folders under `folder`, written first
+    when `folder` has none."""
+    folder = Path(folder)
+    if not (folder / SUMMARY_NAME).is_file():
+        write_heldout(folder)
+    return folder / FRONT_DIR, folder / FUTURE_DIR
 
 
 def _numbers(tree: dict, prefix: str = "") -> dict[str, float]:
@@ -63,28 +102,66 @@ def _numbers(tree: dict, prefix: str = "") -> dict[str, float]:
     return flat
 
 
+def acceptance_summary(rows: list[dict]) -> dict[str, float]:
+    """What the acceptance reads from a set's runs (each a flattened report row)."""
+    def column(key: str) -> np.ndarray:
+        return np.array([row[key] for row in rows], float)
+
+    walking = column("metrics.navigation.collision_ratio")
+    body = column("metrics.navigation.body_in_furniture.ratio")
+    seat = column("metrics.interaction.penetration_ratio")
+    return {
+        "runs": len(rows), "rooms": len({row["room"] for row in rows}),
+        "walking_collision_ratio_mean": float(walking.mean()), "walking_collision_ratio_max": float(walking.max()),
+        "walking_body_in_furniture_ratio_mean": float(body.mean()),
+        "walking_body_in_furniture_ratio_max": float(body.max()),
+        "seat_inside_3cm_ratio_mean": float(seat.mean()), "seat_inside_3cm_ratio_max": float(seat.max()),
+        "seated_on_target_rate": float(column("metrics.interaction.seated_on_target").mean()),
+        "smooth_join_rate": float(column("metrics.joins.navigation_to_interaction.smooth").mean()),
+        "arrival_error_m_mean": float(column("metrics.navigation.arrival_error_m").mean()),
+        "seconds_per_motion_mean": float(column("seconds.total_without_model_loading").mean()),
+    }
+
+
 def bench_generate(runs: Path, front: Path, future: Path, motions: int = 3,
-                   step_counts: tuple[int, ...] = (1000, 50), seed: int = 0) -> dict:
-    """Per step count: each motion's seconds and metrics, and their means."""
+                   step_counts: tuple[int, ...] = (1000, 50), seed: int = 0,
+                   room_sets: tuple[str, ...] = ROOM_SETS, heldout: Path | None = None,
+                   per_room: int = 3, sheets: Path | None = None) -> dict:
+    """Per room set and step count: each motion's seconds and metrics, their means and the
+    acceptance summary. `heldout`: the held-out houses' folder (written there when missing; a
+    temporary one when None). `sheets`: where the contact sheets of the last step count's runs
+    are copied, as `<set>_<room>_<target>.png` (None: no video, no sheets)."""
     checkpoints = stage_checkpoints(Path(runs))  # first: a missing or refused run is not a refused room
     check_checkpoints(checkpoints)
-    configs, refused = seated_rooms(runs, front, future, motions)
-    if not configs:
-        raise UsageError(f"--front {front}: no room with a seat that generate accepts")
     start = time.perf_counter()
     models = load_models(checkpoints)
-    result: dict = {"runs": str(runs), "motions": len(configs), "refused_rooms": refused, "seed": seed,
-                    "model_loading_s": time.perf_counter() - start, "rooms": [c.room for c in configs]}
+    result: dict = {"runs": str(runs), "seed": seed, "model_loading_s": time.perf_counter() - start, "sets": {}}
     with tempfile.TemporaryDirectory() as tmp:
-        for steps in step_counts:
-            rows = []
-            for index, base in enumerate(configs):
-                cfg = GenerateConfig(**{**vars(base), "steps": steps, "seed": seed,
-                                        "out": Path(tmp) / f"{steps}_{index}"})
-                report = generate(cfg, load=lambda _: models)
-                rows.append({"room": cfg.room, "num_frames": report["num_frames"],
-                             **_numbers({"seconds": report["seconds"], "metrics": report["metrics"]})})
-            keys = [k for k in rows[0] if k not in ("room", "num_frames") and all(k in r for r in rows)]
-            result[f"{steps}_steps"] = {"mean": {k: float(np.mean([r[k] for r in rows])) for k in keys},
-                                        "per_motion": rows}
+        for name in room_sets:
+            if name == "default":
+                configs, refused = _seat_configs(runs, front, future, rooms=motions)
+            else:
+                configs, refused = _seat_configs(runs, *heldout_folder(heldout or Path(tmp) / "heldout"), per_room=per_room)
+            if not configs:
+                raise UsageError(f"room set {name}: no room with a seat that generate accepts")
+            entry: dict = {"motions": len(configs), "refused": refused,
+                           "targets": [f"{c.room}:{c.target}" for c in configs]}
+            for steps in step_counts:
+                video = sheets is not None and steps == step_counts[-1]
+                rows = []
+                for index, base in enumerate(configs):
+                    cfg = GenerateConfig(**{**vars(base), "steps": steps, "seed": seed, "video": video,
+                                            "out": Path(tmp) / f"{name}_{steps}_{index}"})
+                    report = generate(cfg, load=lambda _: models)
+                    rows.append({"room": cfg.room, "target": report["inputs"]["chair"], "num_frames": report["num_frames"],
+                                 **_numbers({"seconds": report["seconds"], "metrics": report["metrics"]})})
+                    if video:
+                        sheet = Path(sheets) / f"{name}_{cfg.room}_{rows[-1]['target'].replace('/', '-')}.png"
+                        sheet.parent.mkdir(parents=True, exist_ok=True)
+                        shutil.copyfile(cfg.out / CONTACT_SHEET, sheet)
+                keys = [k for k in rows[0] if k not in ("room", "target", "num_frames") and all(k in r for r in rows)]
+                entry[f"{steps}_steps"] = {"summary": acceptance_summary(rows),
+                                           "mean": {k: float(np.mean([r[k] for r in rows])) for k in keys},
+                                           "per_motion": rows}
+            result["sets"][name] = entry
     return result

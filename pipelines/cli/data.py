@@ -131,6 +131,13 @@ def _rooms(args: argparse.Namespace) -> int:
     return _print(dataclasses.asdict(generate_dataset(args.out, args.houses, args.seed, config)))
 
 
+def _heldout_rooms(args: argparse.Namespace) -> int:
+    from loco3dfront.heldout import write_heldout  # noqa: PLC0415
+
+    output_dir("--out", args.out)
+    return _print(write_heldout(args.out, args.seed))
+
+
 def _show_room(args: argparse.Namespace) -> int:
     from loco3dfront.floormap import RoomRasterConfig  # noqa: PLC0415
     from loco3dfront.inspect import inspect_room  # noqa: PLC0415
@@ -294,6 +301,13 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
                        help="global seed; each house derives its generator from it and its index (default: %(default)s)")
     add_options(rooms, ProceduralConfig, fields=["variants_per_kind"])
     rooms.set_defaults(run=_rooms)
+
+    heldout = commands.add_parser("heldout-rooms", help="the held-out houses (no build reads them; bench-generate "
+                                  "judges generate in them) in the 3D-FRONT / 3D-FUTURE formats")
+    heldout.add_argument("--out", type=Path, required=True,
+                         help="output folder (gets 3D-FRONT/, 3D-FUTURE-model/, heldout_summary.json)")
+    heldout.add_argument("--seed", type=int, default=0, help="seed of the furniture models' shapes (default: %(default)s)")
+    heldout.set_defaults(run=_heldout_rooms)
 
     show = commands.add_parser("show-room", help="draw a room of a house JSON to a PNG")
     show.add_argument("json", type=Path, help="3D-FRONT house JSON")

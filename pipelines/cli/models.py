@@ -270,7 +270,9 @@ def _bench_generate(args: argparse.Namespace) -> int:
         positive("--steps", steps)
     built = open_dataset(input_dataset("--data", args.data, LOCO3DFRONT), LOCO3DFRONT)
     front, future = built.source_folder("front", args.data), built.source_folder("future", args.data)
-    result = bench_generate(args.runs, front, future, args.motions, tuple(args.steps), args.seed)
+    positive("--per-room", args.per_room)
+    result = bench_generate(args.runs, front, future, args.motions, tuple(args.steps), args.seed, tuple(args.rooms),
+                            args.heldout or args.out / "heldout-rooms", args.per_room, args.sheets)
     result["machine"] = machine_info()
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(args.out / "generate.json", result)
@@ -291,6 +293,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     )
     from model.nav.sample import SampleConfig  # noqa: PLC0415
     from pipelines.bench import BENCHMARKS  # noqa: PLC0415
+    from pipelines.bench.generate import ROOM_SETS  # noqa: PLC0415
     from pipelines.train import StageSettings, TrainPipelineConfig  # noqa: PLC0415
 
     data_help = "data root holding loco3dfront/ (default: %(default)s)"
@@ -399,4 +402,14 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     bench_gen.add_argument("--steps", type=int, nargs="+", default=[1000, 50],
                            help="respaced step counts, each timed on every room (default: %(default)s)")
     bench_gen.add_argument("--seed", type=int, default=0, help="seed of every generated motion (default: %(default)s)")
+    bench_gen.add_argument("--rooms", nargs="+", choices=ROOM_SETS, default=list(ROOM_SETS),
+                           help="room sets: default (the build's sources, --motions rooms) and heldout (rooms no build "
+                           "reads, --per-room seats each) (default: %(default)s)")
+    bench_gen.add_argument("--heldout", type=Path, default=None,
+                           help="folder of the held-out houses, written there when missing (default: --out/heldout-rooms)")
+    bench_gen.add_argument("--per-room", type=int, default=3,
+                           help="held-out seats per room that generate accepts, one motion each (default: %(default)s)")
+    bench_gen.add_argument("--sheets", type=Path, default=None,
+                           help="folder for the contact sheets of the last --steps count's runs, "
+                           "<set>_<room>_<target>.png (default: none, and no video)")
     bench_gen.set_defaults(run=_bench_generate)

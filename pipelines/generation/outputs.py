@@ -18,6 +18,7 @@ from model.body.metrics import penetration  # noqa: E402
 from motion.formats.bvh import write_bvh_from_joints  # noqa: E402
 from motion.proxy import BodyProxy  # noqa: E402
 from motion.render import save_animation, save_contact_sheet  # noqa: E402
+from pipelines.generation.collisions import furniture_inside, seated_on_target  # noqa: E402
 from pipelines.generation.scene import Scene  # noqa: E402
 from sampaug.sdf import raycasting_scene  # noqa: E402
 
@@ -41,11 +42,13 @@ def join_check(joints: np.ndarray, join: int, next_start: np.ndarray) -> dict[st
 
 def seated_check(scene: Scene, pelvis: np.ndarray) -> dict[str, float | bool]:
     """An independent check with open3d: a ray cast straight down from the final pelvis meets
-    the chosen chair, and how far below the pelvis the surface it meets lies."""
+    the chosen chair, how far below the pelvis the surface it meets lies, and whether that is
+    sitting on it (`seated_on_target`)."""
     rays = np.array([[*pelvis, 0.0, -1.0, 0.0]], np.float32)
     hit = float(raycasting_scene(scene.chair_mesh).cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()[0])
-    return {"pelvis_above_chair": bool(np.isfinite(hit)), "pelvis_to_surface_below_m": hit if np.isfinite(hit) else None,
-            "seat_height_m": float(scene.seat.height)}
+    below = hit if np.isfinite(hit) else None
+    return {"pelvis_above_chair": bool(np.isfinite(hit)), "pelvis_to_surface_below_m": below,
+            "seated_on_target": seated_on_target(below), "seat_height_m": float(scene.seat.height)}
 
 
 def metrics(scene: Scene, joints: np.ndarray, nav_predicted_world: np.ndarray, lifted_joints: np.ndarray,
@@ -61,6 +64,8 @@ def metrics(scene: Scene, joints: np.ndarray, nav_predicted_world: np.ndarray, l
         "navigation": {
             "arrival_error_m": float(np.linalg.norm(nav_predicted_world[-1, [0, 2]] - goal)),
             "collision_ratio": float(1.0 - scene.floor_map.is_walkable(nav[:, [0, 2]]).mean()),
+            # The whole body against the room's meshes, while walking (the interaction's seat apart).
+            "body_in_furniture": furniture_inside(scene, joints[:n_nav]),
             "route_length_m": float(np.linalg.norm(np.diff(scene.route, axis=0), axis=-1).sum()),
             "walking_speed_m_s": scene.speed,
         },

@@ -6,27 +6,44 @@ from tests.pipelines.cli_helpers import assert_user_error, run
 
 def test_bench_generate_times_and_scores_the_same_rooms_at_each_step_count(runs, house):
     path, future, _ = house
-    result = bench_generate(runs, path.parent, future, motions=1, step_counts=(3, 2))
-    assert result["motions"] == 1 and result["model_loading_s"] > 0
+    result = bench_generate(runs, path.parent, future, motions=1, step_counts=(3, 2), room_sets=("default",))
+    entry = result["sets"]["default"]
+    assert entry["motions"] == 1 and result["model_loading_s"] > 0
     for steps in (3, 2):
-        entry = result[f"{steps}_steps"]
-        assert [row["room"] for row in entry["per_motion"]] == result["rooms"]
-        assert entry["mean"]["seconds.stages_total"] > 0
-        assert "metrics.navigation.arrival_error_m" in entry["mean"]
-        assert "metrics.interaction.penetration_ratio" in entry["mean"]
+        scored = entry[f"{steps}_steps"]
+        assert [f"{row['room']}:auto" for row in scored["per_motion"]] == entry["targets"]
+        assert scored["mean"]["seconds.stages_total"] > 0
+        assert "metrics.navigation.body_in_furniture.ratio" in scored["mean"]
+        summary = scored["summary"]
+        assert summary["runs"] == 1 and 0 <= summary["seated_on_target_rate"] <= 1
+        assert summary["seat_inside_3cm_ratio_mean"] == scored["mean"]["metrics.interaction.penetration_ratio"]
+
+
+def test_bench_generate_runs_the_held_out_rooms_at_their_seats_and_copies_the_contact_sheets(runs, house, tmp_path):
+    path, future, _ = house
+    result = bench_generate(runs, path.parent, future, step_counts=(2,), room_sets=("heldout",),
+                            heldout=tmp_path / "rooms", per_room=1, sheets=tmp_path / "sheets")
+    entry = result["sets"]["heldout"]
+    summary = entry["2_steps"]["summary"]
+    assert summary["rooms"] == summary["runs"] == entry["motions"] == 4
+    assert all(not target.endswith(":auto") for target in entry["targets"])
+    assert len(list((tmp_path / "sheets").glob("heldout_*.png"))) == 4
 
 
 def test_bench_generate_command_writes_its_json(runs, view_data, tmp_path, capsys):
     status, _, err = run(capsys, "bench-generate", "--runs", runs, "--data", view_data, "--out", tmp_path,
-                         "--motions", "1", "--steps", "2")
+                         "--motions", "1", "--steps", "2", "--rooms", "default")
     assert status == 0, err
     written = json.loads((tmp_path / "generate.json").read_text())
-    assert written["2_steps"]["per_motion"] and set(written["machine"]) == {"python", "cpus", "machine"}
+    assert written["sets"]["default"]["2_steps"]["per_motion"]
+    assert set(written["machine"]) == {"python", "cpus", "machine"}
 
 
 def test_bench_generate_refuses_a_zero_count(runs, view_data, tmp_path, capsys):
     assert_user_error(capsys, ["bench-generate", "--runs", runs, "--data", view_data, "--out", tmp_path,
                                "--motions", "0"], "--motions 0", "> 0")
+    assert_user_error(capsys, ["bench-generate", "--runs", runs, "--data", view_data, "--out", tmp_path,
+                               "--per-room", "0"], "--per-room 0", "> 0")
 
 
 def test_bench_generate_names_missing_runs(view_data, tmp_path, capsys):

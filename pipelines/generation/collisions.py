@@ -1,0 +1,54 @@
+"""Whole-body checks of a generated motion against the room's own meshes: the body inside any
+furniture while walking, and whether the person ends seated on the chosen seat."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from model.body.metrics import PENETRATION_DEPTH_M, watertight_chair
+from motion.proxy import BodyProxy
+from pipelines.generation.scene import Scene
+from sampaug.sdf import exact_signed_distance
+from sampaug.watertight import ChairRejected
+
+# Metres above the seat surface (straight below it) within which a final pelvis counts as seated:
+# the seated pelvis joint sits about 0.1 m above the surface, a standing one 0.4 m or more.
+SEATED_PELVIS_ABOVE_SURFACE_M = 0.25
+# Furniture whose footprint is farther than this (m) from the walked pelvis path is not checked.
+NEAR_PATH_M = 1.5
+
+
+def furniture_inside(scene: Scene, joints: np.ndarray) -> dict:
+    """Frames of a world motion (F, 22, 3) with a body proxy point more than
+    `PENETRATION_DEPTH_M` inside any piece of furniture near its path (each model made watertight
+    as the chairs are, `sampaug.watertight`, so loose parts and holes do not break the sign):
+    their fraction, the deepest point (m), the items entered, and the items that could not be
+    checked (refused by the repair), by instance id."""
+    points = BodyProxy.default().pose(joints)
+    path = joints[:, 0][:, [0, 2]]
+    inside = np.zeros(len(joints), bool)
+    deepest, entered, unchecked = 0.0, [], []
+    for item in scene.room.furniture:
+        if not item.is_obstacle:
+            continue
+        try:
+            mesh = watertight_chair(str(item.library.future_dir), item.model_id).copy().apply_transform(item.to_world)
+        except ChairRejected:
+            unchecked.append(item.instance_id)
+            continue
+        low, high = mesh.bounds[:, [0, 2]]
+        if np.linalg.norm(np.clip(path, low, high) - path, axis=-1).min() > NEAR_PATH_M:
+            continue
+        signed = exact_signed_distance(mesh, points)
+        frames = (signed < -PENETRATION_DEPTH_M).any(axis=-1)
+        if frames.any():
+            entered.append(item.instance_id)
+            deepest = max(deepest, float(-signed.min()))
+        inside |= frames
+    return {"ratio": float(inside.mean()), "deepest_m": deepest, "items": entered, "unchecked_items": unchecked}
+
+
+def seated_on_target(pelvis_to_surface_below_m: float | None) -> bool:
+    """Whether the final pelvis is over the chosen seat (a surface of it straight below) and
+    close enough above that surface to be sitting on it."""
+    return pelvis_to_surface_below_m is not None and pelvis_to_surface_below_m <= SEATED_PELVIS_ABOVE_SURFACE_M
