@@ -79,8 +79,9 @@ class GenerateConfig:
         blend: trajectory blending s (1: the model alone, 0: the route). The model alone walked
             the pelvis over furniture on 4.7% of the frames of 8 procedural rooms (up to 11%); 0.3
             with a 0.3 m margin, on 0.1% (up to 0.8%), the arrival error 0.05 m against 0.11.
-        margin: clearance (m) kept from furniture by the route, the start and the goal (0.3: a
-            shoulder's half-width and an arm's swing).
+        margin: clearance (m) kept from furniture by the route, the start and the goal. On the
+            same 8 rooms the whole body was inside furniture on 0.97% of the walking frames at
+            0.3 m (an arm's swing into a cabinet beside the route), 0.26% at 0.4.
         interaction_frames: frames of the sitting-down stage.
         nav_goal_weight: J_g on the navigation (0: off).
         collision_weight: J_c on the navigation (0: off).
@@ -111,7 +112,7 @@ class GenerateConfig:
     seed: int = 0
     path: str = "astar"
     blend: float = 0.3
-    margin: float = 0.3
+    margin: float = 0.4
     interaction_frames: int = 120
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
