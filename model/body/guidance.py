@@ -31,6 +31,19 @@ def chair_sdf(meshes: Sequence[trimesh.Trimesh], resolution: int = 48, padding: 
     return GridSDFBatch.from_chairs(sdfs)
 
 
+def _placed_points(vector: torch.Tensor, canonical_to_mesh: torch.Tensor) -> torch.Tensor:
+    """(B, N, P, 3) body-proxy points of interaction vectors (B, N, 268) in each sample's mesh
+    frame (`canonical_to_mesh` (B, 4, 4))."""
+    points = proxy_points(interaction_to_joints(vector))
+    matrix = canonical_to_mesh.to(vector)
+    return points @ matrix[:, None, :3, :3].transpose(-1, -2) + matrix[:, None, None, :3, 3]
+
+
+def _frame_mean(depth: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    weight = weight.to(depth)
+    return (depth * weight).sum(-1) / weight.sum(-1).clamp(min=1.0)
+
+
 def penetration_objective(sdf: GridSDFBatch | MeshSDFBatch, canonical_to_chair: torch.Tensor, valid: torch.Tensor,
                           scale: torch.Tensor | None = None, margin: float = 0.0) -> Objective:
     """J_p: per sample, the mean over the valid frames of the summed depths (m) beyond `margin`
@@ -43,17 +56,32 @@ def penetration_objective(sdf: GridSDFBatch | MeshSDFBatch, canonical_to_chair: 
     used = int(valid.sum(-1).max())  # frames past every sample's end need no points
 
     def objective(vector: torch.Tensor) -> torch.Tensor:
-        vector, w = vector[:, :used], weight[:, :used]
-        points = proxy_points(interaction_to_joints(vector))  # (B, N, P, 3)
-        matrix = canonical_to_chair.to(vector)
-        local = points @ matrix[:, None, :3, :3].transpose(-1, -2) + matrix[:, None, None, :3, 3]
+        local = _placed_points(vector[:, :used], canonical_to_chair)
         batch, frames, count, _ = local.shape
         distance, _ = sdf.sample(local.reshape(len(sdf.model_ids), -1, 3).to(sdf.dtype))
         distance = distance.reshape(batch, frames, count).to(vector)
         if scale is not None:
             distance = distance * scale.to(vector)[:, None, None]
-        depth = torch.relu(-distance - margin).sum(-1)
-        w = w.to(depth)
-        return (depth * w).sum(-1) / w.sum(-1).clamp(min=1.0)
+        return _frame_mean(torch.relu(-distance - margin).sum(-1), weight[:, :used])
+
+    return objective
+
+
+def furniture_penetration_objective(sdf: MeshSDFBatch, canonical_to_world: torch.Tensor, valid: torch.Tensor,
+                                    margin: float = 0.0) -> Objective:
+    """J_p against a whole room: per sample, the mean over the valid frames of the summed depths
+    (m) beyond `margin` of the body-proxy points inside any of the world-placed watertight
+    meshes of `sdf` (the furniture beside a walk), every sample against every mesh;
+    `canonical_to_world` (B, 4, 4)."""
+    weight = valid.to(torch.float32)
+    used = int(valid.sum(-1).max())
+    meshes = len(sdf.model_ids)
+
+    def objective(vector: torch.Tensor) -> torch.Tensor:
+        world = _placed_points(vector[:, :used], canonical_to_world)
+        batch, frames, count, _ = world.shape
+        distance, _ = sdf.sample(world.reshape(1, -1, 3).expand(meshes, -1, -1).to(sdf.dtype))
+        depth = torch.relu(-distance.to(vector) - margin).sum(0).reshape(batch, frames, count).sum(-1)
+        return _frame_mean(depth, weight[:, :used])
 
     return objective

@@ -19,7 +19,7 @@ from contract.dataset import open_dataset
 from contract.parquet import read_table_file, write_table_file
 from contract.tables import BODY_SAMPLES, LOCO3DFRONT, NAV_SAMPLES
 from model.body.joints import LIFTING_DIMS
-from model.body.sampling import BodyRequest, BodySampleConfig, generate_bodies
+from model.body.sampling import BodyRequest, BodySampleConfig, GuidanceTerms, generate_bodies
 from model.core.checkpoint import TrainedModel
 from model.core.data import Progress
 from model.core.text import TextEncoder, build_text_encoder
@@ -75,13 +75,15 @@ class LiftedMotion:
 
 
 def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str], roots: Sequence[np.ndarray],
-         cfg: BodySampleConfig, text_encoder: TextEncoder, progress: Progress | None = None) -> list[LiftedMotion]:
+         cfg: BodySampleConfig, text_encoder: TextEncoder, progress: Progress | None = None,
+         guidance: GuidanceTerms | None = None) -> list[LiftedMotion]:
     """Whole bodies whose pelvis follows each root trajectory (N_i, 5), from the body-base
-    checkpoint `trained`."""
+    checkpoint `trained`, optionally under test-time guidance of the pose (e.g. J_p against the
+    furniture beside the walk)."""
     if trained.config.stage != "body-base":
         raise ValueError(f"lifting needs a body-base checkpoint, got {trained.config.stage}")
     requests = [BodyRequest(sid, text, *lifting_known(root)) for sid, text, root in zip(sample_ids, texts, roots)]
-    bodies = generate_bodies(trained, requests, cfg, text_encoder, progress=progress)
+    bodies = generate_bodies(trained, requests, cfg, text_encoder, guidance, progress)
     return [LiftedMotion(body.sample_id, body.text, body.vectors[:, ROOT_DIM:], np.asarray(root, np.float32), body.joints,
                          body.network_joints, split_interaction_vector(body.vectors)[0])
             for body, root in zip(bodies, roots)]

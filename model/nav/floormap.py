@@ -71,15 +71,24 @@ def crop_floor_map(room: RoomMap, canonical_to_world: np.ndarray, cfg: FloorCrop
     return crop[0, 0]
 
 
-def outside_distance(walkable: torch.Tensor, resolution: float) -> torch.Tensor:
-    """(size, size) float32 metres from each pixel of a walkable crop (values in [0, 1], walkable
-    where >= 0.5) to the walkable region's edge: 0 on walkable pixels, positive off them (the
-    paper's 2D distance map of the floor). Raises if nothing in the crop is walkable."""
+def outside_distance(walkable: torch.Tensor, resolution: float, clearance: float = 0.0) -> torch.Tensor:
+    """(size, size) float32 metres by which each pixel of a walkable crop (values in [0, 1],
+    walkable where >= 0.5) falls short of `clearance` from the walkable region's edge: with
+    clearance 0, 0 on walkable pixels and the distance to the edge off them (the paper's 2D
+    distance map of the floor); with a clearance, walkable pixels nearer the edge than it cost
+    what they lack, and blocked ones the clearance more, so that J_c keeps the pelvis that far
+    from furniture and walls. Raises if nothing in the crop is walkable."""
     blocked = walkable.detach().cpu().numpy() < 0.5
     if blocked.all():
         raise ValueError("floor-map crop has no walkable pixel")
-    # A blocked pixel centre lies half a pixel beyond the edge it shares with its nearest walkable pixel.
-    distance = np.where(blocked, (ndimage.distance_transform_edt(blocked) - 0.5) * resolution, 0.0)
+    if clearance < 0:
+        raise ValueError(f"clearance must be >= 0, got {clearance}")
+    # A pixel centre lies half a pixel beyond the edge it shares with its nearest pixel of the other kind.
+    outside = (ndimage.distance_transform_edt(blocked) - 0.5) * resolution
+    distance = np.where(blocked, outside + clearance, 0.0)
+    if clearance > 0 and blocked.any():
+        inside = (ndimage.distance_transform_edt(~blocked) - 0.5) * resolution
+        distance = np.where(blocked, distance, np.maximum(clearance - inside, 0.0))
     return torch.from_numpy(distance.astype(np.float32))
 
 

@@ -20,10 +20,13 @@ from model.nav.network import nav_condition, uses_floor_map
 
 @dataclass
 class NavGuidance:
-    """Weights of the navigation guidance terms (0 switches a term off; paper §4.1: 30, 1000)."""
+    """Weights of the navigation guidance terms (0 switches a term off; paper §4.1: 30, 1000)
+    and the clearance (m) that J_c keeps the pelvis from the walkable floor's edge (0: the
+    paper's J_c, the distance off the floor; see `model.nav.floormap.outside_distance`)."""
 
     goal: float = 30.0
     collision: float = 1000.0
+    clearance: float = 0.0
 
 
 @dataclass
@@ -82,7 +85,7 @@ def sample_navigation(trained: TrainedModel, request: NavRequest, text_encoder: 
         crop = request.floor_map.to(device, torch.float32)
         if uses_floor_map(run):
             batch["floor_map"] = crop[None, None]
-        distance = outside_distance(crop, run.floor_crop.resolution)[None, None].to(device)
+        distance = outside_distance(crop, run.floor_crop.resolution, guidance.clearance)[None, None].to(device)
         terms.append(GuidanceTerm(guidance.collision, floor_collision_objective(distance, batch["valid"], run.floor_crop)))
     cond = model.prepare(nav_condition(batch, text_encoder.encode([request.text]).to(device)))
     blend = None

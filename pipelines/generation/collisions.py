@@ -4,6 +4,7 @@ furniture while walking, and whether the person ends seated on the chosen seat."
 from __future__ import annotations
 
 import numpy as np
+import trimesh
 
 from model.body.metrics import PENETRATION_DEPTH_M, watertight_chair
 from motion.proxy import BodyProxy
@@ -18,16 +19,12 @@ SEATED_PELVIS_ABOVE_SURFACE_M = 0.25
 NEAR_PATH_M = 1.5
 
 
-def furniture_inside(scene: Scene, joints: np.ndarray) -> dict:
-    """Frames of a world motion (F, 22, 3) with a body proxy point more than
-    `PENETRATION_DEPTH_M` inside any piece of furniture near its path (each model made watertight
-    as the chairs are, `sampaug.watertight`, so loose parts and holes do not break the sign):
-    their fraction, the deepest point (m), the items entered, and the items that could not be
-    checked (refused by the repair), by instance id."""
-    points = BodyProxy.default().pose(joints)
-    path = joints[:, 0][:, [0, 2]]
-    inside = np.zeros(len(joints), bool)
-    deepest, entered, unchecked = 0.0, [], []
+def furniture_near(scene: Scene, path: np.ndarray) -> tuple[list[tuple[str, trimesh.Trimesh]], list[str]]:
+    """The obstacle furniture of the scene's room whose footprint lies within `NEAR_PATH_M` of
+    a world xz path (n, 2), as (instance id, watertight world-placed mesh) pairs (each model
+    made watertight as the chairs are, `sampaug.watertight`, so loose parts and holes do not
+    break the sign), and the ids of those the repair refused."""
+    near, unchecked = [], []
     for item in scene.room.furniture:
         if not item.is_obstacle:
             continue
@@ -37,12 +34,25 @@ def furniture_inside(scene: Scene, joints: np.ndarray) -> dict:
             unchecked.append(item.instance_id)
             continue
         low, high = mesh.bounds[:, [0, 2]]
-        if np.linalg.norm(np.clip(path, low, high) - path, axis=-1).min() > NEAR_PATH_M:
-            continue
+        if np.linalg.norm(np.clip(path, low, high) - path, axis=-1).min() <= NEAR_PATH_M:
+            near.append((item.instance_id, mesh))
+    return near, unchecked
+
+
+def furniture_inside(scene: Scene, joints: np.ndarray) -> dict:
+    """Frames of a world motion (F, 22, 3) with a body proxy point more than
+    `PENETRATION_DEPTH_M` inside any piece of furniture near its path (`furniture_near`):
+    their fraction, the deepest point (m), the items entered, and the items that could not be
+    checked (refused by the repair), by instance id."""
+    points = BodyProxy.default().pose(joints)
+    near, unchecked = furniture_near(scene, joints[:, 0][:, [0, 2]])
+    inside = np.zeros(len(joints), bool)
+    deepest, entered = 0.0, []
+    for instance_id, mesh in near:
         signed = exact_signed_distance(mesh, points)
         frames = (signed < -PENETRATION_DEPTH_M).any(axis=-1)
         if frames.any():
-            entered.append(item.instance_id)
+            entered.append(instance_id)
             deepest = max(deepest, float(-signed.min()))
         inside |= frames
     return {"ratio": float(inside.mean()), "deepest_m": deepest, "items": entered, "unchecked_items": unchecked}

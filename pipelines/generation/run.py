@@ -35,12 +35,14 @@ import numpy as np
 import torch
 
 from contract.atomic import atomic_write_json
-from model.body.interact import interaction_guidance, interaction_request
+from model.body.guidance import furniture_penetration_objective
+from model.body.interact import PENETRATION_MARGIN, interaction_guidance, interaction_request
 from model.body.lift import lift
 from model.body.metrics import watertight_chair
-from model.body.sampling import BodySampleConfig, generate_bodies
+from model.body.sampling import BodySampleConfig, GuidanceTerms, generate_bodies
 from model.core.checkpoint import TrainedModel
 from model.core.config import LIFT_FOOT_PLANTING
+from model.core.guidance import GuidanceTerm
 from model.core.text import build_text_encoder
 from model.nav.floormap import RoomMap, crop_floor_map
 from model.nav.paths import FPS, frames_for, resample_path
@@ -49,9 +51,11 @@ from model.stages.trained import model_from_checkpoint
 from motion.geometry import rigid_transform, transform_points, wrap_to_pi
 from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
 from pipelines.checks import UsageError, input_checkpoint, input_file, positive
+from pipelines.generation.collisions import furniture_near
 from pipelines.generation.outputs import metrics, write_outputs, write_video
 from pipelines.generation.scene import Scene, prepare_scene
 from sampaug.samples import canonical_bps
+from sampaug.sdf import MeshSDFBatch
 
 NAV_STAGES = ("nav-scene", "nav-base")
 INTERACTION_STAGES = ("body-object", "body-base")
@@ -85,6 +89,11 @@ class GenerateConfig:
         interaction_frames: frames of the sitting-down stage.
         nav_goal_weight: J_g on the navigation (0: off).
         collision_weight: J_c on the navigation (0: off).
+        clearance: the clearance (m) from the floor map's blocked cells that J_c keeps the pelvis
+            at (0: the paper's J_c, which only keeps it on the walkable floor).
+        furniture_weight: J_p of the walking body against the furniture beside the route, a step
+            on the lifted x0's pose in metres at every step (0: off): arms and legs kept out of
+            the cabinets and tables the walk passes.
         interaction_goal_weight: J_g on the interaction (0: off; the paper's 1000 overshoots with
             these models: the arrival error of 8 test rows went from 0.21 to 1.42 m, 100 gave 0.17 m).
         penetration_weight: J_p on the interaction, a step on its predicted x0 in metres
@@ -116,6 +125,8 @@ class GenerateConfig:
     interaction_frames: int = 120
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
+    clearance: float = 0.0
+    furniture_weight: float = 0.0
     interaction_goal_weight: float = 100.0
     penetration_weight: float = 1.0
     foot_planting: float = LIFT_FOOT_PLANTING
@@ -159,8 +170,8 @@ def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
         raise UsageError("--steps must be > 0 and --interaction-frames >= 2")
     if not 0.0 <= cfg.blend <= 1.0:
         raise UsageError(f"--blend {cfg.blend}: must be in [0, 1]")
-    for name in ("nav_goal_weight", "collision_weight", "interaction_goal_weight", "penetration_weight",
-                 "foot_planting", "known_blend"):
+    for name in ("nav_goal_weight", "collision_weight", "clearance", "furniture_weight", "interaction_goal_weight",
+                 "penetration_weight", "foot_planting", "known_blend"):
         positive(f"--{name.replace('_', '-')}", getattr(cfg, name), allow_zero=True)
     checkpoints = stage_checkpoints(cfg.runs)
     scene = _scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
@@ -196,7 +207,7 @@ def _navigate(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text) ->
     request = NavRequest("generate", cfg.nav_text, _root([0.0, height, 0.0], 0.0),
                          _root([goal[0], height, goal[2]], wrap_to_pi(scene.nav_goal.yaw - scene.start.yaw)), frames,
                          crop_floor_map(room_map, to_world, run.floor_crop), route, cfg.blend)
-    root, predicted = sample_navigation(trained, request, text, NavGuidance(cfg.nav_goal_weight, cfg.collision_weight),
+    root, predicted = sample_navigation(trained, request, text, NavGuidance(cfg.nav_goal_weight, cfg.collision_weight, cfg.clearance),
                                         cfg.steps, cfg.guidance_scale, cfg.seed)
     # The sampler imposes the goal on the last frame; where the model stops short that frame is a
     # jump, which the lifted body's root velocity then carries into the interaction's start
@@ -234,6 +245,22 @@ def _interact(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text, na
     return to_world, body.vectors, body.joints
 
 
+def _walking_guidance(cfg: GenerateConfig, scene: Scene, nav_to_world: np.ndarray) -> GuidanceTerms | None:
+    """J_p of the lifted body against the furniture near the route (None when off or none is)."""
+    near, _ = furniture_near(scene, scene.route)
+    if cfg.furniture_weight <= 0 or not near:
+        return None
+    sdf = MeshSDFBatch.from_meshes([mesh for _, mesh in near], [name for name, _ in near])
+    to_world = torch.from_numpy(nav_to_world.astype(np.float32))[None]
+
+    def terms(chunk: list, num_frames: int) -> list[GuidanceTerm]:
+        valid = torch.arange(num_frames)[None] < torch.tensor([len(r.known) for r in chunk])[:, None]
+        objective = furniture_penetration_objective(sdf, to_world.expand(len(chunk), -1, -1), valid, PENETRATION_MARGIN)
+        return [GuidanceTerm(cfg.furniture_weight, objective, through_network=False)]
+
+    return terms
+
+
 Models = tuple[dict[str, TrainedModel], dict]
 
 
@@ -265,7 +292,7 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
     lap("navigation")
     lifted = lift(models["lifting"], ["generate"], [cfg.nav_text], [root],
                   BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu", foot_planting=cfg.foot_planting),
-                  encoders["lifting"])[0]
+                  encoders["lifting"], guidance=_walking_guidance(cfg, scene, nav_to_world))[0]
     lap("lifting")
     # The interaction starts from the last lifted body: its pelvis and the heading its features turn by.
     int_to_world, vectors, int_joints = _interact(cfg, scene, models["interaction"], encoders["interaction"],

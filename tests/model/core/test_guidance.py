@@ -2,7 +2,12 @@ import numpy as np
 import torch
 import trimesh
 
-from model.body.guidance import chair_sdf, interaction_goal_objective, penetration_objective
+from model.body.guidance import (
+    chair_sdf,
+    furniture_penetration_objective,
+    interaction_goal_objective,
+    penetration_objective,
+)
 from model.body.lift import lifting_known
 from model.core.config import FloorCropConfig
 from model.core.diffusion import objective_guidance
@@ -108,6 +113,26 @@ def test_penetration_in_a_scaled_model_space_is_measured_in_metres_beyond_the_ma
     margins = [float(penetration_objective(chair_sdf([box], resolution=32), torch.eye(4)[None], valid, margin=m)(vector))
                for m in (0.0, 0.05, 0.5)]
     assert margins[0] > margins[1] > margins[2] == 0.0  # the legs are less than 0.5 m deep
+
+
+def test_the_furniture_penetration_sums_every_mesh_a_body_enters_and_ignores_the_far_ones():
+    block = trimesh.creation.box((1.0, 0.5, 1.0))
+    block.apply_translation([0.0, 0.25, 0.0])  # the legs stand in it
+    far = trimesh.creation.box((0.5, 2.0, 0.5))
+    far.apply_translation([3.0, 1.0, 0.0])
+    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
+    vector = torch.from_numpy(known)[None]
+    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
+        np.tile(_standing_ric(), (3, 1)).astype(np.float32))
+    valid = torch.ones(1, 3, dtype=torch.bool)
+    alone = penetration_objective(MeshSDFBatch.from_meshes([block]), torch.eye(4)[None], valid, margin=0.01)(vector)
+    room = furniture_penetration_objective(MeshSDFBatch.from_meshes([block, far]), torch.eye(4)[None], valid, 0.01)
+    torch.testing.assert_close(room(vector), alone)
+    assert float(furniture_penetration_objective(MeshSDFBatch.from_meshes([far]), torch.eye(4)[None], valid)(vector)) == 0
+    twice = furniture_penetration_objective(MeshSDFBatch.from_meshes([block, block]), torch.eye(4)[None], valid, 0.01)
+    torch.testing.assert_close(twice(vector), 2 * alone)
+    before, after = _descends(room, vector, 0.5)
+    assert after < before
 
 
 def _standing_ric() -> np.ndarray:

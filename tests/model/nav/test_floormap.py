@@ -81,6 +81,18 @@ def test_outside_distance_thresholds_bilinear_crops():
     torch.testing.assert_close(outside_distance(walkable, 1.0)[1], torch.tensor([0.0, 0.5, 1.5]))
 
 
+def test_outside_distance_with_a_clearance_costs_what_the_floor_near_the_edge_lacks():
+    walkable = torch.zeros(6, 8)
+    walkable[:, :5] = 1.0  # five walkable columns on the left, the edge at x = 0.5 m
+    distance = outside_distance(walkable, 0.1, clearance=0.2)
+    # The last three floor pixels' centres lie 0.25, 0.15, 0.05 m from the edge.
+    torch.testing.assert_close(distance[3, :5], torch.tensor([0.0, 0.0, 0.0, 0.05, 0.15]))
+    torch.testing.assert_close(distance[3, 5:], torch.tensor([0.25, 0.35, 0.45]))
+    assert torch.equal(outside_distance(walkable, 0.1, clearance=0.0), outside_distance(walkable, 0.1))
+    with pytest.raises(ValueError, match="clearance"):
+        outside_distance(walkable, 0.1, clearance=-0.1)
+
+
 def test_outside_distance_refuses_a_crop_without_floor():
     with pytest.raises(ValueError, match="no walkable"):
         outside_distance(torch.zeros(4, 4), 0.1)
