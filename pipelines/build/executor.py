@@ -13,7 +13,15 @@ The executor validates the output against the dataset's schemas, writes every ta
 then the completion marker from inside the worker (so on a multi-node Ray cluster `out_dir` must
 be on a shared file system), and assembles `manifest.json` once all shards are complete.
 The same `execute_shard` runs inline (workers=1), in a process pool, or as Ray tasks, and
-outputs are byte-identical whichever runs it.
+outputs are byte-identical whichever runs it. Each marker records where its shard was built
+(`built_on`: the host, and the Ray node when it is not the build's own node), which is
+provenance, not content: the plan, the manifest and the table files never depend on it.
+
+On Ray, a shard whose worker process or node dies (a system failure: the node was killed or
+lost, the worker crashed or was killed for memory) is resubmitted, up to `node_retries` times,
+and runs on a node that is still alive; an exception raised by the shard itself is reported
+once as that shard's failure and never retried. Table files are written to a temporary name
+and renamed, and the marker comes last, so a shard cut off half-way is never taken for complete.
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ import json
 import logging
 import math
 import multiprocessing
+import socket
 import traceback
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -161,7 +170,10 @@ class ExecutorConfig:
     Args:
         backend: "local" (inline for workers=1, else a process pool) or "ray".
         workers: processes (local) or CPUs for a Ray cluster this call starts.
-        address: Ray cluster address ("auto", "ray://host:10001"); None starts a local one.
+        address: Ray cluster address ("HEAD:6379", "auto", "ray://HEAD:10001"); None starts a
+            local one.
+        node_retries: Ray: times a shard is resubmitted after its worker process or node died
+            (a shard's own exception is never retried).
         start_method: multiprocessing context of the local pool ("spawn" or "forkserver").
         overwrite: discard an existing build in the output directory instead of resuming.
         progress: show the tqdm bar.
@@ -170,6 +182,7 @@ class ExecutorConfig:
     backend: Literal["local", "ray"] = "local"
     workers: int = 1
     address: str | None = None
+    node_retries: int = 3
     start_method: Literal["spawn", "forkserver"] = "spawn"
     overwrite: bool = False
     progress: bool = True
@@ -179,6 +192,8 @@ class ExecutorConfig:
             raise ValueError(f"unknown backend {self.backend!r} (local or ray)")
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1, got {self.workers}")
+        if self.node_retries < 0:
+            raise ValueError(f"node_retries must be >= 0, got {self.node_retries}")
 
 
 @dataclass(frozen=True)
@@ -235,8 +250,10 @@ class _ShardJob:
     plan_hash: str
 
 
-def execute_shard(job: _ShardJob) -> ShardMarker:
-    """Run one shard function, write its tables and then its marker; the unit every backend runs."""
+def execute_shard(job: _ShardJob, built_on: Mapping[str, str] | None = None) -> ShardMarker:
+    """Run one shard function, write its tables and then its marker; the unit every backend runs.
+
+    `built_on` is recorded in the marker (default: this host's name)."""
     task, spec = job.task, job.spec
     where = f"{spec.name} shard {task.name}"
     result = ShardResult.from_output(job.shard_fn(task), where)
@@ -265,6 +282,7 @@ def execute_shard(job: _ShardJob) -> ShardMarker:
         counts=result.counts,
         rejects={str(k): v for k, v in rejects.items()},
         stats=_shard_stats(result, tables, spec, where) if task.split == spec.stats_split else {},
+        built_on=dict(built_on) if built_on is not None else {"host": socket.gethostname()},
     )
     write_marker(Path(job.out_dir), marker, spec.stage)
     return marker
@@ -369,6 +387,26 @@ def _run_local(jobs: Sequence[_ShardJob], config: ExecutorConfig) -> Iterator[Ou
             yield job, _failure(job, error) if error is not None else future.result()
 
 
+def _execute_on_ray(job: _ShardJob, build_node_id: str) -> ShardMarker:
+    """`execute_shard` as a Ray task, recording the Ray node unless it is the build's own node
+    (so that a one-node Ray build writes the same markers as a local one)."""
+    import ray
+
+    built_on = {"host": socket.gethostname()}
+    node_id = ray.get_runtime_context().get_node_id()
+    if node_id != build_node_id:
+        built_on.update(ray_node_id=node_id, node_ip=ray.util.get_node_ip_address())
+    return execute_shard(job, built_on)
+
+
+def _ray_system_failures() -> tuple[type[BaseException], ...]:
+    """What Ray raises for a task whose worker process or node died: worth running again elsewhere."""
+    import ray.exceptions as rex
+
+    names = ("WorkerCrashedError", "NodeDiedError", "ObjectLostError", "OutOfMemoryError")
+    return tuple(getattr(rex, name) for name in names if hasattr(rex, name))
+
+
 def _run_ray(jobs: Sequence[_ShardJob], config: ExecutorConfig) -> Iterator[Outcome]:
     import ray
 
@@ -378,20 +416,51 @@ def _run_ray(jobs: Sequence[_ShardJob], config: ExecutorConfig) -> Iterator[Outc
         num_cpus = None if config.address else config.workers
         ray.init(address=config.address, num_cpus=num_cpus, include_dashboard=False)
     try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(execute_shard)
-        by_ref = {remote.remote(job): job for job in jobs}
-        pending = list(by_ref)
+        # Ray's own retries are off: a lost shard is resubmitted here, counted and logged.
+        remote = ray.remote(num_cpus=1, max_retries=0)(_execute_on_ray)
+        build_node_id = ray.get_runtime_context().get_node_id()
+        retryable = _ray_system_failures()
+        by_ref: dict[Any, _ShardJob] = {}
+        losses: Counter[str] = Counter()
+
+        def submit(job: _ShardJob) -> Any:
+            ref = remote.remote(job, build_node_id)
+            by_ref[ref] = job
+            return ref
+
+        pending = [submit(job) for job in jobs]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
-                job = by_ref[ref]
+                job = by_ref.pop(ref)
                 try:
-                    yield job, ray.get(ref)
+                    marker = ray.get(ref)
                 except ray.exceptions.RayTaskError as exc:
-                    # str(exc) holds the worker's traceback; report the task's own exception.
+                    # The shard's own exception (str(exc) holds the worker's traceback): not retried.
                     yield job, _failure(job, exc.cause or exc, str(exc))
-                except Exception as exc:  # noqa: BLE001 - worker or node loss, reported per shard
+                    continue
+                except retryable as exc:
+                    losses[job.task.name] += 1
+                    if losses[job.task.name] <= config.node_retries:
+                        log.warning("%s shard %s lost its worker or node (%s); resubmitting (%d of %d)",
+                                    job.spec.name, job.task.name, type(exc).__name__,
+                                    losses[job.task.name], config.node_retries)
+                        pending.append(submit(job))
+                    else:
+                        lost = losses[job.task.name]
+                        yield job, _failure(job, RuntimeError(
+                            f"lost its worker or node {lost} time(s), more than node_retries={config.node_retries} "
+                            f"allows; last: {type(exc).__name__}: {exc}"))
+                    continue
+                except Exception as exc:  # noqa: BLE001 - any other Ray error, reported per shard
                     yield job, _failure(job, exc)
+                    continue
+                yield job, marker
+        if losses and jobs:
+            # A task cut off mid-write leaves a temporary beside a table file; no task runs now.
+            removed = remove_stale_tmp(Path(jobs[0].out_dir))
+            if removed:
+                log.info("%s: removed %d temporary file(s) left by lost shards", jobs[0].spec.name, removed)
     finally:
         if started:
             ray.shutdown()
@@ -474,6 +543,7 @@ def run_build(
             (out_dir / name).unlink(missing_ok=True)
         log.info("%s: %d of %d shards to build", spec.name, len(jobs), len(tasks))
     failures = []
+    built: Counter[str] = Counter()
     backend = _run_ray if config.backend == "ray" else _run_local
     with ShardProgress(len(tasks), len(markers), spec.name, config.progress) as progress:
         for job, outcome in backend(jobs, config) if jobs else ():
@@ -482,7 +552,11 @@ def run_build(
                 failures.append(outcome)
             else:
                 markers[job.task.name] = outcome
+                built[_where(outcome.built_on)] += 1
                 progress.shard_done(outcome.num_items)
+    if built:
+        log.info("%s: built %d shard(s) on %s", spec.name, sum(built.values()),
+                 ", ".join(f"{where} ({n})" for where, n in sorted(built.items())))
     if failures:
         raise BuildError(sorted(failures, key=lambda f: f.shard))
     manifest = _assemble_manifest(tasks, markers, spec, record)
@@ -530,6 +604,12 @@ def merge_stage_manifests(out_dir: Path, stages: Mapping[str, Manifest]) -> Mani
     )
     write_manifest(Path(out_dir), merged)
     return merged
+
+
+def _where(built_on: Mapping[str, str]) -> str:
+    """`host` or `host/ray-node-id-prefix` for messages."""
+    host = built_on.get("host", "?")
+    return f"{host}/{built_on['ray_node_id'][:8]}" if "ray_node_id" in built_on else host
 
 
 def _check_tasks(tasks: Sequence[ShardTask], spec: DatasetSpec) -> None:

@@ -42,6 +42,8 @@ class ShardMarker:
 
     `rejects` are reason counts read from the shard's rejects table; `counts` are the shard
     function's own counters; `stats` are partial normalisation statistics (stats split only).
+    `built_on` says where the shard was built (`host`; on a Ray node other than the build's own,
+    also `ray_node_id` and `node_ip`): provenance only, never part of the plan or the manifest.
     """
 
     plan_hash: str
@@ -53,6 +55,7 @@ class ShardMarker:
     counts: dict[str, int] = field(default_factory=dict)
     rejects: dict[str, int] = field(default_factory=dict)
     stats: dict[str, RunningStats] = field(default_factory=dict)
+    built_on: dict[str, str] = field(default_factory=dict, compare=False)
 
     @property
     def name(self) -> str:
@@ -69,6 +72,7 @@ class ShardMarker:
             "counts": dict(sorted(self.counts.items())),
             "rejects": dict(sorted(self.rejects.items())),
             "stats": {k: v.to_json() for k, v in sorted(self.stats.items())},
+            "built_on": dict(sorted(self.built_on.items())),
         }
 
     @classmethod
@@ -83,6 +87,7 @@ class ShardMarker:
             counts={k: int(v) for k, v in data["counts"].items()},
             rejects={k: int(v) for k, v in data["rejects"].items()},
             stats={k: RunningStats.from_json(v) for k, v in data["stats"].items()},
+            built_on={str(k): str(v) for k, v in data.get("built_on", {}).items()},  # older markers: none
         )
 
 

@@ -57,7 +57,10 @@ class BatchConfig:
         rows: CSV, or JSON list of objects, of generate rows (see the command's description).
         out: output folder: one folder per row, summary.csv/.json, config.json.
         backend: local (inline for one worker, else a process pool) or ray.
-        workers: local processes or Ray CPUs.
+        workers: local processes, or the CPUs of a Ray instance this command starts.
+        address: Ray cluster to run the rows on ("HEAD:6379", "auto"); the output folder must
+            be on a file system every node mounts. None starts a local Ray instance.
+        node_retries: Ray: times a row is resubmitted after its worker process or node died.
         skip_bad_rows: a row that fails the checks is a `skipped` summary line instead of an error.
         overwrite: discard a previous batch of other rows in `out` instead of refusing to resume.
     """
@@ -66,6 +69,8 @@ class BatchConfig:
     out: Path
     backend: Literal["local", "ray"] = "local"
     workers: int = 1
+    address: str | None = None
+    node_retries: int = 3
     skip_bad_rows: bool = False
     overwrite: bool = False
 
@@ -204,7 +209,8 @@ def run_batch(cfg: BatchConfig, defaults: dict[str, Any]) -> list[dict[str, Any]
         t.item_ids[0] for t in tasks if marker_path(out, t.split, t.index, t.count).is_file()}
     failures: dict[str, str] = {}
     try:
-        run_build(tasks, build_shard, out, SPEC, ExecutorConfig(cfg.backend, cfg.workers, overwrite=cfg.overwrite))
+        executor = ExecutorConfig(cfg.backend, cfg.workers, cfg.address, cfg.node_retries, overwrite=cfg.overwrite)
+        run_build(tasks, build_shard, out, SPEC, executor)
     except BuildError as error:
         by_name = {t.name: t.item_ids[0] for t in tasks}
         failures = {by_name[f.shard]: f.error for f in error.failures}
