@@ -33,7 +33,9 @@ class NavGuidance:
 class NavRequest:
     """One trajectory to sample, canonical metres: start and goal roots (5,), its frame count,
     the room's walkable crop (S, S) in the canonical frame (scene models and J_c), and an
-    optional path (num_frames, 2) of xz to blend towards with `blend` s (1: no blending)."""
+    optional path (num_frames, 2) of xz to blend towards with `blend` s (1: no blending), each
+    frame towards the path's point of the same frame ("time", the paper's) or the path's point
+    as far along it as the frame is along the model's own path ("pace"; see `path_blend`)."""
 
     sample_id: str
     text: str
@@ -43,18 +45,43 @@ class NavRequest:
     floor_map: torch.Tensor | None = None
     path: np.ndarray | None = None
     blend: float = 1.0
+    blend_to: str = "time"
 
 
-def path_blend(path: torch.Tensor, s: float, mean: torch.Tensor, std: torch.Tensor) -> X0Correction:
+def at_own_pace(points: torch.Tensor, path: torch.Tensor) -> torch.Tensor:
+    """(B, N, 2) the points of `path` (B, N, 2, evenly spaced along its length, as
+    `model.nav.paths.resample_path` gives) at the fractions of their own length that `points`
+    (B, N, 2) have walked at each frame: the path walked at the pace of `points`."""
+    walked = torch.cat([torch.zeros_like(points[:, :1, 0]),
+                        torch.cumsum((points[:, 1:] - points[:, :-1]).norm(dim=-1), dim=1)], dim=1)
+    position = walked / walked[:, -1:].clamp(min=1e-9) * (path.shape[1] - 1)
+    low = position.floor().long().clamp(max=path.shape[1] - 2)
+    weight = (position - low)[..., None]
+    take = lambda index: torch.gather(path, 1, index[..., None].expand(-1, -1, 2))  # noqa: E731
+    return (1.0 - weight) * take(low) + weight * take(low + 1)
+
+
+def path_blend(path: torch.Tensor, s: float, mean: torch.Tensor, std: torch.Tensor, to: str = "time") -> X0Correction:
     """The sampler's blend hook p~ = s * p_hat + (1 - s) * p on the xz of the predicted x0 over the
-    path's frames (`path` (B, n, 2) metres); the map to normalised units is affine per channel,
-    so blending there equals blending in metres."""
+    path's frames (`path` (B, n, 2) metres, evenly spaced), p the path's point of the same frame
+    ("time": the paper's, which also imposes the path's even pace, so a model that starts slowly
+    is pulled forward, and across a corner) or the path's point as far along it as p_hat is along
+    its own ("pace": `at_own_pace`, the model keeps its speeding up and slowing down). The map to
+    normalised units is affine per channel, so blending there equals blending in metres."""
+    if to not in ("time", "pace"):
+        raise ValueError(f"blend_to must be 'time' or 'pace', got {to!r}")
     target = (path - mean[[0, 2]]) / std[[0, 2]]
 
     def blend(x0: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         x0 = x0.clone()
         frames = target.shape[1]
-        x0[:, :frames, [0, 2]] = s * x0[:, :frames, [0, 2]] + (1.0 - s) * target.to(x0)
+        predicted = x0[:, :frames, [0, 2]]
+        if to == "time":
+            towards = target.to(x0)
+        else:
+            metres = predicted * std[[0, 2]].to(x0) + mean[[0, 2]].to(x0)
+            towards = (at_own_pace(metres, path.to(x0)) - mean[[0, 2]].to(x0)) / std[[0, 2]].to(x0)
+        x0[:, :frames, [0, 2]] = s * predicted + (1.0 - s) * towards
         return x0
 
     return blend
@@ -91,7 +118,7 @@ def sample_navigation(trained: TrainedModel, request: NavRequest, text_encoder: 
     blend = None
     if request.path is not None and request.blend != 1.0:
         path = torch.as_tensor(np.asarray(request.path, np.float32), device=device)[None]
-        blend = path_blend(path, request.blend, mean, std)
+        blend = path_blend(path, request.blend, mean, std, request.blend_to)
     outputs = diffusion.sample_with_prediction(
         classifier_free(model, scale), (1, frames, len(mean)), cond, known=cond["known"],
         known_mask=cond["known_mask"], x0_guidance=x0_guidance(terms, mean, std), x0_correction=blend,

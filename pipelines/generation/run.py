@@ -30,6 +30,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import torch
@@ -83,6 +84,9 @@ class GenerateConfig:
         blend: trajectory blending s (1: the model alone, 0: the route). The model alone walked
             the pelvis over furniture on 4.7% of the frames of 8 procedural rooms (up to 11%); 0.3
             with a 0.3 m margin, on 0.1% (up to 0.8%), the arrival error 0.05 m against 0.11.
+        blend_to: what each frame is blended towards: the route's point of the same frame ("time",
+            the paper's: the route's even pace too) or the route's point as far along it as the
+            frame is along the model's own path ("pace": the model keeps its own pace).
         margin: clearance (m) kept from furniture by the route, the start and the goal. On the
             same 8 rooms the whole body was inside furniture on 0.97% of the walking frames at
             0.3 m (an arm's swing into a cabinet beside the route), 0.26% at 0.4.
@@ -121,6 +125,7 @@ class GenerateConfig:
     seed: int = 0
     path: str = "astar"
     blend: float = 0.3
+    blend_to: Literal["time", "pace"] = "time"
     margin: float = 0.4
     interaction_frames: int = 120
     nav_goal_weight: float = 30.0
@@ -206,7 +211,7 @@ def _navigate(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text) ->
     room_map = RoomMap(torch.from_numpy(fm.walkable.astype(np.uint8)), fm.resolution, *fm.origin)
     request = NavRequest("generate", cfg.nav_text, _root([0.0, height, 0.0], 0.0),
                          _root([goal[0], height, goal[2]], wrap_to_pi(scene.nav_goal.yaw - scene.start.yaw)), frames,
-                         crop_floor_map(room_map, to_world, run.floor_crop), route, cfg.blend)
+                         crop_floor_map(room_map, to_world, run.floor_crop), route, cfg.blend, cfg.blend_to)
     root, predicted = sample_navigation(trained, request, text, NavGuidance(cfg.nav_goal_weight, cfg.collision_weight, cfg.clearance),
                                         cfg.steps, cfg.guidance_scale, cfg.seed)
     # The sampler imposes the goal on the last frame; where the model stops short that frame is a

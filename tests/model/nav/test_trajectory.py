@@ -5,7 +5,7 @@ import torch
 from model.core.text import HashingTextEncoder
 from model.nav.floormap import RoomMap, crop_floor_map
 from model.nav.paths import resample_path
-from model.nav.trajectory import NavGuidance, NavRequest, path_blend, sample_navigation
+from model.nav.trajectory import NavGuidance, NavRequest, at_own_pace, path_blend, sample_navigation
 from model.stages.trained import model_from_checkpoint
 from tests.helpers.tiny_runs import train_tiny_runs
 
@@ -35,6 +35,34 @@ def test_blend_zero_follows_the_path_and_blend_one_is_the_plain_sample(runs):
     mean, std = trained.mean, trained.std
     x0 = torch.randn(1, 196, 5)
     assert torch.equal(path_blend(torch.from_numpy(path)[None].float(), 1.0, mean, std)(x0, torch.tensor([3])), x0)
+
+
+def test_the_path_at_a_walks_own_pace_keeps_its_speeding_up_and_its_ends():
+    path = torch.from_numpy(resample_path(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), 21)).float()[None]
+    # A walk along a straight line that starts slowly: a quarter of its length in its first half.
+    fractions = torch.cat([torch.linspace(0.0, 0.25, 11), torch.linspace(0.25, 1.0, 11)[1:]])
+    walk = torch.stack([3.0 * fractions, torch.full_like(fractions, 5.0)], dim=-1)[None]
+    paced = at_own_pace(walk, path)
+    torch.testing.assert_close(paced[0, 0], path[0, 0])
+    torch.testing.assert_close(paced[0, -1], path[0, -1])
+    torch.testing.assert_close(paced[0, 10], torch.tensor([1.0, 0.0]))  # a quarter of the 4 m path
+    progress = torch.where(paced[0, :, 0] < 2.0 - 1e-6, paced[0, :, 0], 2.0 + paced[0, :, 1])  # metres along it
+    assert torch.all(progress[1:] >= progress[:-1] - 1e-6)
+
+
+def test_a_pace_blend_pulls_across_the_path_and_refuses_unknown_modes(runs):
+    trained = model_from_checkpoint(runs / "nav-scene" / "last.pt")
+    mean, std = trained.mean, trained.std
+    path = torch.from_numpy(resample_path(np.array([[0.0, 0.0], [0.0, 3.0]]), 31)).float()[None]
+    x0 = torch.zeros(1, 196, 5)
+    x0[0, :31, 0] = 0.4  # walking beside the path, at its pace
+    x0[0, :31, 2] = torch.linspace(0.0, 3.0, 31)
+    normalised = (x0 - mean) / std
+    blended = path_blend(path, 0.25, mean, std, "pace")(normalised, torch.tensor([3])) * std + mean
+    torch.testing.assert_close(blended[0, :31, 0], torch.full((31,), 0.1), atol=1e-5, rtol=0)
+    torch.testing.assert_close(blended[0, :31, 2], x0[0, :31, 2], atol=1e-5, rtol=0)
+    with pytest.raises(ValueError, match="blend_to"):
+        path_blend(path, 0.5, mean, std, "nearest")
 
 
 def test_guided_navigation_imposes_start_and_goal(runs):
