@@ -35,7 +35,7 @@ lock:
 
 test: $(STAMP)
 	@bash scripts/ensure_system_libs.sh
-	$(PY) -m pytest -n $(WORKERS) tests
+	$(PY) -m pytest -n $(WORKERS) --dist loadgroup tests
 
 datasets: $(STAMP)
 	$(PY) -m pipelines datasets --data $(DATA) --scale $(SCALE) --workers $(WORKERS)

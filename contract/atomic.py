@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import socket
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -18,9 +19,10 @@ TMP_TAG = ".tmp-"
 
 
 def temporary_path(path: Path) -> Path:
-    """The hidden temporary name `path` is written under before it is moved into place."""
+    """The hidden temporary name `path` is written under before it is moved into place: unique
+    to the writing host and process, so writers on several nodes of a shared folder never share one."""
     path = Path(path)
-    return path.with_name(f".{path.name}{TMP_TAG}{os.getpid()}")
+    return path.with_name(f".{path.name}{TMP_TAG}{socket.gethostname()}-{os.getpid()}")
 
 
 def atomic_write(path: Path, write: Callable[[BinaryIO], Any]) -> Path:

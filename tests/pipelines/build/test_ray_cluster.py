@@ -23,7 +23,8 @@ from tests.pipelines import fake_dataset
 from tests.pipelines.cli_helpers import run
 from tests.pipelines.generation.test_batch import GENERATED, _args, _summary, _two_rows
 
-pytestmark = [pytest.mark.ray, pytest.mark.ray_cluster]
+# One cluster for the module: under `make test`'s xdist (--dist loadgroup) its tests share a worker.
+pytestmark = [pytest.mark.ray, pytest.mark.ray_cluster, pytest.mark.xdist_group("ray_cluster")]
 
 STALLED = "train-00000-of-00004"
 
