@@ -2,9 +2,12 @@
 in-paints the body around a given pelvis trajectory.
 
 The known values are the trajectory's 5 root values and the 4 root channels of the 263-d
-features derived from it (`root_channels`), imposed at every denoising step, so the lifted
-features agree with the trajectory; the joints are recovered with the imposed absolute root
-(`model.body.joints.interaction_to_joints`), so the pelvis is the trajectory itself.
+features derived from it (`root_channels`). In-painting "impose" (the paper's) imposes them at
+every denoising step, so the lifted features agree with the trajectory; the joints are recovered
+with the imposed absolute root (`model.body.joints.interaction_to_joints`), so the pelvis is the
+trajectory itself. "guide" (OmniControl's, the paper's Table 4) imposes nothing: the network reads
+them as its condition and a trajectory objective pulls the pelvis towards them
+(`model.body.trajectory_guidance`); the pelvis is then the body's own (`root_of_body`).
 """
 
 from __future__ import annotations
@@ -20,10 +23,11 @@ from contract.parquet import read_table_file, write_table_file
 from contract.tables import BODY_SAMPLES, LOCO3DFRONT, NAV_SAMPLES
 from model.body.joints import LIFTING_DIMS
 from model.body.sampling import BodyRequest, BodySampleConfig, GuidanceTerms, generate_bodies
+from model.body.trajectory_guidance import InpaintingConfig, generate_guided_bodies
 from model.core.checkpoint import TrainedModel
 from model.core.data import Progress
 from model.core.text import TextEncoder, build_text_encoder
-from motion.features import ROOT_LIN_VEL, ROOT_ROT_VEL, ROOT_Y
+from motion.features import ROOT_LIN_VEL, ROOT_ROT_VEL, ROOT_Y, facing_heading, recover_root
 from motion.geometry import rotate_about_y, transform_points, wrap_to_pi
 from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading, split_interaction_vector
 
@@ -76,24 +80,43 @@ class LiftedMotion:
 
 def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str], roots: Sequence[np.ndarray],
          cfg: BodySampleConfig, text_encoder: TextEncoder, progress: Progress | None = None,
-         guidance: GuidanceTerms | None = None) -> list[LiftedMotion]:
-    """Whole bodies whose pelvis follows each root trajectory (N_i, 5), from the body-base
-    checkpoint `trained`, optionally under test-time guidance of the pose (e.g. J_p against the
-    furniture beside the walk)."""
+         guidance: GuidanceTerms | None = None, inpainting: InpaintingConfig | None = None) -> list[LiftedMotion]:
+    """Whole bodies along each root trajectory (N_i, 5), from the body-base checkpoint `trained`,
+    optionally under test-time guidance of the pose (e.g. J_p against the furniture beside the
+    walk); `inpainting` (default: impose) says how the pelvis follows the trajectory."""
     if trained.config.stage != "body-base":
         raise ValueError(f"lifting needs a body-base checkpoint, got {trained.config.stage}")
+    inpainting = inpainting or InpaintingConfig()
     requests = [BodyRequest(sid, text, *lifting_known(root)) for sid, text, root in zip(sample_ids, texts, roots)]
-    bodies = generate_bodies(trained, requests, cfg, text_encoder, guidance, progress)
+    if inpainting.inpainting == "impose":
+        bodies = generate_bodies(trained, requests, cfg, text_encoder, guidance, progress)
+    elif inpainting.inpainting == "guide":
+        bodies = generate_guided_bodies(trained, requests, cfg, text_encoder, inpainting.trajectory_weight, guidance,
+                                        inpainting.path_condition, progress)
+    else:
+        raise ValueError(f"unknown in-painting {inpainting.inpainting!r} (impose or guide)")
     return [LiftedMotion(body.sample_id, body.text, body.vectors[:, ROOT_DIM:], np.asarray(root, np.float32), body.joints,
                          body.network_joints, split_interaction_vector(body.vectors)[0])
             for body, root in zip(bodies, roots)]
 
 
+def root_of_body(features: np.ndarray, joints: np.ndarray) -> np.ndarray:
+    """(N, 5) navigation root `[x, y, z, cos θ, sin θ]` of a lifted body's own pelvis: its joints'
+    pelvis (N, 22, 3) and the heading its features (N, 263) turn by from its first frame's facing
+    (the heading of the vectors `model.body.skeleton.body_vectors` gives it)."""
+    heading = facing_heading(np.asarray(joints[0], np.float64)) + recover_root(np.asarray(features, np.float64))[0]
+    return np.concatenate([np.asarray(joints, np.float64)[:, 0], np.cos(heading)[:, None], np.sin(heading)[:, None]],
+                          axis=1).astype(np.float32)
+
+
 def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, out: Path, cfg: BodySampleConfig,
-                    text_encoder: TextEncoder | None = None, progress: Progress | None = None) -> Path:
+                    text_encoder: TextEncoder | None = None, progress: Progress | None = None,
+                    inpainting: InpaintingConfig | None = None) -> Path:
     """Lift with the body-base `trained` the root trajectories of a navigation samples file
-    (`model.nav_samples`) of the pairs of the Loco-3D-FRONT folder `dataset`; write
-    `model.body_samples` to `out` (Parquet), with the joints also in each pair's room frame."""
+    (`model.nav_samples`) of the pairs of the Loco-3D-FRONT folder `dataset` (`inpainting`:
+    default impose); write `model.body_samples` to `out` (Parquet; `root` is the given
+    trajectory, `root_of_body` of its features and joints the body's own), with the joints also
+    in each pair's room frame."""
     table = read_table_file(Path(trajectories), NAV_SAMPLES)
     rows = table.to_pylist()
     pairs = open_dataset(dataset, LOCO3DFRONT).table("pairs", columns=["sample_id", "canonical_to_world"])
@@ -103,7 +126,7 @@ def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, ou
         raise ValueError(f"{trajectories}: {len(unknown)} samples are no pairs of {dataset}, e.g. {unknown[0]!r}")
     encoder = text_encoder or build_text_encoder(trained.config.text_encoder)
     lifted = lift(trained, [r["sample_id"] for r in rows], [r["text"] for r in rows],
-                  [NAV_SAMPLES.array(r, "root") for r in rows], cfg, encoder, progress)
+                  [NAV_SAMPLES.array(r, "root") for r in rows], cfg, encoder, progress, inpainting=inpainting)
     write_table_file(Path(out), [{
         "sample_id": m.sample_id, "text": m.text, "num_frames": len(m.root), "features": m.features, "root": m.root,
         "joints": m.joints,

@@ -146,17 +146,21 @@ def _lift(args: argparse.Namespace) -> int:
 
     from model.body.lift import lift_to_parquet  # noqa: PLC0415
     from model.body.sampling import BodySampleConfig  # noqa: PLC0415
+    from model.body.trajectory_guidance import InpaintingConfig  # noqa: PLC0415
 
     trained = input_model("--checkpoint", args.checkpoint, ("body-base",))
     input_file("--trajectories", args.trajectories, "navigation samples Parquet of `sample`")
     dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
     cfg = BodySampleConfig(**values_from(args, BodySampleConfig))
+    inpainting = InpaintingConfig(**values_from(args, InpaintingConfig))
     positive("--sample-steps", cfg.sample_steps)
     positive("--batch-size", cfg.batch_size)
+    positive("--trajectory-weight", inpainting.trajectory_weight, allow_zero=True)
     try:
         with tqdm(total=pq.read_metadata(args.trajectories).num_rows, desc="lift", unit="motion", delay=2) as bar:
-            return _print(str(lift_to_parquet(trained, args.trajectories, dataset, args.out, cfg, progress=bar.update)))
+            return _print(str(lift_to_parquet(trained, args.trajectories, dataset, args.out, cfg, progress=bar.update,
+                                              inpainting=inpainting)))
     except ValueError as error:
         raise UsageError(f"--trajectories {error}") from None
 
@@ -282,6 +286,7 @@ def _bench_generate(args: argparse.Namespace) -> int:
 def add_commands(commands: argparse._SubParsersAction) -> None:
     """Register the model commands on `python -m pipelines`."""
     from model.body.sampling import BodySampleConfig  # noqa: PLC0415
+    from model.body.trajectory_guidance import InpaintingConfig  # noqa: PLC0415
     from model.core.config import (
         LIFT_FOOT_PLANTING,
         PRESETS,
@@ -343,6 +348,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     lift.add_argument("--data", type=Path, default=Path("data"), help=data_help)
     lift.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.body_samples)")
     add_options(lift, BodySampleConfig, skip=("device",), defaults=BodySampleConfig(foot_planting=LIFT_FOOT_PLANTING))
+    add_options(lift, InpaintingConfig)
     lift.set_defaults(run=_lift)
 
     interact = commands.add_parser("interact", help="whole-body interactions for the SAMP augmentation rows of a split")

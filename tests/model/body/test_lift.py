@@ -5,8 +5,9 @@ import torch
 from contract.dataset import open_dataset
 from contract.parquet import read_table_file, write_table_file
 from contract.tables import BODY_SAMPLES, NAV_SAMPLES
-from model.body.lift import lift, lift_to_parquet, lifting_known, root_channels
+from model.body.lift import lift, lift_to_parquet, lifting_known, root_channels, root_of_body
 from model.body.sampling import BodySampleConfig
+from model.body.trajectory_guidance import InpaintingConfig
 from model.core.config import with_stage
 from model.core.text import HashingTextEncoder
 from motion.quality import off_skeleton_frames
@@ -76,3 +77,50 @@ def test_lifting_refuses_other_checkpoints_and_is_seeded(body_root, body_checkpo
     with pytest.raises(ValueError, match="needs a body-base checkpoint"):
         lift(model_from_checkpoint(nav), ["x"], ["walk"], [trajectory], BodySampleConfig(), text)
     assert torch.is_tensor(trained.mean)
+
+
+def _test_paths(body_root, count=2):
+    pairs = open_dataset(body_root / "loco3dfront").table("pairs", "test").to_pylist()[:count]
+    return ([p["sample_id"] for p in pairs], [p["texts"][0] for p in pairs],
+            [NAV_SAMPLES.array({**p, "root_predicted": p["root"]}, "root") for p in pairs])
+
+
+def _mean_miss(lifted, roots):
+    return float(np.mean([np.linalg.norm(m.joints[:, 0] - r[:, :3], axis=-1).mean() for m, r in zip(lifted, roots)]))
+
+
+def test_guided_lifting_follows_the_path_by_its_weight_and_stays_a_body(body_root, body_checkpoint):
+    trained = model_from_checkpoint(body_checkpoint)
+    ids, texts, roots = _test_paths(body_root)
+    cfg, text = BodySampleConfig(sample_steps=3, foot_planting=300.0), HashingTextEncoder(384)
+    misses = {}
+    for weight in (0.0, 5.0, 1e4):
+        lifted = lift(trained, ids, texts, roots, cfg, text, inpainting=InpaintingConfig("guide", weight))
+        misses[weight] = _mean_miss(lifted, roots)
+        for motion, root in zip(lifted, roots):
+            assert motion.joints.shape == (len(root), 22, 3) and np.isfinite(motion.joints).all()
+            assert not off_skeleton_frames(motion.joints).any()  # on the dataset's skeleton
+            np.testing.assert_allclose(motion.root, root)  # the given trajectory is kept beside
+            # The pelvis is the body's own, and `root_of_body` recovers it from the stored columns.
+            np.testing.assert_allclose(root_of_body(motion.features, motion.joints), motion.body_root, atol=1e-4)
+    assert misses[0.0] > misses[5.0] > misses[1e4]
+    # A weight past n / 2 pulls every frame's pelvis onto the path at the last step: the body is
+    # then on the skeleton around it, with its planted feet (not the network's) within the joints.
+    assert misses[1e4] < 0.02
+
+
+def test_impose_is_the_default_and_guide_imposes_nothing(body_root, body_checkpoint):
+    trained = model_from_checkpoint(body_checkpoint)
+    ids, texts, roots = _test_paths(body_root, 1)
+    cfg, text = BodySampleConfig(sample_steps=2, seed=1), HashingTextEncoder(384)
+    default = lift(trained, ids, texts, roots, cfg, text)[0]
+    imposed = lift(trained, ids, texts, roots, cfg, text, inpainting=InpaintingConfig("impose"))[0]
+    assert np.array_equal(default.joints, imposed.joints)
+    np.testing.assert_allclose(imposed.joints[:, 0], roots[0][:, :3], atol=1e-5)
+    free = lift(trained, ids, texts, roots, cfg, text, inpainting=InpaintingConfig("guide", 0.0))[0]
+    assert np.abs(free.joints[:, 0] - roots[0][:, :3]).max() > 1e-3
+    unconditioned = lift(trained, ids, texts, roots, cfg, text,
+                         inpainting=InpaintingConfig("guide", 0.0, path_condition=False))[0]
+    assert not np.array_equal(unconditioned.joints, free.joints)  # the path is the network's condition
+    with pytest.raises(ValueError, match="unknown in-painting"):
+        lift(trained, ids, texts, roots, cfg, text, inpainting=InpaintingConfig("blend"))

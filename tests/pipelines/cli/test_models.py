@@ -140,6 +140,14 @@ def test_train_stage_body_base_needs_both_datasets(data, tmp_path, capsys):
     status, _, err = run(capsys, "lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", samples,
                          "--data", data, "--out", lifted, "--sample-steps", 2)
     assert status == 0 and lifted.is_file(), err
+    guided = tmp_path / "guided.parquet"
+    status, _, err = run(capsys, "lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", samples,
+                         "--data", data, "--out", guided, "--sample-steps", 2, "--inpainting", "guide",
+                         "--trajectory-weight", 5)
+    assert status == 0 and guided.is_file(), err
+    assert_user_error(capsys, ["lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", samples,
+                               "--data", data, "--out", guided, "--inpainting", "guide", "--trajectory-weight", -1],
+                      "--trajectory-weight -1.0: must be >= 0")
     assert_user_error(capsys, ["lift", "--checkpoint", nav, "--trajectories", samples, "--data", data, "--out", lifted],
                       "--checkpoint", "a nav-base checkpoint, expected body-base")
     body_object = ["train-stage", "--stage", "body-object", "--data", root, "--out", tmp_path / "body-object", *TINY,

@@ -1,0 +1,186 @@
+"""Lifting by guidance (OmniControl's in-painting, the paper's Table 4): the body's root is not
+imposed; the network reads the given path as its condition and a trajectory objective pulls its
+pelvis towards the path at every denoising step, so the body's own pelvis follows the path
+softly and may leave it (`model.body.lift`'s "guide"; "impose" is PriorMDM's, the paper's main
+pipeline).
+
+OmniControl has two parts: a ControlNet branch that reads the control signal (its "realism
+guidance") and a gradient of the controlled joints' distance to their targets (its "spatial
+guidance"); its output pelvis is the network's. Here the body-base's lifting condition is the
+first part: the path's root values are the network's known input (`cond["known"]` under the
+lifting mask), as a hint, but the sampler does not write them into x0 or the sample. The second
+is `trajectory_descent`: a gradient step of the weighted objective on the predicted x0 itself, in
+metres, at every step including the last, each frame's whole body moved with its pelvis.
+
+Why on x0 and not through the denoiser (`model.core.guidance.x0_guidance`): the small body-base
+does not read its noisy input (its pelvis prediction misses the clean pelvis by 1.18 m whether
+x_t is that pelvis at t = 0 or noise at t = 300), so a gradient through it moves nothing that
+lasts: with no condition, through-network guidance left the pelvis 1.39 m from the path at best
+(weight 100) and diverged from 1000 on, and under the lifting condition the root's input is the
+known path, whose gradient with respect to x_t is zero. The final step's pull is then what
+brings the body to the path; the weight sets how far (see `InpaintingConfig`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import torch
+
+from model.body.foot_planting import foot_planting_correction
+from model.body.joints import interaction_to_joints
+from model.body.sampling import POSE_CHANNELS, BodyRequest, BodySampleConfig, GeneratedBody, GuidanceTerms, chain
+from model.body.skeleton import settle_body
+from model.core.checkpoint import TrainedModel
+from model.core.data import Progress
+from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
+from model.core.guidance import Objective, x0_descent, x0_guidance
+from model.core.seeds import generators
+from model.core.text import TextEncoder
+from motion.features import RIC, ROOT_Y, ROT6D
+from motion.root import INTERACTION_DIM, ROOT_DIM
+
+Inpainting = Literal["impose", "guide"]
+INPAINTING_MODES: tuple[str, ...] = ("impose", "guide")
+# Weight of the trajectory objective in "guide" lifting (`InpaintingConfig.trajectory_weight`).
+# On 8 Loco-3D-FRONT test paths (117 frames on average) lifted by a `small` body-base under the
+# path condition: mean pelvis distance to the path 0.106 m at weight 0, 0.095 at 5, 0.062 at 20.
+TRAJECTORY_WEIGHT = 20.0
+
+
+@dataclass
+class InpaintingConfig:
+    """How a lifted body follows its trajectory.
+
+    Args:
+        inpainting: "impose" (PriorMDM's, the paper's main pipeline: the trajectory's root values
+            are imposed at every denoising step, the pelvis is the trajectory) or "guide"
+            (OmniControl's, the paper's Table 4 row: nothing is imposed, the trajectory objective
+            pulls the pelvis towards the path at every step; the body's own pelvis is the output).
+        trajectory_weight: "guide": weight w of the trajectory objective J (per frame the squared
+            distance, m^2, of the pelvis xz and height to the path, mean over the frames), a step
+            of w * grad J on the predicted x0 at every step: 2 * w / n of each frame's miss for a
+            motion of n frames, at most the whole miss (0: no pull).
+        path_condition: "guide": the body-base reads the path as its lifting condition (the role
+            of OmniControl's ControlNet hint), without it being imposed; off: text only, the path
+            reaching the body by the trajectory objective alone.
+    """
+
+    inpainting: Inpainting = "impose"
+    trajectory_weight: float = TRAJECTORY_WEIGHT
+    path_condition: bool = True
+
+
+def trajectory_objective(target: torch.Tensor, valid: torch.Tensor) -> Objective:
+    """Per sample, the mean over its valid frames of the squared distance (m^2) of the pelvis
+    (x, y, z: xz and height, the first 3 values of 268-d interaction vectors) to `target`
+    (B, N, 3) pelvis positions of the given path; `valid` (B, N) bool."""
+    weight = valid.to(torch.float32)
+
+    def objective(vector: torch.Tensor) -> torch.Tensor:
+        squared = ((vector[..., :3] - target.to(vector)) ** 2).sum(-1)
+        w = weight.to(vector)
+        return (squared * w).sum(-1) / w.sum(-1).clamp(min=1.0)
+
+    return objective
+
+
+def translation_steps(vector: torch.Tensor, step: torch.Tensor) -> torch.Tensor:
+    """(B, N, 268) interaction vectors (metres) with each frame's whole body moved by `step`
+    (B, N, 3): the pelvis xz and height, and the joints' heights with it (HumanML3D's `ric`
+    heights and the root height are absolute, its xz offsets are relative to the pelvis)."""
+    out = vector.clone()
+    out[..., :3] = vector[..., :3] + step
+    for index in (*range(ROOT_DIM + RIC.start + 1, ROOT_DIM + RIC.stop, 3), ROOT_DIM + ROOT_Y.start):
+        out[..., index] = vector[..., index] + step[..., 1]
+    return out
+
+
+def trajectory_descent(target: torch.Tensor, valid: torch.Tensor, weight: float, mean: torch.Tensor,
+                       std: torch.Tensor) -> X0Correction:
+    """The sampler's x0 correction of "guide" lifting (on normalised x0): at every step, the final
+    one included, each frame's body moved down the gradient of `weight` times the trajectory
+    objective (`trajectory_objective` towards `target` (B, N, 3)), in metres: by
+    2 * weight / n of its pelvis's miss for a motion of n frames (capped at the whole miss)."""
+    objective = trajectory_objective(target, valid)
+    frames = valid.sum(-1).clamp(min=1).to(torch.float32)
+    # The step is w * grad J = 2 w / n * miss; a pull past the path would be no guidance.
+    cap = (frames / (2.0 * weight)).clamp(max=1.0) if weight > 0 else torch.ones_like(frames)
+
+    def correction(x0: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        motion = x0 * std + mean
+        with torch.enable_grad():
+            pelvis = motion[..., :3].detach().requires_grad_(True)
+            grad, = torch.autograd.grad(weight * objective(torch.cat([pelvis, motion[..., 3:]], -1)).sum(), pelvis)
+        step = -grad * cap.to(grad)[:, None, None]
+        return (translation_steps(motion, step) - mean) / std
+
+    return correction
+
+
+@torch.no_grad()
+def generate_guided_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg: BodySampleConfig,
+                           text_encoder: TextEncoder, weight: float, guidance: GuidanceTerms | None = None,
+                           condition: bool = True, progress: Progress | None = None) -> list[GeneratedBody]:
+    """The motions of lifting `requests` (known: a path's lifting values, `model.body.lift.lifting_known`)
+    from a body-base checkpoint with nothing imposed: the network reads the known values as its
+    condition when `condition` (else text only), each frame's body is pulled towards the path's
+    pelvis by `trajectory_descent` with `weight` (0: none) at every step, the feet are planted
+    (`cfg.foot_planting`) and the body put on the skeleton, as `model.body.sampling.generate_bodies`
+    does; `guidance` adds other test-time terms (through the denoiser, or direct steps on the pose)."""
+    run = trained.config
+    diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.sample_steps or run.diffusion.sample_steps)
+    scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
+    model = trained.model.to(cfg.device)
+    denoiser = classifier_free(model, scale)
+    mean, std = trained.mean.to(cfg.device), trained.std.to(cfg.device)
+    generated = []
+    for begin in range(0, len(requests), cfg.batch_size):
+        chunk = requests[begin: begin + cfg.batch_size]
+        lengths = torch.tensor([len(r.known) for r in chunk], device=cfg.device)
+        shape = (len(chunk), run.denoiser.max_frames, INTERACTION_DIM)
+        nothing = torch.zeros(shape, device=cfg.device)
+        known, mask = torch.zeros_like(nothing), torch.zeros_like(nothing)
+        valid = torch.arange(shape[1], device=cfg.device)[None] < lengths[:, None]
+        target = torch.zeros(len(chunk), shape[1], 3, device=cfg.device)
+        for row, request in enumerate(chunk):
+            n = len(request.known)
+            values = torch.from_numpy(np.asarray(request.known, np.float32)).to(cfg.device)
+            target[row, :n] = values[:, :3]
+            if condition:
+                read = torch.from_numpy(np.asarray(request.mask, np.float32)).to(cfg.device)
+                known[row, :n], mask[row, :n] = (values - mean) / std * read, read
+        cond = {"text": text_encoder.encode([r.text for r in chunk]).to(cfg.device), "known": known,
+                "known_mask": mask, "valid": valid}
+        terms = [] if guidance is None else guidance(chunk, shape[1])
+        corrections = [trajectory_descent(target, valid, weight, mean, std)] if weight > 0 else []
+        descent = x0_descent(terms, mean, std, POSE_CHANNELS)
+        corrections += [] if descent is None else [descent]
+        if cfg.foot_planting > 0:
+            corrections.append(foot_planting_correction(cfg.foot_planting, nothing, nothing, valid, mean, std))
+        sample, _ = diffusion.sample_with_prediction(denoiser, shape, model.prepare(cond), device=cfg.device,
+                                                     x0_guidance=x0_guidance(terms, mean, std),
+                                                     x0_correction=chain(corrections),
+                                                     generator=generators(cfg.seed, [r.sample_id for r in chunk]))
+        vectors = sample * std + mean
+        joints = interaction_to_joints(vectors).cpu().numpy()
+        vectors = vectors.cpu().numpy()
+        for row, request in enumerate(chunk):
+            n = len(request.known)
+            generated.append(_settled(request, vectors[row, :n], joints[row, :n], cfg.skeleton))
+        if progress is not None:
+            progress(len(chunk))
+    return generated
+
+
+def _settled(request: BodyRequest, vectors: np.ndarray, joints: np.ndarray, skeleton: bool) -> GeneratedBody:
+    """The output body of one motion (no frame imposed, so no foot pinned): on the skeleton with
+    the network's 6-D rotations, unless `skeleton` is off."""
+    network, vectors = joints.astype(np.float32), vectors.astype(np.float32)
+    if not skeleton:
+        return GeneratedBody(request.sample_id, request.text, vectors, network, network)
+    body, settled = settle_body(network, rotations=vectors[:, ROOT_DIM + ROT6D.start:ROOT_DIM + ROT6D.stop])
+    return GeneratedBody(request.sample_id, request.text, vectors if settled is None else settled, body, network)
