@@ -111,12 +111,14 @@ def root_of_body(features: np.ndarray, joints: np.ndarray) -> np.ndarray:
 
 def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, out: Path, cfg: BodySampleConfig,
                     text_encoder: TextEncoder | None = None, progress: Progress | None = None,
-                    inpainting: InpaintingConfig | None = None) -> Path:
+                    inpainting: InpaintingConfig | None = None, pelvis_out: Path | None = None) -> Path:
     """Lift with the body-base `trained` the root trajectories of a navigation samples file
     (`model.nav_samples`) of the pairs of the Loco-3D-FRONT folder `dataset` (`inpainting`:
     default impose); write `model.body_samples` to `out` (Parquet; `root` is the given
     trajectory, `root_of_body` of its features and joints the body's own), with the joints also
-    in each pair's room frame."""
+    in each pair's room frame; with `pelvis_out`, also the bodies' own pelvis trajectories as
+    `model.nav_samples` there (`root` and `root_predicted` alike: nothing is imposed after the
+    network), which the navigation metrics score (`model.nav.metrics`)."""
     table = read_table_file(Path(trajectories), NAV_SAMPLES)
     rows = table.to_pylist()
     pairs = open_dataset(dataset, LOCO3DFRONT).table("pairs", columns=["sample_id", "canonical_to_world"])
@@ -133,4 +135,8 @@ def lift_to_parquet(trained: TrainedModel, trajectories: Path, dataset: Path, ou
         "joints_world": transform_points(np.asarray(to_world[m.sample_id]).reshape(4, 4), m.joints).astype(np.float32),
         "joints_network": m.network_joints,
     } for m in lifted], BODY_SAMPLES)
+    if pelvis_out is not None:
+        write_table_file(Path(pelvis_out), [{
+            "sample_id": m.sample_id, "text": m.text, "num_frames": len(m.root), "root": own, "root_predicted": own,
+        } for m, own in ((m, root_of_body(m.features, m.joints)) for m in lifted)], NAV_SAMPLES)
     return Path(out)

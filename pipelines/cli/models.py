@@ -152,6 +152,8 @@ def _lift(args: argparse.Namespace) -> int:
     input_file("--trajectories", args.trajectories, "navigation samples Parquet of `sample`")
     dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
+    if args.pelvis_out is not None:
+        output_file("--pelvis-out", args.pelvis_out, (".parquet",))
     cfg = BodySampleConfig(**values_from(args, BodySampleConfig))
     inpainting = InpaintingConfig(**values_from(args, InpaintingConfig))
     positive("--sample-steps", cfg.sample_steps)
@@ -160,7 +162,7 @@ def _lift(args: argparse.Namespace) -> int:
     try:
         with tqdm(total=pq.read_metadata(args.trajectories).num_rows, desc="lift", unit="motion", delay=2) as bar:
             return _print(str(lift_to_parquet(trained, args.trajectories, dataset, args.out, cfg, progress=bar.update,
-                                              inpainting=inpainting)))
+                                              inpainting=inpainting, pelvis_out=args.pelvis_out)))
     except ValueError as error:
         raise UsageError(f"--trajectories {error}") from None
 
@@ -347,6 +349,9 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     lift.add_argument("--trajectories", type=Path, required=True, help="navigation samples .parquet of `sample`")
     lift.add_argument("--data", type=Path, default=Path("data"), help=data_help)
     lift.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.body_samples)")
+    lift.add_argument("--pelvis-out", type=Path, default=None,
+                      help="also write the bodies' own pelvis paths to this .parquet (model.nav_samples, for "
+                           "`evaluate`; with --inpainting guide they leave the given trajectories)")
     add_options(lift, BodySampleConfig, skip=("device",), defaults=BodySampleConfig(foot_planting=LIFT_FOOT_PLANTING))
     add_options(lift, InpaintingConfig)
     lift.set_defaults(run=_lift)

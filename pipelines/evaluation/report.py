@@ -27,6 +27,7 @@ COLUMNS = {
     "height_error_m": "goal height err. (m) ↓",
     "arrival_position_error_m": "arrival pos. err. (m) ↓",
     "collision_ratio": "collision ratio ↓",
+    "mean_pelvis_distance_m": "pelvis off its path, largest (m)",
     "penetration_m": "penetration (m) ↓",
     "penetration_ratio": "penetration ratio ↓",
     "fid": "FID ↓",

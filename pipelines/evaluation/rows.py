@@ -3,11 +3,13 @@ with which test-time guidance, and, for a checkpoint `make train` does not write
 `train-stage` command that would produce it.
 
 A row whose checkpoint (or whose guidance) is missing becomes an explicit "not run" row with the
-reason and the command; adding a row is one line in `table_rows`.
+reason and the command; adding a row is one line in `table_rows`. Table 4 repeats Table 1's
+nav-scene row (its samples, not sampled again) as the paper's "Ours" beside the alternatives.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,10 +32,16 @@ class Row:
     Args:
         key: its name in tables.json and its samples folder under REPORTS/samples.
         label: its name in tables.md.
-        kind: "nav" (trajectories lifted to bodies), "interaction", or a ground truth kind.
+        kind: "nav" (trajectories sampled by `run` and lifted to bodies), "guide-lift" (the
+            trajectories of row `lifts` lifted by OmniControl-style guidance,
+            `lift --inpainting guide`, scored on the bodies' own pelvis), "interaction", or a
+            ground truth kind.
         run: the run folder under RUNS holding `last.pt` (None for ground truth).
         guided: with test-time guidance (nav: J_g + J_c; interaction: J_g + J_p).
         not_run: why the row has no numbers (None: it is run).
+        lifts: a "guide-lift" row: the key of the navigation row whose trajectories it lifts.
+        shares: the key of a row of another table whose samples and numbers it repeats (so that
+            a table holds its reference row); it samples nothing itself.
     """
 
     key: str
@@ -42,6 +50,13 @@ class Row:
     run: str | None = None
     guided: bool = False
     not_run: str | None = None
+    lifts: str | None = None
+    shares: str | None = None
+
+    @property
+    def folder(self) -> str:
+        """Its samples folder under REPORTS/samples: its own, or the shared row's."""
+        return self.shares or self.key
 
 
 def train_command(runs: Path, data: Path, run: str) -> str:
@@ -91,10 +106,11 @@ def table_rows(runs: Path) -> dict[str, list[Row]]:
         "table4_ablations": [
             nav("nav-base-no-known-relative", "nav-base, absolute frame index (--no-known-relative)",
                 "nav-base-no-known-relative"),
-            _not_supported("nav-full-body", "Full-body representation for navigation",
+            dataclasses.replace(nav("nav-scene-guide-lift", "Ours (OmniControl in-painting: lift --inpainting guide)",
+                                    "nav-scene"), kind="guide-lift", lifts="nav-scene"),
+            _not_supported("nav-full-body", "Ours (full-body rep)",
                            "not supported: the navigation stages model the 5-d root only (model.core.config.with_stage)"),
-            _not_supported("inpainting-alternatives", "In-painting alternatives",
-                           "not supported: the sampler has one in-painting (imposing the known frames at every "
-                           "step, model.core.diffusion); no alternative is implemented"),
+            dataclasses.replace(nav("table4-nav-scene", "Ours (nav-scene, imposed lifting: Table 1's row)", "nav-scene"),
+                                shares="nav-scene"),
         ],
     }

@@ -2,7 +2,9 @@
 
 Every run row is sampled with `EvalConfig.seeds` sampling seeds at `sample_steps` respaced
 steps: navigation rows sample the split's pairs and lift them to bodies with body-base,
-interaction rows generate the SAMP augmentation's split. Samples are cached per row and seed
+interaction rows generate the SAMP augmentation's split, and Table 4's OmniControl in-painting
+row ("guide-lift") lifts the nav-scene row's trajectories of the same seeds by guidance
+(`lift --inpainting guide`), after them, and is scored on the bodies' own pelvis. Samples are cached per row and seed
 under REPORTS/samples/<row>/ beside a `settings.json` (the settings and each checkpoint's
 SHA-256): a rerun with the same settings scores the same files, so it reproduces the numbers;
 changed settings or checkpoints resample that row. Seed 0 of an unguided row reuses the
@@ -37,6 +39,7 @@ from model.body import metrics as body_metrics
 from model.body.interact import interactions_to_parquet
 from model.body.lift import lift_to_parquet
 from model.body.sampling import BodySampleConfig
+from model.body.trajectory_guidance import TRAJECTORY_WEIGHT, InpaintingConfig
 from model.core.config import LIFT_FOOT_PLANTING
 from model.core.data import Progress
 from model.evaluator.metrics import frechet_distance, score_samples
@@ -60,6 +63,8 @@ from pipelines.train import LEDGER, LIFT, samples_path, split_rows
 log = logging.getLogger(__name__)
 SAMPLES = "samples"
 LIFT_BASE = "body-base"
+# Rows whose samples are a navigation file and a bodies file (`-lift`), scored by `Scorer.nav`.
+LIFTED_KINDS = ("nav", "guide-lift")
 
 
 @dataclass
@@ -79,6 +84,8 @@ class EvalConfig:
             its mean depth through the denoiser; ours is a step on x0 itself, `model.core.guidance`).
         foot_planting: stiffness of the foot planting when lifting the navigation rows
             (`model.body.foot_planting`; 0: none).
+        trajectory_weight: Table 4's OmniControl in-painting row: the weight of its trajectory
+            objective (`lift --inpainting guide --trajectory-weight`).
         repeats: R-precision shuffles per seed.
         workers: parallel sampling processes.
         figure_pairs: pairs drawn in the top-down figure.
@@ -93,6 +100,7 @@ class EvalConfig:
     interaction_goal_weight: float = 100.0
     penetration_weight: float = 1.0
     foot_planting: float = LIFT_FOOT_PLANTING
+    trajectory_weight: float = TRAJECTORY_WEIGHT
     repeats: int = 20
     workers: int = 2
     figure_pairs: int = 4
@@ -110,22 +118,32 @@ class SampleCache:
         self.root, self.runs, self.cfg = Path(reports) / SAMPLES, Path(runs), cfg
 
     def path(self, row: Row, seed: int, lifted: bool = False) -> Path:
-        return self.root / row.key / f"seed-{seed}{'-lift' if lifted else ''}.parquet"
+        return self.folder_path(row.folder, seed, lifted)
+
+    def folder_path(self, folder: str, seed: int, lifted: bool = False) -> Path:
+        return self.root / folder / f"seed-{seed}{'-lift' if lifted else ''}.parquet"
 
     def checkpoints(self, row: Row) -> dict[str, Path]:
         used = {row.run: self.runs / row.run / "last.pt"}
-        if row.kind == "nav":
+        if row.kind in LIFTED_KINDS:
             used[LIFT_BASE] = self.runs / LIFT_BASE / "last.pt"
         return used
 
     def settings(self, row: Row) -> dict:
         cfg = self.cfg
-        weights = {"nav": (cfg.nav_goal_weight, cfg.collision_weight),
-                   "interaction": (cfg.interaction_goal_weight, cfg.penetration_weight)}[row.kind]
-        return {"split": cfg.split, "sample_steps": cfg.sample_steps, "limit": cfg.limit,
-                "guidance": list(weights) if row.guided else None,
-                **({"foot_planting": cfg.foot_planting} if row.kind == "nav" else {}),
-                "checkpoints": {name: fingerprint(path) for name, path in self.checkpoints(row).items()}}
+        weights = {"interaction": (cfg.interaction_goal_weight, cfg.penetration_weight)}.get(
+            row.kind, (cfg.nav_goal_weight, cfg.collision_weight))
+        settings = {"split": cfg.split, "sample_steps": cfg.sample_steps, "limit": cfg.limit,
+                    "guidance": list(weights) if row.guided else None,
+                    **({"foot_planting": cfg.foot_planting} if row.kind in LIFTED_KINDS else {}),
+                    "checkpoints": {name: fingerprint(path) for name, path in self.checkpoints(row).items()}}
+        if row.kind == "guide-lift":
+            settings["lifting"] = {"trajectories": row.lifts, **dataclasses.asdict(self.inpainting())}
+        return settings
+
+    def inpainting(self) -> InpaintingConfig:
+        """How the "guide-lift" rows lift."""
+        return InpaintingConfig("guide", self.cfg.trajectory_weight)
 
     def prepare(self, row: Row) -> list[int]:
         """The seeds of `row` still to sample; drops the row's files made with other settings."""
@@ -138,12 +156,13 @@ class SampleCache:
         atomic_write_json(stored, settings)
         self._reuse_train_samples(row)
         return [s for s in range(self.cfg.seeds)
-                if not (self.path(row, s).is_file() and (row.kind != "nav" or self.path(row, s, True).is_file()))]
+                if not (self.path(row, s).is_file()
+                        and (row.kind not in LIFTED_KINDS or self.path(row, s, True).is_file()))]
 
     def _reuse_train_samples(self, row: Row) -> None:
         """Copy `make train`'s seed-0 samples of an unguided row when they match the settings."""
         ledger = self.runs / LEDGER
-        if row.guided or self.cfg.limit is not None or not ledger.is_file():
+        if row.guided or row.kind not in ("nav", "interaction") or self.cfg.limit is not None or not ledger.is_file():
             return
         trained = json.loads(ledger.read_text())["settings"]
         config = json.loads((self.runs / row.run / "config.json").read_text())
@@ -170,6 +189,13 @@ def _nav_job(checkpoint: Path, lifter: Path, dataset: Path, out: Path, lifted: P
     lift_to_parquet(model_from_checkpoint(lifter), out, dataset, lifted, body, progress=progress)
 
 
+def _guide_lift_job(lifter: Path, trajectories: Path, dataset: Path, lifted: Path, pelvis: Path,
+                    body: BodySampleConfig, inpainting: InpaintingConfig, progress: Progress) -> None:
+    torch.set_num_threads(1)
+    lift_to_parquet(model_from_checkpoint(lifter), trajectories, dataset, lifted, body, progress=progress,
+                    inpainting=inpainting, pelvis_out=pelvis)
+
+
 def _interaction_job(checkpoint: Path, dataset: Path, split: str, out: Path, body: BodySampleConfig,
                      limit: int | None, goal_weight: float, penetration_weight: float, progress: Progress) -> None:
     torch.set_num_threads(1)
@@ -179,15 +205,24 @@ def _interaction_job(checkpoint: Path, dataset: Path, split: str, out: Path, bod
 
 def row_commands(row: Row, data: Path, runs: Path, cache: SampleCache, cfg: EvalConfig, seed: str = "S") -> str:
     """The split commands that produce the samples of one seed of `row`."""
-    out = cache.root / row.key / f"seed-{seed}.parquet"
+    out = cache.root / row.folder / f"seed-{seed}.parquet"
     common = f"--sample-steps {cfg.sample_steps} --seed {seed}" + (f" --limit {cfg.limit}" if cfg.limit else "")
     checkpoint = runs / row.run / "last.pt"
+    lift = (f"python -m pipelines lift --checkpoint {runs}/{LIFT_BASE}/last.pt --data {data} "
+            f"--sample-steps {cfg.sample_steps} --seed {seed} --foot-planting {cfg.foot_planting}")
+    if row.kind == "guide-lift":
+        # The trajectories of the row it lifts, sampled as that row samples them.
+        trajectories = cache.root / row.lifts / f"seed-{seed}.parquet"
+        inpainting = cache.inpainting()
+        return (f"python -m pipelines sample --checkpoint {checkpoint} --data {data} --split {cfg.split} {common} "
+                f"--out {trajectories} && {lift} --trajectories {trajectories} --inpainting {inpainting.inpainting} "
+                f"--trajectory-weight {inpainting.trajectory_weight} --out {out.with_name(f'seed-{seed}-lift.parquet')} "
+                f"--pelvis-out {out}")
     if row.kind == "nav":
         guidance = f" --goal-weight {cfg.nav_goal_weight} --collision-weight {cfg.collision_weight}" if row.guided else ""
         return (f"python -m pipelines sample --checkpoint {checkpoint} --data {data} --split {cfg.split} {common}"
-                f"{guidance} --out {out} && python -m pipelines lift --checkpoint {runs}/{LIFT_BASE}/last.pt "
-                f"--trajectories {out} --data {data} --sample-steps {cfg.sample_steps} --seed {seed} "
-                f"--foot-planting {cfg.foot_planting} --out {out.with_name(f'seed-{seed}-lift.parquet')}")
+                f"{guidance} --out {out} && {lift} --trajectories {out} "
+                f"--out {out.with_name(f'seed-{seed}-lift.parquet')}")
     guidance = (f" --goal-weight {cfg.interaction_goal_weight} --penetration-weight {cfg.penetration_weight}"
                 if row.guided else "")
     return (f"python -m pipelines interact --checkpoint {checkpoint} --data {data} --split {cfg.split} {common}"
@@ -195,12 +230,13 @@ def row_commands(row: Row, data: Path, runs: Path, cache: SampleCache, cfg: Eval
 
 
 def sample_rows(rows: list[Row], data: Path, runs: Path, cache: SampleCache, cfg: EvalConfig) -> None:
-    """Sample every missing (row, seed) of the run rows, in `cfg.workers` processes."""
+    """Sample every missing (row, seed) of the run rows, in `cfg.workers` processes; the
+    "guide-lift" rows after the rest (they lift the trajectories of other rows)."""
     nav_data, sampaug = dataset_dir(data, LOCO3DFRONT), dataset_dir(data, SAMPAUG)
     pairs = split_rows(nav_data, "pairs", cfg.split, cfg.limit)
     interactions = split_rows(sampaug, "interactions", cfg.split, cfg.limit)
     jobs = []
-    for row in rows:
+    for row in [r for r in rows if r.kind != "guide-lift"]:
         for seed in cache.prepare(row):
             body = BodySampleConfig(sample_steps=cfg.sample_steps, seed=seed)
             checkpoint = runs / row.run / "last.pt"
@@ -217,6 +253,13 @@ def sample_rows(rows: list[Row], data: Path, runs: Path, cache: SampleCache, cfg
                                                    cfg.limit, *weights), interactions))
     if jobs:
         run_jobs(jobs, cfg.workers, f"make eval: {len(jobs)} rows x seeds sampled", "motion")
+    lifts = [Job(_guide_lift_job, (runs / LIFT_BASE / "last.pt", cache.folder_path(row.lifts, seed), nav_data,
+                                   cache.path(row, seed, True), cache.path(row, seed),
+                                   BodySampleConfig(sample_steps=cfg.sample_steps, seed=seed, foot_planting=cfg.foot_planting),
+                                   cache.inpainting()), pairs)
+             for row in rows if row.kind == "guide-lift" for seed in cache.prepare(row)]
+    if lifts:
+        run_jobs(lifts, cfg.workers, f"make eval: {len(lifts)} rows x seeds lifted by guidance", "motion")
 
 
 class Scorer:
@@ -265,12 +308,17 @@ class Scorer:
         metrics.update(_body_columns(body_metrics.summarise_lifting(body_metrics.lifting_metrics(joints))))
         return metrics
 
-    def nav(self, trajectories: Path, lifted: Path, seed: int) -> dict[str, float]:
-        """Table 1's metrics of one seed of a navigation row."""
+    def nav(self, trajectories: Path, lifted: Path, seed: int, path_distance: bool = False) -> dict[str, float]:
+        """Table 1's metrics of one seed of a navigation row (`trajectories`: the pelvis paths
+        scored, `lifted`: the bodies); with `path_distance`, the bodies' largest pelvis distance
+        to the trajectories they were lifted along, averaged over the motions."""
         metrics = _nav_metrics(summarise(self.split.score(*self.split.read_samples(trajectories))))
         bodies = read_table_file(lifted, BODY_SAMPLES).to_pylist()
         metrics.update(self._text_metrics(bodies, self.nav_truth, seed))
-        metrics.update(_body_columns(body_metrics.summarise_lifting(body_metrics.lifting_metrics(bodies))))
+        lifting = body_metrics.summarise_lifting(body_metrics.lifting_metrics(bodies))
+        metrics.update(_body_columns(lifting))
+        if path_distance:
+            metrics["mean_pelvis_distance_m"] = lifting["mean_pelvis_distance_m"]
         return metrics
 
     def _geometry(self, samples: list[dict]) -> dict[str, float]:
@@ -313,8 +361,8 @@ def score_row(row: Row, scorer: Scorer, cache: SampleCache, cfg: EvalConfig) -> 
         return [scorer.nav_ground_truth(s) for s in seeds], len(scorer.nav_truth)
     if row.kind == INTERACTION_GROUND_TRUTH:
         return [scorer.interaction_ground_truth(s) for s in seeds], len(scorer.interaction_truth)
-    if row.kind == "nav":
-        return [scorer.nav(cache.path(row, s), cache.path(row, s, True), s) for s in seeds], \
+    if row.kind in LIFTED_KINDS:
+        return [scorer.nav(cache.path(row, s), cache.path(row, s, True), s, row.kind == "guide-lift") for s in seeds], \
             pq.read_metadata(cache.path(row, 0)).num_rows
     samples = [read_table_file(cache.path(row, s), INTERACTION_SAMPLES).to_pylist() for s in seeds]
     return [scorer.interaction(rows, s) for s, rows in zip(seeds, samples)], len(samples[0])
@@ -327,7 +375,7 @@ def run_eval(data: Path, runs: Path, reports: Path, cfg: EvalConfig = EvalConfig
     reports.mkdir(parents=True, exist_ok=True)
     tables = table_rows(runs)
     cache = SampleCache(reports, runs, cfg)
-    run_rows = [r for rows in tables.values() for r in rows if r.not_run is None and r.run is not None]
+    run_rows = [r for rows in tables.values() for r in rows if r.not_run is None and r.run is not None and not r.shares]
     sample_rows(run_rows, data, runs, cache, cfg)
     sampled = time.perf_counter()
     scorer = Scorer(data, runs, cfg)

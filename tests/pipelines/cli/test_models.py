@@ -143,8 +143,10 @@ def test_train_stage_body_base_needs_both_datasets(data, tmp_path, capsys):
     guided = tmp_path / "guided.parquet"
     status, _, err = run(capsys, "lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", samples,
                          "--data", data, "--out", guided, "--sample-steps", 2, "--inpainting", "guide",
-                         "--trajectory-weight", 5)
+                         "--trajectory-weight", 5, "--pelvis-out", tmp_path / "pelvis.parquet")
     assert status == 0 and guided.is_file(), err
+    status, printed, err = run(capsys, "evaluate", "--data", data, "--samples", tmp_path / "pelvis.parquet")
+    assert status == 0 and json.loads(printed)["pairs"] == 2, err
     assert_user_error(capsys, ["lift", "--checkpoint", tmp_path / "body" / "last.pt", "--trajectories", samples,
                                "--data", data, "--out", guided, "--inpainting", "guide", "--trajectory-weight", -1],
                       "--trajectory-weight -1.0: must be >= 0")

@@ -1,5 +1,6 @@
 """`make eval` on tiny procedural data: tiny runs of the four stages and a tiny evaluator."""
 
+import dataclasses
 import json
 import shlex
 import shutil
@@ -49,7 +50,8 @@ def _rows(result, table):
 def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     data, runs = setup
     reports = tmp_path / "reports"
-    cfg = EvalConfig(seeds=2, sample_steps=2, workers=1, repeats=2, figure_pairs=2)
+    # A pull of 2 * 2 / n of the miss per step (n: 20 to 30 frames), so that the pelvis keeps some.
+    cfg = EvalConfig(seeds=2, sample_steps=2, workers=1, repeats=2, figure_pairs=2, trajectory_weight=2.0)
     result = run_eval(data, runs, reports, cfg, "test")
     assert json.loads((reports / "tables.json").read_text()) == result
     nav = _rows(result, "table1_navigation")
@@ -70,17 +72,35 @@ def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     assert "--penetration-weight 1.0" in interaction["body-object-guided"]["command"]
     assert 0.0 <= interaction["body-base"]["metrics"]["penetration_ratio"]["mean"] <= 1.0
     ablations = _rows(result, "table4_ablations")
-    assert all(row["status"] == "not run" for row in ablations.values())
+    assert ablations["nav-base-no-known-relative"]["status"] == "not run"
+    # Table 4's "Ours" is Table 1's nav-scene row, its samples and numbers.
+    assert ablations["table4-nav-scene"]["metrics"] == nav["nav-scene"]["metrics"]
+    assert ablations["table4-nav-scene"]["command"] == nav["nav-scene"]["command"]
+    guide = ablations["nav-scene-guide-lift"]
+    assert guide["status"] == "run" and guide["samples"] == 32
+    assert "--inpainting guide --trajectory-weight 2.0" in guide["command"]
+    assert "samples/nav-scene/seed-S.parquet" in guide["command"]
+    # Scored on the bodies' own pelvis, which leaves the path it was lifted along.
+    assert guide["metrics"]["mean_pelvis_distance_m"]["mean"] > 1e-3
+    assert guide["metrics"]["arrival_position_error_m"] != nav["nav-scene"]["metrics"]["arrival_position_error_m"]
+    assert set(guide["metrics"]) >= {"position_error_m", "collision_ratio", "fid", "r_precision_top3", "diversity",
+                                     "foot_skating_ratio"}
     assert set(result["sanity"]) == {"table1_navigation", "table2_interaction"}
     markdown = (reports / "tables.md").read_text()
     assert "not run: no checkpoint" in markdown and "R-prec. top-3" in markdown
-    assert "| method | status |\n|---|---|" in markdown  # Table 4: no row is run
+    assert "pelvis off its path" in markdown and "Ours (OmniControl in-painting" in markdown
     assert result["sanity"]["table2_interaction"]["ground_truth_half_fid"] >= 0.0
     assert (reports / "figures" / "topdown.png").stat().st_size > 0
     cached = reports / "samples" / "nav-scene" / "seed-1-lift.parquet"
-    stamp = cached.stat().st_mtime_ns
+    guided = reports / "samples" / "nav-scene-guide-lift" / "seed-1-lift.parquet"
+    stamps = [cached.stat().st_mtime_ns, guided.stat().st_mtime_ns]
     again = run_eval(data, runs, reports, cfg, "test")
-    assert again["tables"] == result["tables"] and cached.stat().st_mtime_ns == stamp
+    assert again["tables"] == result["tables"]
+    assert [cached.stat().st_mtime_ns, guided.stat().st_mtime_ns] == stamps
+    # Another trajectory weight lifts the guide row again, and only it.
+    reweighted = SampleCache(reports, runs, dataclasses.replace(cfg, trajectory_weight=5.0))
+    rows = {r.key: r for r in table_rows(runs)["table4_ablations"] + table_rows(runs)["table1_navigation"]}
+    assert reweighted.prepare(rows["nav-scene"]) == [] and reweighted.prepare(rows["nav-scene-guide-lift"]) == [0, 1]
     # Sampled afresh (no cache) with the same seeds: the same numbers (the commands name the
     # other folder).
     fresh = run_eval(data, runs, tmp_path / "fresh", cfg, "test")
