@@ -12,13 +12,14 @@ lifting mask), as a hint, but the sampler does not write them into x0 or the sam
 is `trajectory_descent`: a gradient step of the weighted objective on the predicted x0 itself, in
 metres, at every step including the last, each frame's whole body moved with its pelvis.
 
-Why on x0 and not through the denoiser (`model.core.guidance.x0_guidance`): the small body-base
-does not read its noisy input (its pelvis prediction misses the clean pelvis by 1.18 m whether
-x_t is that pelvis at t = 0 or noise at t = 300), so a gradient through it moves nothing that
-lasts: with no condition, through-network guidance left the pelvis 1.39 m from the path at best
-(weight 100) and diverged from 1000 on, and under the lifting condition the root's input is the
-known path, whose gradient with respect to x_t is zero. The final step's pull is then what
-brings the body to the path; the weight sets how far (see `InpaintingConfig`).
+Why on x0 and not through the denoiser (`model.core.guidance.x0_guidance`): the `small`
+body-base does not read its noisy input (with no condition, its pelvis prediction for 8
+Loco-3D-FRONT test motions misses the clean pelvis by 1.01 m whether x_t is that pelvis at
+t = 0 or noised at t = 300), so a gradient through it moves nothing that lasts: with no
+condition, through-network guidance left the pelvis 1.4 m from the path at best (weights 30 and
+100, 10 steps; 2.4-2.5 m at 300 and 1000), and under the lifting condition the root's input is
+the known path, whose gradient with respect to x_t is zero. A step on x0 moves the body itself,
+the last step included; the weight sets how far (see `InpaintingConfig`).
 """
 
 from __future__ import annotations
@@ -46,8 +47,9 @@ from motion.root import INTERACTION_DIM, ROOT_DIM
 Inpainting = Literal["impose", "guide"]
 INPAINTING_MODES: tuple[str, ...] = ("impose", "guide")
 # Weight of the trajectory objective in "guide" lifting (`InpaintingConfig.trajectory_weight`).
-# On 8 Loco-3D-FRONT test paths (117 frames on average) lifted by a `small` body-base under the
-# path condition: mean pelvis distance to the path 0.106 m at weight 0, 0.095 at 5, 0.062 at 20.
+# On 8 Loco-3D-FRONT test paths (117 frames on average) lifted by `make train`'s body-base at 10
+# steps under the path condition: mean pelvis distance to the path 0.090 m at weight 0, 0.082 at
+# 5, 0.056 at 20, 0.017 at 50 (text only: 4.05, 1.70 and 0.32 m).
 TRAJECTORY_WEIGHT = 20.0
 
 
