@@ -16,7 +16,9 @@ SceneBranch = Literal["none", "controlnet", "single"]
 # Stiffness of the foot planting when lifting (`model.body.foot_planting`): on 32 nav-scene test
 # samples lifted by the `small` body-base, 300 left 18% of the frames skating, 1000 5%.
 LIFT_FOOT_PLANTING = 1000.0
-Stage = Literal["nav-base", "nav-scene", "body-base", "body-object"]
+Stage = Literal["nav-base", "nav-scene", "body-base", "body-object", "nav-body"]
+# `small`'s steps of nav-body (Table 4's full-body representation, not trained by `make train`).
+NAV_BODY_STEPS = 800
 
 
 @dataclass
@@ -309,7 +311,7 @@ def _small(stage: str) -> RunConfig:
     lengths, positions through the 6-D rotations), weighted so that together they are about half
     the feature MSE in the first hundred steps (at 20/100/100/20 they outweighed it).
     """
-    navigation = stage.startswith("nav-")
+    navigation = stage in ("nav-base", "nav-scene")  # nav-body's frames are bodies
     return RunConfig(
         denoiser=DenoiserConfig(latent_dim=128, num_layers=4, num_heads=4, ff_dim=256, dropout=0.0,
                                 known_relative=True, frames_per_token=8 if navigation else 2,
@@ -318,7 +320,7 @@ def _small(stage: str) -> RunConfig:
         scene=SceneConfig(map_channels=16, map_stride=8, map_encoder_width=16),
         object=ObjectConfig(basis_points=256, hidden_dim=128),
         diffusion=DiffusionConfig(sample_steps=50),
-        train=TrainConfig(steps=2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
+        train=TrainConfig(steps=NAV_BODY_STEPS if stage == "nav-body" else 2000, batch_size=32, lr=1e-3, lr_schedule="cosine", warmup_steps=100,
                           ema_decay=0.999, log_every=50, save_every=500, bucket_batches=16,
                           known_weight=200.0 if stage == "body-object" else 20.0,
                           collision_weight=100.0, root_weight=20.0,
@@ -335,12 +337,13 @@ SCENE_BRANCHES: tuple[str, ...] = typing.get_args(SceneBranch)
 
 def with_stage(cfg: RunConfig, stage: str) -> RunConfig:
     """`cfg` set up for `stage`: its name, the frame size it models (5-d root for navigation,
-    268-d interaction vector for the full body) and, for nav-scene, the ControlNet branch."""
+    268-d interaction vector for the full body and nav-body) and, for nav-scene and nav-body,
+    the ControlNet floor-map branch."""
     if stage not in STAGES:
         raise ValueError(f"unknown stage {stage!r} (expected one of {STAGES})")
     cfg.stage = stage
-    cfg.scene.branch = "controlnet" if stage == "nav-scene" else "none"
-    cfg.denoiser.feature_dim = 268 if stage.startswith("body-") else 5
+    cfg.scene.branch = "controlnet" if stage in ("nav-scene", "nav-body") else "none"
+    cfg.denoiser.feature_dim = 268 if stage.startswith("body-") or stage == "nav-body" else 5
     return cfg
 
 

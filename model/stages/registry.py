@@ -3,7 +3,9 @@
 The trainer (`model.stages.train`) is the same for every stage; a `StageData` tells it what one stage
 trains on. Navigation stages (`nav-base`, `nav-scene`) read Loco-3D-FRONT pairs and model the
 5-d root; the full-body base (`body-base`) reads the motions of both datasets and models the
-268-d interaction vector under drawn conditioning masks (`model.body.joints.MASK_KINDS`).
+268-d interaction vector under drawn conditioning masks (`model.body.joints.MASK_KINDS`);
+`nav-body` (Table 4's full-body representation, `model.stages.nav_body`) models the pairs' whole
+bodies in their rooms with nav-scene's floor-map branch on the frozen body-base.
 """
 
 from __future__ import annotations
@@ -38,17 +40,18 @@ from model.core.denoiser import build_denoiser
 from model.core.diffusion import X0Penalty
 from model.nav.data import NavPairDataset, collate
 from model.nav.network import build_nav_model, nav_condition, uses_floor_map
-from model.nav.scene import floor_penetration
+from model.nav.scene import ControlNetDenoiser, floor_penetration
+from model.stages.nav_body import NAV_BODY, NavBodyDataset, nav_body_collate, nav_body_condition
 from motion.root import INTERACTION_DIM, ROOT_DIM
 
 NAV_STAGES = ("nav-base", "nav-scene")
 BODY_STAGES = ("body-base", "body-object")
 # The stage whose frozen weights a ControlNet-style stage starts from.
-BASE_STAGES = {"nav-scene": "nav-base", "body-object": "body-base"}
+BASE_STAGES = {"nav-scene": "nav-base", "body-object": "body-base", NAV_BODY: "body-base"}
 # The object branch's penetration penalty reads every 4th frame: the posed body points of all
 # frames cost more than the rest of the training step, and a seated body barely moves in 4 frames.
 PENETRATION_STRIDE = 4
-FEATURE_DIMS = {**{s: ROOT_DIM for s in NAV_STAGES}, **{s: INTERACTION_DIM for s in BODY_STAGES}}
+FEATURE_DIMS = {**{s: ROOT_DIM for s in NAV_STAGES}, **{s: INTERACTION_DIM for s in (*BODY_STAGES, NAV_BODY)}}
 
 Penalty = Callable[[torch.Tensor], torch.Tensor]
 
@@ -113,8 +116,8 @@ def check_stage(cfg: RunConfig) -> None:
 
 def needs_base_checkpoint(cfg: RunConfig) -> bool:
     """Whether training `cfg` starts from a trained base (`BASE_STAGES`): ControlNet
-    fine-tuning of nav-scene, and the object branch."""
-    if cfg.stage == "nav-scene":
+    fine-tuning of nav-scene and nav-body, and the object branch."""
+    if cfg.stage in ("nav-scene", NAV_BODY):
         return cfg.scene.branch == "controlnet" and not cfg.scene.one_stage
     return cfg.stage in BASE_STAGES
 
@@ -149,6 +152,24 @@ def _body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | 
 
     return StageData(dataset, dataset.lengths, body_collate, "motion", dataset.mean, dataset.std, condition,
                      _body_losses(cfg, dataset.mean, dataset.std), channel_weight=_root_weight(cfg))
+
+
+def _nav_body_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | None) -> StageData:
+    """The pairs' whole bodies in their rooms, normalised as the frozen body-base was, with the
+    body stages' losses and the floor collision J_c of the pelvis."""
+    weight = cfg.train.collision_weight
+    dataset = NavBodyDataset(dataset_dir(data, LOCO3DFRONT), "train", cfg.floor_crop, cfg.denoiser.max_frames,
+                             cfg.train.seed, stats, floor_distance=weight > 0)
+    mean, std = dataset.mean.to(device), dataset.std.to(device)
+
+    def penalty(batch: dict) -> Penalty:
+        # The interaction vector's pelvis xz are channels 0 and 2, as the root's.
+        return lambda x0: floor_penetration(batch["floor_distance"], x0 * std + mean, batch["valid"], cfg.floor_crop)
+
+    return StageData(dataset, dataset.lengths, nav_body_collate, "motion", dataset.mean, dataset.std,
+                     lambda batch, text, generator: nav_body_condition(batch, text),
+                     _body_losses(cfg, dataset.mean, dataset.std) + _used(PenaltyTerm("collision", weight, penalty)),
+                     channel_weight=_root_weight(cfg))
 
 
 def _object_data(cfg: RunConfig, data: Path, device: torch.device, stats: Stats | None) -> StageData:
@@ -217,7 +238,7 @@ def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset, device
 
 def stage_datasets(stage: str) -> tuple[str, ...]:
     """The datasets (under the data root) a stage trains on."""
-    if stage in NAV_STAGES:
+    if stage in (*NAV_STAGES, NAV_BODY):
         return (LOCO3DFRONT,)
     return (SAMPAUG,) if stage == "body-object" else (LOCO3DFRONT, SAMPAUG)
 
@@ -226,7 +247,8 @@ def stage_data(cfg: RunConfig, data: Path, device: torch.device | str = "cpu", s
     """The training data of `cfg.stage` under the data root `data`, normalised with `stats`
     (the frozen base's, or a resumed run's) or else the data's own."""
     check_stage(cfg)
-    return (_nav_data if cfg.stage in NAV_STAGES else _body_data)(cfg, Path(data), torch.device(device), stats)
+    build = _nav_data if cfg.stage in NAV_STAGES else _nav_body_data if cfg.stage == NAV_BODY else _body_data
+    return build(cfg, Path(data), torch.device(device), stats)
 
 
 def build_model(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor, base_state: dict | None = None,
@@ -241,6 +263,10 @@ def build_model(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor, base_stat
     base = build_denoiser(cfg)
     if base_state is not None:
         base.load_state_dict(base_state)
+    if cfg.stage == NAV_BODY:
+        # nav-scene's branch on the body: the map features at each frame's noisy pelvis.
+        base.requires_grad_(cfg.scene.one_stage)
+        return ControlNetDenoiser(base, cfg.scene, cfg.floor_crop, mean, std)
     base.requires_grad_(False)
     basis = torch.zeros(cfg.object.basis_points, 3) if basis is None else basis
     return ObjectDenoiser(base, cfg.object, basis, mean, std)
