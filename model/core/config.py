@@ -17,7 +17,9 @@ SceneBranch = Literal["none", "controlnet", "single"]
 # samples lifted by the `small` body-base, 300 left 18% of the frames skating, 1000 5%.
 LIFT_FOOT_PLANTING = 1000.0
 Stage = Literal["nav-base", "nav-scene", "body-base", "body-object", "nav-body"]
-# `small`'s steps of nav-body (Table 4's full-body representation, not trained by `make train`).
+# `small`'s steps of nav-body (Table 4's full-body representation, not trained by `make train`):
+# about 10 minutes on 2 cores (a step cost 1.8 body-base steps on one thread of a loaded machine,
+# and `make train` runs body-base at 0.37 s per step).
 NAV_BODY_STEPS = 800
 
 

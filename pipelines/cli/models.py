@@ -124,10 +124,11 @@ def _train_stage(args: argparse.Namespace) -> int:
 
 def _sample(args: argparse.Namespace) -> int:
     from model.nav.sample import SampleConfig, sample_to_parquet  # noqa: PLC0415
+    from model.stages.nav_body import NAV_BODY, nav_bodies_to_parquet  # noqa: PLC0415
     from model.stages.registry import NAV_STAGES  # noqa: PLC0415
     from pipelines.train import split_rows  # noqa: PLC0415
 
-    trained = input_model("--checkpoint", args.checkpoint, NAV_STAGES)
+    trained = input_model("--checkpoint", args.checkpoint, (*NAV_STAGES, NAV_BODY))
     dataset = input_dataset("--data", args.data, LOCO3DFRONT)
     output_file("--out", args.out, (".parquet",))
     cfg = SampleConfig(**values_from(args, SampleConfig))
@@ -137,7 +138,23 @@ def _sample(args: argparse.Namespace) -> int:
     positive("--batch-size", cfg.batch_size)
     positive("--goal-weight", cfg.goal_weight, allow_zero=True)
     positive("--collision-weight", cfg.collision_weight, allow_zero=True)
+    positive("--foot-planting", args.foot_planting, allow_zero=True)
+    body = trained.config.stage == NAV_BODY
+    if body and args.bodies_out is None:
+        raise UsageError(f"--bodies-out: a {NAV_BODY} checkpoint generates bodies; name the .parquet they go to")
+    if not body and args.bodies_out is not None:
+        raise UsageError(f"--bodies-out: a {trained.config.stage} checkpoint generates root trajectories only "
+                         "(lift them to bodies with `lift`)")
+    if body and (cfg.goal_weight or cfg.collision_weight):
+        raise UsageError(f"--goal-weight, --collision-weight: no test-time guidance for {NAV_BODY} checkpoints")
+    if body:
+        output_file("--bodies-out", args.bodies_out, (".parquet",))
     with tqdm(total=split_rows(dataset, "pairs", cfg.split, cfg.limit), desc="sample", unit="pair", delay=2) as bar:
+        if body:
+            return _print(str(nav_bodies_to_parquet(
+                trained, dataset, cfg.split, args.out, args.bodies_out, cfg.limit, cfg.sample_steps, cfg.seed,
+                foot_planting=args.foot_planting, batch_size=cfg.batch_size, guidance_scale=cfg.guidance_scale,
+                device=cfg.device, progress=bar.update)))
         return _print(str(sample_to_parquet(trained, dataset, args.out, cfg, progress=bar.update)))
 
 
@@ -337,10 +354,19 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     stage.add_argument("--base", type=Path, default=None, help="nav-base checkpoint (default: OUT/../nav-base/last.pt)")
     stage.set_defaults(run=_train_stage)
 
-    sample = commands.add_parser("sample", help="generate root trajectories for the pairs of a split")
-    sample.add_argument("--checkpoint", type=Path, required=True, help="a nav-base or nav-scene checkpoint (last.pt)")
+    sample = commands.add_parser("sample", help="generate root trajectories for the pairs of a split (nav-body: and "
+                                                "their whole bodies)")
+    sample.add_argument("--checkpoint", type=Path, required=True,
+                        help="a nav-base, nav-scene or nav-body checkpoint (last.pt)")
     sample.add_argument("--data", type=Path, default=Path("data"), help=data_help)
-    sample.add_argument("--out", type=Path, required=True, help="output .parquet (contract table model.nav_samples)")
+    sample.add_argument("--out", type=Path, required=True,
+                        help="output .parquet (contract table model.nav_samples; nav-body: the bodies' own pelvis paths)")
+    sample.add_argument("--bodies-out", type=Path, default=None,
+                        help="nav-body checkpoints (required there): output .parquet of the bodies "
+                             "(contract table model.body_samples)")
+    sample.add_argument("--foot-planting", type=float, default=LIFT_FOOT_PLANTING,
+                        help="nav-body checkpoints: stiffness of the foot planting at every step, as `lift` plants "
+                             "its bodies (0: off) (default: %(default)s)")
     add_options(sample, SampleConfig, skip=("device",))
     sample.set_defaults(run=_sample)
 

@@ -10,18 +10,21 @@ nav-scene row (its samples, not sampled again) as the paper's "Ours" beside the 
 from __future__ import annotations
 
 import dataclasses
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipelines.train import trained_batch_size
+from pipelines.train import LEDGER, trained_batch_size
 
 NAV_GROUND_TRUTH = "ground-truth-nav"
 INTERACTION_GROUND_TRUTH = "ground-truth-interaction"
-# Extra checkpoints of the comparison rows, trained from the nav stages' resolved configs.
+# Extra checkpoints of the comparison rows: trained from the nav stages' resolved configs with a
+# flag, or (flag None) a stage `make train` does not train, from `make train`'s preset.
 EXTRA_RUNS = {
     "nav-scene-single": ("nav-scene", "--scene-branch single"),
     "nav-scene-one-stage": ("nav-scene", "--one-stage"),
     "nav-base-no-known-relative": ("nav-base", "--no-known-relative"),
+    "nav-body": ("nav-body", None),
 }
 
 
@@ -34,7 +37,8 @@ class Row:
         label: its name in tables.md.
         kind: "nav" (trajectories sampled by `run` and lifted to bodies), "guide-lift" (the
             trajectories of row `lifts` lifted by OmniControl-style guidance,
-            `lift --inpainting guide`, scored on the bodies' own pelvis), "interaction", or a
+            `lift --inpainting guide`, scored on the bodies' own pelvis), "nav-body" (whole
+            bodies sampled by a nav-body `run`, scored on their own pelvis), "interaction", or a
             ground truth kind.
         run: the run folder under RUNS holding `last.pt` (None for ground truth).
         guided: with test-time guidance (nav: J_g + J_c; interaction: J_g + J_p).
@@ -59,11 +63,22 @@ class Row:
         return self.shares or self.key
 
 
+def trained_preset(runs: Path) -> str | None:
+    """The preset `make train` trained RUNS with (RUNS/stages.json), None without a ledger."""
+    ledger = Path(runs) / LEDGER
+    return json.loads(ledger.read_text())["settings"].get("preset") if ledger.is_file() else None
+
+
 def train_command(runs: Path, data: Path, run: str) -> str:
     """The `train-stage` command that trains the extra checkpoint RUNS/`run` in one process as
     `make train` trained its stage (the stage's config, and the global batch of `make train`'s
-    ledger where there is one: a stage's config.json holds one worker's share)."""
+    ledger where there is one: a stage's config.json holds one worker's share); a stage `make
+    train` does not train (nav-body) from the preset of `make train`'s ledger (default small),
+    on the frozen base `make train` wrote (RUNS/body-base)."""
     stage, flag = EXTRA_RUNS[run]
+    if flag is None:
+        return (f"python -m pipelines train-stage --stage {stage} --preset {trained_preset(Path(runs)) or 'small'} "
+                f"--data {data} --out {runs}/{run}")
     command = f"python -m pipelines train-stage --config-file {runs}/{stage}/config.json {flag}"
     batch_size = trained_batch_size(Path(runs), stage)
     if batch_size is not None:
@@ -74,10 +89,6 @@ def train_command(runs: Path, data: Path, run: str) -> str:
 def _checkpoint_row(runs: Path, key: str, label: str, kind: str, run: str, guided: bool = False) -> Row:
     path = runs / run / "last.pt"
     return Row(key, label, kind, run, guided, None if path.is_file() else f"no checkpoint {path}")
-
-
-def _not_supported(key: str, label: str, reason: str) -> Row:
-    return Row(key, label, "nav", not_run=reason)
 
 
 def table_rows(runs: Path) -> dict[str, list[Row]]:
@@ -108,8 +119,7 @@ def table_rows(runs: Path) -> dict[str, list[Row]]:
                 "nav-base-no-known-relative"),
             dataclasses.replace(nav("nav-scene-guide-lift", "Ours (OmniControl in-painting: lift --inpainting guide)",
                                     "nav-scene"), kind="guide-lift", lifts="nav-scene"),
-            _not_supported("nav-full-body", "Ours (full-body rep)",
-                           "not supported: the navigation stages model the 5-d root only (model.core.config.with_stage)"),
+            dataclasses.replace(nav("nav-body", "Ours (full-body rep: nav-body)", "nav-body"), kind="nav-body"),
             dataclasses.replace(nav("table4-nav-scene", "Ours (nav-scene, imposed lifting: Table 1's row)", "nav-scene"),
                                 shares="nav-scene"),
         ],

@@ -4,7 +4,8 @@ Every run row is sampled with `EvalConfig.seeds` sampling seeds at `sample_steps
 steps: navigation rows sample the split's pairs and lift them to bodies with body-base,
 interaction rows generate the SAMP augmentation's split, and Table 4's OmniControl in-painting
 row ("guide-lift") lifts the nav-scene row's trajectories of the same seeds by guidance
-(`lift --inpainting guide`), after them, and is scored on the bodies' own pelvis. Samples are cached per row and seed
+(`lift --inpainting guide`), after them, and is scored on the bodies' own pelvis, as the
+full-body representation's row ("nav-body") is, whose checkpoint generates the bodies at once. Samples are cached per row and seed
 under REPORTS/samples/<row>/ beside a `settings.json` (the settings and each checkpoint's
 SHA-256): a rerun with the same settings scores the same files, so it reproduces the numbers;
 changed settings or checkpoints resample that row. Seed 0 of an unguided row reuses the
@@ -46,6 +47,7 @@ from model.evaluator.metrics import frechet_distance, score_samples
 from model.evaluator.net import load_evaluator
 from model.nav.metrics import SplitEvaluator, summarise
 from model.nav.sample import SampleConfig, sample_to_parquet
+from model.stages.nav_body import nav_bodies_to_parquet
 from model.stages.trained import model_from_checkpoint
 from motion.features import features_to_joints
 from pipelines.evaluation.report import summarise_row, write_figures, write_tables
@@ -64,7 +66,9 @@ log = logging.getLogger(__name__)
 SAMPLES = "samples"
 LIFT_BASE = "body-base"
 # Rows whose samples are a navigation file and a bodies file (`-lift`), scored by `Scorer.nav`.
-LIFTED_KINDS = ("nav", "guide-lift")
+LIFTED_KINDS = ("nav", "guide-lift", "nav-body")
+# Rows whose bodies body-base lifts along navigation trajectories.
+BASE_LIFTED = ("nav", "guide-lift")
 
 
 @dataclass
@@ -125,7 +129,7 @@ class SampleCache:
 
     def checkpoints(self, row: Row) -> dict[str, Path]:
         used = {row.run: self.runs / row.run / "last.pt"}
-        if row.kind in LIFTED_KINDS:
+        if row.kind in BASE_LIFTED:
             used[LIFT_BASE] = self.runs / LIFT_BASE / "last.pt"
         return used
 
@@ -196,6 +200,13 @@ def _guide_lift_job(lifter: Path, trajectories: Path, dataset: Path, lifted: Pat
                     inpainting=inpainting, pelvis_out=pelvis)
 
 
+def _nav_body_job(checkpoint: Path, dataset: Path, split: str, out: Path, bodies: Path, limit: int | None,
+                  body: BodySampleConfig, progress: Progress) -> None:
+    torch.set_num_threads(1)
+    nav_bodies_to_parquet(model_from_checkpoint(checkpoint), dataset, split, out, bodies, limit, body.sample_steps,
+                          body.seed, foot_planting=body.foot_planting, progress=progress)
+
+
 def _interaction_job(checkpoint: Path, dataset: Path, split: str, out: Path, body: BodySampleConfig,
                      limit: int | None, goal_weight: float, penetration_weight: float, progress: Progress) -> None:
     torch.set_num_threads(1)
@@ -218,6 +229,10 @@ def row_commands(row: Row, data: Path, runs: Path, cache: SampleCache, cfg: Eval
                 f"--out {trajectories} && {lift} --trajectories {trajectories} --inpainting {inpainting.inpainting} "
                 f"--trajectory-weight {inpainting.trajectory_weight} --out {out.with_name(f'seed-{seed}-lift.parquet')} "
                 f"--pelvis-out {out}")
+    if row.kind == "nav-body":
+        return (f"python -m pipelines sample --checkpoint {checkpoint} --data {data} --split {cfg.split} {common} "
+                f"--foot-planting {cfg.foot_planting} --out {out} "
+                f"--bodies-out {out.with_name(f'seed-{seed}-lift.parquet')}")
     if row.kind == "nav":
         guidance = f" --goal-weight {cfg.nav_goal_weight} --collision-weight {cfg.collision_weight}" if row.guided else ""
         return (f"python -m pipelines sample --checkpoint {checkpoint} --data {data} --split {cfg.split} {common}"
@@ -247,6 +262,10 @@ def sample_rows(rows: list[Row], data: Path, runs: Path, cache: SampleCache, cfg
                 jobs.append(Job(_nav_job, (checkpoint, runs / LIFT_BASE / "last.pt", nav_data, cache.path(row, seed),
                                            cache.path(row, seed, True), sampling,
                                            dataclasses.replace(body, foot_planting=cfg.foot_planting)), 2 * pairs))
+            elif row.kind == "nav-body":
+                jobs.append(Job(_nav_body_job, (checkpoint, nav_data, cfg.split, cache.path(row, seed),
+                                                cache.path(row, seed, True), cfg.limit,
+                                                dataclasses.replace(body, foot_planting=cfg.foot_planting)), pairs))
             else:
                 weights = (cfg.interaction_goal_weight, cfg.penetration_weight) if row.guided else (0.0, 0.0)
                 jobs.append(Job(_interaction_job, (checkpoint, sampaug, cfg.split, cache.path(row, seed), body,

@@ -152,6 +152,24 @@ def test_train_stage_body_base_needs_both_datasets(data, tmp_path, capsys):
                       "--trajectory-weight -1.0: must be >= 0")
     assert_user_error(capsys, ["lift", "--checkpoint", nav, "--trajectories", samples, "--data", data, "--out", lifted],
                       "--checkpoint", "a nav-base checkpoint, expected body-base")
+    # Table 4's full-body representation: the floor-map branch on the frozen body-base.
+    nav_body = ["train-stage", "--stage", "nav-body", "--data", data, "--out", tmp_path / "nav-body", *TINY]
+    assert_user_error(capsys, [*nav_body, "--base", nav], "--base", "a nav-base checkpoint, expected body-base")
+    status, _, err = run(capsys, *nav_body, "--base", tmp_path / "body" / "last.pt")
+    assert status == 0, err
+    bodies, paths = tmp_path / "nav-body-bodies.parquet", tmp_path / "nav-body-paths.parquet"
+    sample_body = ["sample", "--checkpoint", tmp_path / "nav-body" / "last.pt", "--data", data, "--out", paths,
+                   "--limit", 2, "--sample-steps", 2]
+    assert_user_error(capsys, sample_body, "--bodies-out", "generates bodies")
+    assert_user_error(capsys, [*sample_body, "--bodies-out", bodies, "--goal-weight", 30], "no test-time guidance")
+    assert_user_error(capsys, ["sample", "--checkpoint", nav, "--data", data, "--out", paths, "--bodies-out", bodies],
+                      "--bodies-out", "root trajectories only")
+    status, _, err = run(capsys, *sample_body, "--bodies-out", bodies)
+    assert status == 0, err
+    status, printed, err = run(capsys, "evaluate", "--data", data, "--samples", paths)
+    assert status == 0 and json.loads(printed)["pairs"] == 2, err
+    status, printed, err = run(capsys, "evaluate-body", "lift", "--samples", bodies)
+    assert status == 0 and json.loads(printed)["max_pelvis_distance_m"] < 1e-4, err  # `root` is its own pelvis
     body_object = ["train-stage", "--stage", "body-object", "--data", root, "--out", tmp_path / "body-object", *TINY,
                    "--basis-points", 16]
     assert_user_error(capsys, [*body_object, "--base", nav], "--base", "a nav-base checkpoint, expected body-base")

@@ -16,13 +16,15 @@ from pipelines.cli.models import stage_config
 from pipelines.evaluation.report import mean_interval
 from pipelines.evaluation.rows import EXTRA_RUNS, table_rows, train_command
 from pipelines.evaluation.run import EvalConfig, SampleCache, run_eval
+from model.stages.train import train
 from tests.helpers.tiny_runs import train_tiny_runs
+from tests.model.conftest import _tiny_config
 
 
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
-    """A data root with 32 short test pairs and 32 test interactions, the four tiny stages and a
-    tiny evaluator."""
+    """A data root with 32 short test pairs and 32 test interactions, the four tiny stages, a tiny
+    nav-body (Table 4's full-body representation) and a tiny evaluator."""
     torch.set_num_threads(1)
     root = tmp_path_factory.mktemp("eval")
     data = root / "data"
@@ -31,6 +33,9 @@ def setup(tmp_path_factory):
                                                                   **short))
     write_synthetic_interactions(data / "sampaug", SyntheticConfig(pairs_per_split=(6, 2, 32), **short))
     runs = train_tiny_runs(data, root / "runs", max_frames=32, known_relative=False)
+    nav_body = _tiny_config("nav-body")
+    nav_body.train.steps = 2
+    train(nav_body, data, runs / "nav-body")  # on the frozen RUNS/body-base
     cfg = EvaluatorConfig(EvaluatorNetConfig(latent_dim=16, model_dim=32, num_layers=1, num_heads=2, ff_dim=64,
                                              text_hidden=64, dropout=0.0, max_frames=80),
                           EvaluatorTrainConfig(steps=2, batch_size=32, warmup_steps=1, retrieval_repeats=1),
@@ -85,6 +90,12 @@ def test_eval_writes_the_tables_and_a_rerun_reproduces_them(setup, tmp_path):
     assert guide["metrics"]["arrival_position_error_m"] != nav["nav-scene"]["metrics"]["arrival_position_error_m"]
     assert set(guide["metrics"]) >= {"position_error_m", "collision_ratio", "fid", "r_precision_top3", "diversity",
                                      "foot_skating_ratio"}
+    body = ablations["nav-body"]
+    assert body["status"] == "run" and body["samples"] == 32 and "--bodies-out" in body["command"]
+    assert "sample --checkpoint " + str(runs / "nav-body" / "last.pt") in body["command"]
+    assert set(body["metrics"]) >= {"position_error_m", "arrival_position_error_m", "collision_ratio", "fid",
+                                    "r_precision_top3", "diversity", "foot_skating_ratio"}
+    assert body["metrics"]["position_error_m"]["mean"] > 1e-3  # the network's own last frame, not the imposed goal
     assert set(result["sanity"]) == {"table1_navigation", "table2_interaction"}
     markdown = (reports / "tables.md").read_text()
     assert "not run: no checkpoint" in markdown and "R-prec. top-3" in markdown
@@ -130,11 +141,16 @@ def test_an_extra_checkpoint_in_runs_turns_its_rows_on(setup, tmp_path):
     rows = {r.key: r for r in table_rows(tmp_path)["table1_navigation"]}
     assert rows["nav-scene-single"].not_run is None and rows["nav-scene-single-guided"].guided
     assert rows["nav-scene-one-stage"].not_run == f"no checkpoint {tmp_path / 'nav-scene-one-stage' / 'last.pt'}"
+    ablations = {r.key: r for r in table_rows(tmp_path)["table4_ablations"]}
+    assert ablations["nav-body"].not_run == f"no checkpoint {tmp_path / 'nav-body' / 'last.pt'}"
+    assert "train-stage --stage nav-body --preset small" in train_command(tmp_path, data, "nav-body")
 
 
 @pytest.mark.parametrize("run, check", [("nav-scene-single", lambda c: c.scene.branch == "single"),
                                         ("nav-scene-one-stage", lambda c: c.scene.one_stage),
-                                        ("nav-base-no-known-relative", lambda c: not c.denoiser.known_relative)])
+                                        ("nav-base-no-known-relative", lambda c: not c.denoiser.known_relative),
+                                        ("nav-body", lambda c: c.scene.branch == "controlnet"
+                                         and c.denoiser.feature_dim == 268)])
 def test_the_train_commands_of_the_extra_rows_configure_their_ablation(setup, run, check):
     data, runs = setup
     argv = shlex.split(train_command(runs, data, run))[3:]
