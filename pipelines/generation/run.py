@@ -81,9 +81,11 @@ class GenerateConfig:
         steps: respaced denoising steps of every stage.
         seed: global seed of the noise.
         path: astar (a shortest route with clearance) or a CSV of x,z points.
-        blend: trajectory blending s (1: the model alone, 0: the route). The model alone walked
-            the pelvis over furniture on 4.7% of the frames of 8 procedural rooms (up to 11%); 0.3
-            with a 0.3 m margin, on 0.1% (up to 0.8%), the arrival error 0.05 m against 0.11.
+        blend: trajectory blending s (1: the model alone, 0: the route). On 8 procedural rooms
+            (not the bench's), with the `make train` runs of f7c2d75: the model alone walked the
+            pelvis off the free floor on 4.1% of the frames (up to 26%), 0.3 on 1.3% (up to 11%,
+            a corner cut where the even pace of "time" pulled it across), 0.1 "pace" on none,
+            the arrival error 0.015 m against 0.045.
         blend_to: what each frame is blended towards: the route's point of the same frame ("time",
             the paper's: the route's even pace too) or the route's point as far along it as the
             frame is along the model's own path ("pace": the model keeps its own pace).
@@ -124,8 +126,8 @@ class GenerateConfig:
     steps: int = 50
     seed: int = 0
     path: str = "astar"
-    blend: float = 0.3
-    blend_to: Literal["time", "pace"] = "time"
+    blend: float = 0.1
+    blend_to: Literal["time", "pace"] = "pace"
     margin: float = 0.4
     interaction_frames: int = 120
     nav_goal_weight: float = 30.0
