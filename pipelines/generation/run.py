@@ -78,7 +78,10 @@ class GenerateConfig:
         nav_text: the walking instruction.
         interact_text: the sitting instruction.
         out: output folder.
-        steps: respaced denoising steps of every stage.
+        steps: respaced denoising steps of every stage. 20: on 8 procedural rooms (not the
+            bench's) as good as 50 on every acceptance figure (joins smooth 8/8 against 7/8, seat
+            frames 0.37 against 0.42, walking collision 0 and arrival 0.014 m both) in 3.5 s per
+            motion against 8.2 (video apart); 10 steps: 2.1 s, seat frames 0.39.
         seed: global seed of the noise.
         path: astar (a shortest route with clearance) or a CSV of x,z points.
         blend: trajectory blending s (1: the model alone, 0: the route). On 8 procedural rooms
@@ -123,7 +126,7 @@ class GenerateConfig:
     start: str = "auto"
     nav_goal: str = "auto"
     sit_pose: str = "auto"
-    steps: int = 50
+    steps: int = 20
     seed: int = 0
     path: str = "astar"
     blend: float = 0.1
