@@ -109,18 +109,23 @@ def chain(corrections: Sequence[X0Correction]) -> X0Correction | None:
 # The direct guidance terms (J_p) move the pose about the pelvis, never the pelvis's root.
 POSE_CHANNELS = slice(ROOT_DIM, INTERACTION_DIM)
 GuidanceTerms = Callable[[Sequence[BodyRequest], int], list[GuidanceTerm]]
+# Extra x0 corrections of a batch of requests (given the batch and its (B, N) valid frames).
+Corrections = Callable[[Sequence[BodyRequest], torch.Tensor], list[X0Correction]]
 
 
 @torch.no_grad()
 def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg: BodySampleConfig,
                     text_encoder: TextEncoder, guidance: GuidanceTerms | None = None,
-                    progress: Progress | None = None) -> list[GeneratedBody]:
+                    progress: Progress | None = None, impose: bool = True,
+                    corrections: Corrections | None = None) -> list[GeneratedBody]:
     """The motions of `requests`, in order, from a body-base or body-object checkpoint;
     `progress(n)` hears of every batch.
 
     `guidance(chunk, num_frames)` gives the weighted objectives (`model.core.guidance.GuidanceTerm`,
     on 268-d vectors in metres padded to `num_frames`) of each batch of requests: test-time
-    guidance; its direct terms move only `POSE_CHANNELS`."""
+    guidance; its direct terms move only `POSE_CHANNELS`. With `impose` off the known values are
+    the network's condition only: nothing is written into x0 or the sample (no known blend, the
+    foot planting holds no value). `corrections(chunk, valid)` are applied to x0 first."""
     run = trained.config
     diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.sample_steps or run.diffusion.sample_steps)
     scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
@@ -146,14 +151,17 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
         terms = [] if guidance is None else guidance(chunk, known.shape[1])
         hook = x0_guidance(terms, mean, std)
         descent = x0_descent(terms, mean, std, POSE_CHANNELS)
-        corrections = [] if descent is None else [descent]
-        if cfg.known_blend > 0:
-            corrections.append(known_blend_correction(known, mask, valid, cfg.known_blend))
+        steps = [] if corrections is None else corrections(chunk, valid)
+        steps += [] if descent is None else [descent]
+        if cfg.known_blend > 0 and impose:
+            steps.append(known_blend_correction(known, mask, valid, cfg.known_blend))
         if cfg.foot_planting > 0:
-            corrections.append(foot_planting_correction(cfg.foot_planting, known, mask, valid, mean, std))
-        sample, _ = diffusion.sample_with_prediction(denoiser, tuple(known.shape), model.prepare(cond), known=known,
-                                                     known_mask=mask, device=cfg.device, x0_guidance=hook,
-                                                     x0_correction=chain(corrections),
+            held = (known, mask) if impose else (torch.zeros_like(known), torch.zeros_like(mask))
+            steps.append(foot_planting_correction(cfg.foot_planting, *held, valid, mean, std))
+        sample, _ = diffusion.sample_with_prediction(denoiser, tuple(known.shape), model.prepare(cond),
+                                                     known=known if impose else None,
+                                                     known_mask=mask if impose else None, device=cfg.device,
+                                                     x0_guidance=hook, x0_correction=chain(steps),
                                                      generator=generators(cfg.seed, [r.sample_id for r in chunk]))
         vectors = sample * std + mean
         joints = interaction_to_joints(vectors).cpu().numpy()

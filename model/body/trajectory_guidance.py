@@ -24,6 +24,7 @@ the last step included; the weight sets how far (see `InpaintingConfig`).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -31,18 +32,14 @@ from typing import Literal
 import numpy as np
 import torch
 
-from model.body.foot_planting import foot_planting_correction
-from model.body.joints import interaction_to_joints
-from model.body.sampling import POSE_CHANNELS, BodyRequest, BodySampleConfig, GeneratedBody, GuidanceTerms, chain
-from model.body.skeleton import settle_body
+from model.body.sampling import BodyRequest, BodySampleConfig, GeneratedBody, GuidanceTerms, generate_bodies
 from model.core.checkpoint import TrainedModel
 from model.core.data import Progress
-from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
-from model.core.guidance import Objective, x0_descent, x0_guidance
-from model.core.seeds import generators
+from model.core.diffusion import X0Correction
+from model.core.guidance import Objective
 from model.core.text import TextEncoder
-from motion.features import RIC, ROOT_Y, ROT6D
-from motion.root import INTERACTION_DIM, ROOT_DIM
+from motion.features import RIC, ROOT_Y
+from motion.root import ROOT_DIM
 
 Inpainting = Literal["impose", "guide"]
 INPAINTING_MODES: tuple[str, ...] = ("impose", "guide")
@@ -123,7 +120,6 @@ def trajectory_descent(target: torch.Tensor, valid: torch.Tensor, weight: float,
     return correction
 
 
-@torch.no_grad()
 def generate_guided_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg: BodySampleConfig,
                            text_encoder: TextEncoder, weight: float, guidance: GuidanceTerms | None = None,
                            condition: bool = True, progress: Progress | None = None) -> list[GeneratedBody]:
@@ -131,58 +127,19 @@ def generate_guided_bodies(trained: TrainedModel, requests: Sequence[BodyRequest
     from a body-base checkpoint with nothing imposed: the network reads the known values as its
     condition when `condition` (else text only), each frame's body is pulled towards the path's
     pelvis by `trajectory_descent` with `weight` (0: none) at every step, the feet are planted
-    (`cfg.foot_planting`) and the body put on the skeleton, as `model.body.sampling.generate_bodies`
-    does; `guidance` adds other test-time terms (through the denoiser, or direct steps on the pose)."""
-    run = trained.config
-    diffusion = GaussianDiffusion.cosine(run.diffusion.num_steps).respaced(cfg.sample_steps or run.diffusion.sample_steps)
-    scale = run.diffusion.guidance_scale if cfg.guidance_scale is None else cfg.guidance_scale
-    model = trained.model.to(cfg.device)
-    denoiser = classifier_free(model, scale)
+    (`cfg.foot_planting`) and the body put on the skeleton (`model.body.sampling.generate_bodies`
+    with `impose` off); `guidance` adds other test-time terms (through the denoiser, or direct
+    steps on the pose)."""
     mean, std = trained.mean.to(cfg.device), trained.std.to(cfg.device)
-    generated = []
-    for begin in range(0, len(requests), cfg.batch_size):
-        chunk = requests[begin: begin + cfg.batch_size]
-        lengths = torch.tensor([len(r.known) for r in chunk], device=cfg.device)
-        shape = (len(chunk), run.denoiser.max_frames, INTERACTION_DIM)
-        nothing = torch.zeros(shape, device=cfg.device)
-        known, mask = torch.zeros_like(nothing), torch.zeros_like(nothing)
-        valid = torch.arange(shape[1], device=cfg.device)[None] < lengths[:, None]
-        target = torch.zeros(len(chunk), shape[1], 3, device=cfg.device)
-        for row, request in enumerate(chunk):
-            n = len(request.known)
-            values = torch.from_numpy(np.asarray(request.known, np.float32)).to(cfg.device)
-            target[row, :n] = values[:, :3]
-            if condition:
-                read = torch.from_numpy(np.asarray(request.mask, np.float32)).to(cfg.device)
-                known[row, :n], mask[row, :n] = (values - mean) / std * read, read
-        cond = {"text": text_encoder.encode([r.text for r in chunk]).to(cfg.device), "known": known,
-                "known_mask": mask, "valid": valid}
-        terms = [] if guidance is None else guidance(chunk, shape[1])
-        corrections = [trajectory_descent(target, valid, weight, mean, std)] if weight > 0 else []
-        descent = x0_descent(terms, mean, std, POSE_CHANNELS)
-        corrections += [] if descent is None else [descent]
-        if cfg.foot_planting > 0:
-            corrections.append(foot_planting_correction(cfg.foot_planting, nothing, nothing, valid, mean, std))
-        sample, _ = diffusion.sample_with_prediction(denoiser, shape, model.prepare(cond), device=cfg.device,
-                                                     x0_guidance=x0_guidance(terms, mean, std),
-                                                     x0_correction=chain(corrections),
-                                                     generator=generators(cfg.seed, [r.sample_id for r in chunk]))
-        vectors = sample * std + mean
-        joints = interaction_to_joints(vectors).cpu().numpy()
-        vectors = vectors.cpu().numpy()
-        for row, request in enumerate(chunk):
-            n = len(request.known)
-            generated.append(_settled(request, vectors[row, :n], joints[row, :n], cfg.skeleton))
-        if progress is not None:
-            progress(len(chunk))
-    return generated
+    if not condition:
+        requests = [dataclasses.replace(r, mask=np.zeros_like(r.mask)) for r in requests]
 
+    def pull(chunk: Sequence[BodyRequest], valid: torch.Tensor) -> list[X0Correction]:
+        if weight <= 0:
+            return []
+        target = torch.zeros(*valid.shape, 3, device=valid.device)
+        for row, request in enumerate(chunk):
+            target[row, :len(request.known)] = torch.from_numpy(np.asarray(request.known, np.float32)[:, :3])
+        return [trajectory_descent(target, valid, weight, mean, std)]
 
-def _settled(request: BodyRequest, vectors: np.ndarray, joints: np.ndarray, skeleton: bool) -> GeneratedBody:
-    """The output body of one motion (no frame imposed, so no foot pinned): on the skeleton with
-    the network's 6-D rotations, unless `skeleton` is off."""
-    network, vectors = joints.astype(np.float32), vectors.astype(np.float32)
-    if not skeleton:
-        return GeneratedBody(request.sample_id, request.text, vectors, network, network)
-    body, settled = settle_body(network, rotations=vectors[:, ROOT_DIM + ROT6D.start:ROOT_DIM + ROT6D.stop])
-    return GeneratedBody(request.sample_id, request.text, vectors if settled is None else settled, body, network)
+    return generate_bodies(trained, requests, cfg, text_encoder, guidance, progress, impose=False, corrections=pull)
