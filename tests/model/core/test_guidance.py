@@ -64,10 +64,7 @@ def test_penetration_gradient_lifts_a_body_out_of_a_box():
     box = trimesh.creation.box((1.0, 0.5, 1.0))
     box.apply_translation([0.0, 0.25, 0.0])  # a 0.5 m block on the floor
     sdf = chair_sdf([box], resolution=24)
-    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
-    vector = torch.from_numpy(known)[None]
-    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
-        np.tile(_standing_ric(), (3, 1)).astype(np.float32))  # a standing body, pelvis at 0.6 m
+    vector = _standing_body()
     objective = penetration_objective(sdf, torch.eye(4)[None], torch.ones(1, 3, dtype=torch.bool))
     x = vector.clone().requires_grad_(True)
     value = objective(x)
@@ -81,10 +78,7 @@ def test_penetration_gradient_lifts_a_body_out_of_a_box():
 def test_the_penetration_descent_pulls_the_limbs_out_of_an_exact_box_and_leaves_the_pelvis():
     box = trimesh.creation.box((1.0, 0.5, 1.0))
     box.apply_translation([0.0, 0.25, 0.0])  # a 0.5 m block on the floor; the legs stand in it
-    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
-    vector = torch.from_numpy(known)[None]
-    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
-        np.tile(_standing_ric(), (3, 1)).astype(np.float32))
+    vector = _standing_body()
     objective = penetration_objective(MeshSDFBatch.from_meshes([box]), torch.eye(4)[None],
                                       torch.ones(1, 3, dtype=torch.bool))
     mean, std = torch.zeros(INTERACTION_DIM), torch.full((INTERACTION_DIM,), 0.5)
@@ -99,10 +93,7 @@ def test_the_penetration_descent_pulls_the_limbs_out_of_an_exact_box_and_leaves_
 def test_penetration_in_a_scaled_model_space_is_measured_in_metres_beyond_the_margin():
     box = trimesh.creation.box((1.0, 0.5, 1.0))
     box.apply_translation([0.0, 0.25, 0.0])
-    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
-    vector = torch.from_numpy(known)[None]
-    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
-        np.tile(_standing_ric(), (3, 1)).astype(np.float32))
+    vector = _standing_body()
     valid = torch.ones(1, 3, dtype=torch.bool)
     world = penetration_objective(chair_sdf([box], resolution=32), torch.eye(4)[None], valid)(vector)
     # The same box as a model half its size, placed by a scale of 2.
@@ -120,10 +111,7 @@ def test_the_furniture_penetration_sums_every_mesh_a_body_enters_and_ignores_the
     block.apply_translation([0.0, 0.25, 0.0])  # the legs stand in it
     far = trimesh.creation.box((0.5, 2.0, 0.5))
     far.apply_translation([3.0, 1.0, 0.0])
-    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
-    vector = torch.from_numpy(known)[None]
-    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
-        np.tile(_standing_ric(), (3, 1)).astype(np.float32))
+    vector = _standing_body()
     valid = torch.ones(1, 3, dtype=torch.bool)
     alone = penetration_objective(MeshSDFBatch.from_meshes([block]), torch.eye(4)[None], valid, margin=0.01)(vector)
     room = furniture_penetration_objective(MeshSDFBatch.from_meshes([block, far]), torch.eye(4)[None], valid, 0.01)
@@ -133,6 +121,15 @@ def test_the_furniture_penetration_sums_every_mesh_a_body_enters_and_ignores_the
     torch.testing.assert_close(twice(vector), 2 * alone)
     before, after = _descends(room, vector, 0.5)
     assert after < before
+
+
+def _standing_body() -> torch.Tensor:
+    """(1, 3, 268) a standing body, its pelvis still at 0.6 m above the floor."""
+    known, _ = lifting_known(np.array([[0.0, 0.6, 0.0, 1.0, 0.0]] * 3, np.float32))
+    vector = torch.from_numpy(known)[None]
+    vector[..., ROOT_DIM + RIC.start: ROOT_DIM + RIC.stop] = torch.from_numpy(
+        np.tile(_standing_ric(), (3, 1)).astype(np.float32))
+    return vector
 
 
 def _standing_ric() -> np.ndarray:
