@@ -257,8 +257,10 @@ def _interact(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text, na
 
 def _walking_guidance(cfg: GenerateConfig, scene: Scene, nav_to_world: np.ndarray) -> GuidanceTerms | None:
     """J_p of the lifted body against the furniture near the route (None when off or none is)."""
+    if cfg.furniture_weight <= 0:
+        return None
     near, _ = furniture_near(scene, scene.route)
-    if cfg.furniture_weight <= 0 or not near:
+    if not near:
         return None
     sdf = MeshSDFBatch.from_meshes([mesh for _, mesh in near], [name for name, _ in near])
     to_world = torch.from_numpy(nav_to_world.astype(np.float32))[None]

@@ -73,6 +73,19 @@ def test_generate_follows_a_user_path_with_blend_zero(runs, house, tmp_path, cap
     assert report["metrics"]["navigation"]["collision_ratio"] == 0.0  # the route itself
 
 
+def test_generate_with_the_walking_controls_keeps_the_body_on_the_skeleton(runs, house, tmp_path, capsys):
+    plain, controlled = tmp_path / "plain", tmp_path / "controlled"
+    assert run(capsys, *_args(runs, house, plain, "--no-video", "--blend-to", "time"))[0] == 0
+    status, _, err = run(capsys, *_args(runs, house, controlled, "--no-video", "--blend-to", "time",
+                                        "--clearance", "0.3", "--furniture-weight", "50"))
+    assert status == 0, err
+    config = json.loads((controlled / "config.json").read_text())
+    assert config["clearance"] == 0.3 and config["furniture_weight"] == 50.0 and config["blend_to"] == "time"
+    joints = np.load(controlled / "motion.npy")
+    assert not off_skeleton_frames(joints).any()
+    assert not np.array_equal(joints, np.load(plain / "motion.npy"))  # J_c's clearance moves the walk
+
+
 @pytest.mark.parametrize("change, fragments", [
     ({"--room": "nope_Room-1"}, ["--room nope_Room-1", "no such room"]),
     ({"--target": "furniture/99"}, ["--target furniture/99", "no furniture instance"]),
@@ -84,6 +97,8 @@ def test_generate_follows_a_user_path_with_blend_zero(runs, house, tmp_path, cap
     ({"--sit-pose": "1,2,3"}, ["--sit-pose 1,2,3", "X,Y,Z,YAW"]),
     ({"--penetration-weight": "-1"}, ["--penetration-weight -1.0", "must be >= 0"]),
     ({"--nav-goal-weight": "-30"}, ["--nav-goal-weight -30.0", "must be >= 0"]),
+    ({"--clearance": "-0.2"}, ["--clearance -0.2", "must be >= 0"]),
+    ({"--furniture-weight": "-1"}, ["--furniture-weight -1.0", "must be >= 0"]),
 ])
 def test_generate_refuses_bad_inputs_before_loading_a_model(house, tmp_path, capsys, change, fragments):
     runs = unloadable_runs(tmp_path)  # loading any model would fail with another error
