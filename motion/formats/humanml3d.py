@@ -493,35 +493,43 @@ def write_humanml3d(
     """Write clips in the HumanML3D layout, plus split files and optional Mean/Std.
 
     Captions without tokens get `tokenize` tokens. Either every clip has features or none.
+    Clips are checked and written one at a time as `clips` yields them (a generator is never
+    held whole); a bad clip raises ValueError and leaves the clips before it written, and the
+    split files are written last, once every id they list has been written.
     """
     root = Path(root)
-    clips = list(clips)
-    for clip in clips:
-        _check_clip(clip)
-    written = {clip.motion_id for clip in clips}
-    if len(written) != len(clips):
-        raise ValueError("duplicate motion ids")
-    with_features = {clip.features is not None for clip in clips}
-    if len(with_features) > 1:
-        raise ValueError("either every clip has features or none")
-    for split, split_ids in splits.items():
+    for split in splits:
         if split not in SPLITS:
             raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
-        unknown = sorted(set(split_ids) - written)
-        if unknown:
-            raise ValueError(f"split {split} lists ids that are not written: {unknown[:5]}")
     if (mean is None) != (std is None):
         raise ValueError("give both mean and std or neither")
-    folders = [JOINTS_DIR, TEXTS_DIR] + ([FEATURES_DIR] if with_features == {True} else [])
-    for folder in folders:
-        (root / folder).mkdir(parents=True, exist_ok=True)
+    written: set[str] = set()
+    with_features: bool | None = None
     for clip in clips:
+        _check_clip(clip)
+        if clip.motion_id in written:
+            raise ValueError(f"duplicate motion ids ({clip.motion_id})")
+        if with_features is None:
+            with_features = clip.features is not None
+            folders = [JOINTS_DIR, TEXTS_DIR] + ([FEATURES_DIR] if with_features else [])
+            for folder in folders:
+                (root / folder).mkdir(parents=True, exist_ok=True)
+        elif with_features != (clip.features is not None):
+            raise ValueError("either every clip has features or none")
+        written.add(clip.motion_id)
         np.save(root / JOINTS_DIR / f"{clip.motion_id}.npy", np.asarray(clip.joints, np.float32))
         if clip.features is not None:
             np.save(root / FEATURES_DIR / f"{clip.motion_id}.npy",
                     np.asarray(clip.features, np.float32))
         lines = [format_caption_line(c) for c in clip.captions]
         (root / TEXTS_DIR / f"{clip.motion_id}.txt").write_text("\n".join(lines) + "\n")
+    for split, split_ids in splits.items():
+        unknown = sorted(set(split_ids) - written)
+        if unknown:
+            raise ValueError(f"split {split} lists ids that are not written: {unknown[:5]}")
+    if with_features is None:  # no clips: the empty layout
+        for folder in (JOINTS_DIR, TEXTS_DIR):
+            (root / folder).mkdir(parents=True, exist_ok=True)
     for split, split_ids in splits.items():
         (root / f"{split}.txt").write_text("".join(f"{i}\n" for i in split_ids))
     if mean is not None and std is not None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -125,34 +126,46 @@ def write_take(index: int, seed: int, samp_dir: Path) -> float:
 
 def write_synthetic_dataset(config: SynthConfig) -> SynthSummary:
     """Synthesize `config.clips` locomotion clips and `config.takes` sitting takes into
-    `config.out/HumanML3D` and `config.out/SAMP`; results do not depend on `workers`."""
+    `config.out/HumanML3D` and `config.out/SAMP`; results do not depend on `workers`.
+
+    Clips are written as they are synthesized (in id order), so memory does not grow with
+    `config.clips`."""
     out = Path(config.out)
     samp_dir = out / SAMP_DIR
     samp_dir.mkdir(parents=True, exist_ok=True)
     indices = range(config.clips)
     seeds = [config.seed] * config.clips
     take_indices = range(config.takes)
+    splits: dict[str, list[str]] = {name: [] for name, _ in SPLIT_BOUNDS}
+    for index in indices:
+        original = clip_id(index)
+        splits[split_of(original)] += [original, mirror_motion_id(original)]
+    splits["train_val"] = splits["train"] + splits["val"]
+    splits["all"] = [c for index in indices for c in (clip_id(index), mirror_motion_id(clip_id(index)))]
+    frames, skating = [], []
+
+    def clips(items: Iterable[tuple[HumanML3DClip, HumanML3DClip, float]]) -> Iterator[HumanML3DClip]:
+        for original, mirrored, skating_ratio in items:
+            frames.append(len(original.joints) + 1)
+            skating.append(skating_ratio)
+            yield original
+            yield mirrored
+
     if config.workers > 1:
         with ProcessPoolExecutor(config.workers) as pool:
-            items = list(pool.map(locomotion_items, indices, seeds, chunksize=16))
+            write_humanml3d(out / HUMANML3D_DIR, clips(pool.map(locomotion_items, indices, seeds, chunksize=16)),
+                            splits)
             durations = list(pool.map(write_take, take_indices, [config.seed] * config.takes,
                                       [samp_dir] * config.takes))
     else:
-        items = [locomotion_items(i, config.seed) for i in indices]
+        write_humanml3d(out / HUMANML3D_DIR, clips(map(locomotion_items, indices, seeds)), splits)
         durations = [write_take(i, config.seed, samp_dir) for i in take_indices]
-    clips = [c for original, mirrored, _ in items for c in (original, mirrored)]
-    splits: dict[str, list[str]] = {name: [] for name, _ in SPLIT_BOUNDS}
-    for original, mirrored, _ in items:
-        splits[split_of(original.motion_id)] += [original.motion_id, mirrored.motion_id]
-    splits["train_val"] = splits["train"] + splits["val"]
-    splits["all"] = [c.motion_id for c in clips]
-    write_humanml3d(out / HUMANML3D_DIR, clips, splits)
-    skating = np.array([s for _, _, s in items]) if items else np.zeros(1)
+    ratios = np.array(skating) if skating else np.zeros(1)
     return SynthSummary(
-        clips=len(items), mirrored=len(items), takes=len(durations),
+        clips=config.clips, mirrored=config.clips, takes=len(durations),
         split_sizes={k: len(v) for k, v in splits.items()},
-        locomotion_frames=int(sum(len(o.joints) + 1 for o, _, _ in items)),
+        locomotion_frames=int(sum(frames)),
         take_seconds=round(float(sum(durations)), 2),
-        mean_foot_skating=round(float(skating.mean()), 5),
-        max_foot_skating=round(float(skating.max()), 5),
+        mean_foot_skating=round(float(ratios.mean()), 5),
+        max_foot_skating=round(float(ratios.max()), 5),
     )
