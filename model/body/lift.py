@@ -51,8 +51,10 @@ def root_channels(root: np.ndarray) -> np.ndarray:
     return np.concatenate([velocities, root[:, 1:2]], axis=1)
 
 
-def lifting_known(root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(known, mask), each (N, 268) float32, of lifting a root trajectory (N, 5)."""
+def lifting_known(root: np.ndarray, start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(known, mask), each (N, 268) float32, of lifting a root trajectory (N, 5); with `start`
+    (263-d features, e.g. the last frame of a motion the walk continues), the first frame's
+    pose is known too (its root channels stay the trajectory's)."""
     root = np.asarray(root, dtype=np.float32)
     known = np.zeros((len(root), INTERACTION_DIM), dtype=np.float32)
     known[:, :3], known[:, 3], known[:, 4] = root[:, :3], root[:, 4], root[:, 3]
@@ -61,6 +63,9 @@ def lifting_known(root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         known[:, ROOT_DIM + index.start: ROOT_DIM + index.stop] = piece
     mask = np.zeros_like(known)
     mask[:, :LIFTING_DIMS] = 1.0
+    if start is not None:
+        known[0, LIFTING_DIMS:] = np.asarray(start, np.float32)[LIFTING_DIMS - ROOT_DIM:]
+        mask[0] = 1.0
     return known, mask
 
 
@@ -80,14 +85,18 @@ class LiftedMotion:
 
 def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str], roots: Sequence[np.ndarray],
          cfg: BodySampleConfig, text_encoder: TextEncoder, progress: Progress | None = None,
-         guidance: GuidanceTerms | None = None, inpainting: InpaintingConfig | None = None) -> list[LiftedMotion]:
+         guidance: GuidanceTerms | None = None, inpainting: InpaintingConfig | None = None,
+         starts: Sequence[np.ndarray | None] | None = None) -> list[LiftedMotion]:
     """Whole bodies along each root trajectory (N_i, 5), from the body-base checkpoint `trained`,
     optionally under test-time guidance of the pose (e.g. J_p against the furniture beside the
-    walk); `inpainting` (default: impose) says how the pelvis follows the trajectory."""
+    walk); `inpainting` (default: impose) says how the pelvis follows the trajectory; `starts`:
+    each motion's known first pose (263-d features, None: free)."""
     if trained.config.stage != "body-base":
         raise ValueError(f"lifting needs a body-base checkpoint, got {trained.config.stage}")
     inpainting = inpainting or InpaintingConfig()
-    requests = [BodyRequest(sid, text, *lifting_known(root)) for sid, text, root in zip(sample_ids, texts, roots)]
+    starts = starts if starts is not None else [None] * len(roots)
+    requests = [BodyRequest(sid, text, *lifting_known(root, start))
+                for sid, text, root, start in zip(sample_ids, texts, roots, starts)]
     if inpainting.inpainting == "impose":
         bodies = generate_bodies(trained, requests, cfg, text_encoder, guidance, progress)
     elif inpainting.inpainting == "guide":

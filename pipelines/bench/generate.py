@@ -69,7 +69,7 @@ def _seat_configs(runs: Path, front: Path, future: Path, per_room: int | None = 
             targets = ["auto"] if per_room is None else seats
             taken = 0
             for target in targets:
-                cfg = GenerateConfig(runs, house, future, room.room_id, NAV_TEXT, INTERACT_TEXT, Path("unused"),
+                cfg = GenerateConfig(runs, house, future, room.room_id, Path("unused"), NAV_TEXT, INTERACT_TEXT,
                                      target=target, video=False, threads=1)
                 if not _accepted(cfg):
                     refused += 1

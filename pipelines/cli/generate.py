@@ -8,7 +8,7 @@ import json
 
 from pipelines.cli.options import add_options, values_from
 
-REQUIRED = ("runs", "front", "future", "room", "nav_text", "interact_text", "out")
+REQUIRED = ("runs", "front", "future", "room", "out")
 
 
 def _generate(args: argparse.Namespace) -> int:

@@ -133,8 +133,9 @@ def _row_config(values: dict[str, Any], defaults: dict[str, Any], out: Path) -> 
     merged = {**defaults, **given, "out": out}
     if "seed" not in given:
         merged["seed"] = row_seed(merged.get("seed", fields["seed"].default), out.name)
-    missing = [name for name, f in fields.items() if name != "out" and f.default is dataclasses.MISSING
-               and merged.get(name) is None]
+    texts = () if merged.get("plan") else ("nav_text", "interact_text")  # a plan's steps may carry them
+    missing = [name for name, f in fields.items() if name != "out" and merged.get(name) is None
+               and (f.default is dataclasses.MISSING or name in texts)]
     if missing:
         raise ValueError(f"no {', '.join(missing)} (neither a column nor an option)")
     return GenerateConfig(**merged)

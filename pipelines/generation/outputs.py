@@ -51,48 +51,68 @@ def seated_check(scene: Scene, pelvis: np.ndarray) -> dict[str, float | bool]:
             "seated_on_target": seated_on_target(below), "seat_height_m": float(scene.seat.height)}
 
 
-def metrics(scene: Scene, joints: np.ndarray, nav_predicted_world: np.ndarray, lifted_joints: np.ndarray,
-            nav_root: np.ndarray, n_nav: int, interaction_start: np.ndarray) -> dict:
-    """The report's metrics of a joined world motion (N, 22, 3); `interaction_start` (22, 3)
-    the interaction's first frame in the world, which the join drops."""
-    pelvis = joints[:, 0]
-    nav = pelvis[:n_nav]
+def walk_metrics(scene: Scene, joints: np.ndarray, predicted_world: np.ndarray, lifted_joints: np.ndarray,
+                 root: np.ndarray) -> dict:
+    """The metrics of a walk: its frames of the joined world motion (F, 22, 3), the navigation
+    model's own world pelvis path (F, 3), the lifted joints and the trajectory they were lifted
+    along (canonical)."""
+    nav = joints[:, 0]
     goal = scene.nav_goal.position[[0, 2]]
-    interaction = joints[n_nav - 1:]
-    depth, ratio = penetration(scene.chair_mesh, BodyProxy.default().pose(interaction))
     return {
         "navigation": {
-            "arrival_error_m": float(np.linalg.norm(nav_predicted_world[-1, [0, 2]] - goal)),
+            "arrival_error_m": float(np.linalg.norm(predicted_world[-1, [0, 2]] - goal)),
             "collision_ratio": float(1.0 - scene.floor_map.is_walkable(nav[:, [0, 2]]).mean()),
             # The whole body against the room's meshes, while walking (the interaction's seat apart).
-            "body_in_furniture": furniture_inside(scene, joints[:n_nav]),
+            "body_in_furniture": furniture_inside(scene, joints),
             "route_length_m": float(np.linalg.norm(np.diff(scene.route, axis=0), axis=-1).sum()),
             "walking_speed_m_s": scene.speed,
         },
-        "lifting": {"pelvis_off_trajectory_m": float(np.abs(lifted_joints[:, 0] - nav_root[:, :3]).max())},
-        "interaction": {
-            "seated_pelvis_error_m": float(np.linalg.norm(pelvis[-1] - scene.seated.position)),
-            # The sampler imposes the goal pelvis on the last frame: a model that stops short snaps.
-            "last_pelvis_step_m": float(np.linalg.norm(pelvis[-1] - pelvis[-2])),
-            "pelvis_step_max_before_m": float(np.linalg.norm(np.diff(pelvis[-JOIN_WINDOW - 2:-1], axis=0), axis=-1).max()),
-            "penetration_m": depth, "penetration_ratio": ratio, **seated_check(scene, pelvis[-1]),
-        },
-        "joins": {"navigation_to_interaction": join_check(joints, n_nav, interaction_start)},
+        "lifting": {"pelvis_off_trajectory_m": float(np.abs(lifted_joints[:, 0] - root[:, :3]).max())},
     }
 
 
-def draw_topdown(scene: Scene, joints: np.ndarray, out: Path) -> Path:
-    """The floor map and furniture, the route, the pelvis coloured by time, the seat and the start."""
-    rows, cols = scene.floor_map.shape
+def sit_metrics(scene: Scene, joints: np.ndarray) -> dict:
+    """The metrics of sitting down: its frames of the joined world motion (F, 22, 3), from the
+    frame it starts from."""
+    pelvis = joints[:, 0]
+    depth, ratio = penetration(scene.chair_mesh, BodyProxy.default().pose(joints))
+    return {
+        "seated_pelvis_error_m": float(np.linalg.norm(pelvis[-1] - scene.seated.position)),
+        # The sampler imposes the goal pelvis on the last frame: a model that stops short snaps.
+        "last_pelvis_step_m": float(np.linalg.norm(pelvis[-1] - pelvis[-2])),
+        "pelvis_step_max_before_m": float(np.linalg.norm(np.diff(pelvis[-JOIN_WINDOW - 2:-1], axis=0), axis=-1).max()),
+        "penetration_m": depth, "penetration_ratio": ratio, **seated_check(scene, pelvis[-1]),
+    }
+
+
+def stand_up_metrics(scene: Scene, joints: np.ndarray, goal: np.ndarray) -> dict:
+    """The metrics of standing up from the scene's seat to the world pelvis `goal` (3,)."""
+    pelvis = joints[:, 0]
+    depth, ratio = penetration(scene.chair_mesh, BodyProxy.default().pose(joints))
+    return {"standing_pelvis_error_m": float(np.linalg.norm(pelvis[-1] - goal)),
+            "pelvis_height_m": float(pelvis[-1, 1] - scene.room.floor_height),
+            "on_free_floor": bool(scene.floor_map.is_walkable(pelvis[-1:, [0, 2]])[0]),
+            "penetration_m": depth, "penetration_ratio": ratio}
+
+
+def draw_topdown(scenes: list[Scene], joints: np.ndarray, out: Path) -> Path:
+    """The floor map and furniture, the routes of the walks, the pelvis coloured by time, the
+    seats and the start (`scenes`: the legs' scenes, the first one's start)."""
+    first = scenes[0]
+    rows, cols = first.floor_map.shape
     fig, ax = plt.subplots(figsize=(max(4.0, cols / 25), max(4.0, rows / 25)))
-    plot_room(ax, scene.room, scene.floor_map)
-    ax.plot(scene.route[:, 0], scene.route[:, 1], "--", color="tab:green", linewidth=1, label="route")
+    plot_room(ax, first.room, first.floor_map)
+    routes = [s.route for s in scenes if len(s.route)]
+    for k, route in enumerate(dict((r.tobytes(), r) for r in routes).values()):
+        ax.plot(route[:, 0], route[:, 1], "--", color="tab:green", linewidth=1, label="route" if k == 0 else None)
     trail = ax.scatter(joints[:, 0, 0], joints[:, 0, 2], c=np.arange(len(joints)) / 20.0, s=4, cmap="viridis")
     fig.colorbar(trail, ax=ax, label="time (s)", shrink=0.7)
-    for ring in shadow_outlines(scene.chair_mesh):
-        ax.fill(ring[:, 0], ring[:, 1], color="tab:orange", alpha=0.5)
-    ax.plot(*scene.seat.centre, "*", color="tab:orange", markersize=10, label="seat")
-    ax.plot(scene.start.position[0], scene.start.position[2], "o", color="tab:purple", label="start")
+    seats = {s.chair.instance_id: s for s in scenes if s.chair is not None}
+    for k, scene in enumerate(seats.values()):
+        for ring in shadow_outlines(scene.chair_mesh):
+            ax.fill(ring[:, 0], ring[:, 1], color="tab:orange", alpha=0.5)
+        ax.plot(*scene.seat.centre, "*", color="tab:orange", markersize=10, label="seat" if k == 0 else None)
+    ax.plot(first.start.position[0], first.start.position[2], "o", color="tab:purple", label="start")
     ax.legend(fontsize=6, loc="upper right")
     out = Path(out)
     fig.savefig(out, dpi=110, bbox_inches="tight")
@@ -100,7 +120,7 @@ def draw_topdown(scene: Scene, joints: np.ndarray, out: Path) -> Path:
     return out
 
 
-def write_outputs(cfg, scene: Scene, joints: np.ndarray, features: np.ndarray) -> dict[str, Path]:
+def write_outputs(cfg, scenes: list[Scene], joints: np.ndarray, features: np.ndarray) -> dict[str, Path]:
     """Write the folder's files but report.json and the video; returns them by name."""
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -109,7 +129,7 @@ def write_outputs(cfg, scene: Scene, joints: np.ndarray, features: np.ndarray) -
     np.save(files["motion"], joints)
     np.save(files["features"], features)
     write_bvh_from_joints(files["bvh"], joints, 20.0)
-    draw_topdown(scene, joints, files["topdown"])
+    draw_topdown(scenes, joints, files["topdown"])
     atomic_write_json(files["config"], {k: str(v) if isinstance(v, Path) else v
                                         for k, v in dataclasses.asdict(cfg).items()})
     return files

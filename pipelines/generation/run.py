@@ -7,6 +7,11 @@ the body along it), interaction (body-object, or body-base, from the last lifted
 seated pelvis, guided by J_g and J_p); the interaction's first frame is the last lifted frame,
 so the joined motion has `N_nav + N_interaction - 1` frames.
 
+With `--plan PLAN.json` the person carries on: sits, stands up, walks on and sits again
+(`pipelines.generation.plan`); every segment starts from the last frame of the one before
+(`pipelines.generation.segments`), and report.json gives each segment (`steps`: kind, text,
+plan step, frame range, seconds, metrics) and each join.
+
 Output folder (read by `python -m pipelines view`):
 
     motion.npy         (N, 22, 3) float32 joints, HumanML3D order, world frame (metres, y up)
@@ -16,7 +21,7 @@ Output folder (read by `python -m pipelines view`):
     motion.mp4         3-D view of the skeleton among the furniture (H.264 yuv420p, 640 px, 20 fps)
     contact_sheet.png  6 frames of that view, evenly spaced, first and last included (3 x 2)
     report.json        inputs, seed, seconds per stage (model_loading apart), frame ranges,
-                       metrics, the folder's files by name
+                       metrics, the segments (`steps`), the folder's files by name
     config.json        the resolved GenerateConfig
 
 motion.mp4 and contact_sheet.png are written unless `video` is off (`--no-video`).
@@ -36,29 +41,19 @@ import numpy as np
 import torch
 
 from contract.atomic import atomic_write_json
-from model.body.guidance import furniture_penetration_objective
-from model.body.interact import PENETRATION_MARGIN, interaction_guidance, interaction_request
-from model.body.lift import lift
-from model.body.metrics import watertight_chair
-from model.body.sampling import BodySampleConfig, GuidanceTerms, generate_bodies
 from model.core.checkpoint import TrainedModel
 from model.core.config import LIFT_FOOT_PLANTING
-from model.core.guidance import GuidanceTerm
 from model.core.text import build_text_encoder
-from model.nav.floormap import RoomMap, crop_floor_map
-from model.nav.paths import FPS, frames_for, resample_path
-from model.nav.trajectory import NavGuidance, NavRequest, sample_navigation
-from model.stages.trained import model_from_checkpoint
-from motion.geometry import rigid_transform, transform_points, wrap_to_pi
-from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading
+from model.nav.paths import FPS
 from pipelines.checks import UsageError, input_checkpoint, input_file, positive
-from pipelines.generation.collisions import furniture_near
-from pipelines.generation.outputs import metrics, write_outputs, write_video
-from pipelines.generation.scene import Scene, prepare_scene
-from sampaug.samples import canonical_bps
-from sampaug.sdf import MeshSDFBatch
+from pipelines.generation.outputs import join_check, sit_metrics, stand_up_metrics, walk_metrics, write_outputs, write_video
+from pipelines.generation.plan import Leg, plan_legs, read_plan, single_legs, standing_pose, walk_scene
+from pipelines.generation.scene import Scene, prepare_scene, room_grid
+from pipelines.generation.segments import BodyState, Segment, interact, walk
+from model.stages.trained import model_from_checkpoint
 
 NAV_STAGES = ("nav-scene", "nav-base")
+MAX_NAV_FRAMES = 196  # the navigation models' longest walk (9.8 s at 20 fps)
 INTERACTION_STAGES = ("body-object", "body-base")
 
 
@@ -75,9 +70,11 @@ class GenerateConfig:
         start: X,Z,YAW (metres, metres, degrees; yaw 0 faces +z) or auto (far from the seat).
         nav_goal: the navigation goal X,Z,YAW, or auto (free floor in front of the seat).
         sit_pose: the seated pelvis X,Y,Z,YAW (world metres, degrees), or auto (from the seat).
-        nav_text: the walking instruction.
-        interact_text: the sitting instruction.
+        nav_text: the walking instruction (with --plan: of the walks whose step gives none).
+        interact_text: the sitting instruction (with --plan: of the sit steps that give none).
         out: output folder.
+        plan: a JSON plan of steps (sit, stand_up, walk_to; `pipelines.generation.plan`) instead of
+            one walk and one sit; --target, --nav-goal, --sit-pose and --path stay as they are.
         steps: respaced denoising steps of every stage. 20: on 8 procedural rooms (not the
             bench's) as good as 50 on every acceptance figure (joins smooth 8/8 against 7/8, seat
             frames 0.37 against 0.42, walking collision 0 and arrival 0.014 m both) in 3.5 s per
@@ -96,6 +93,8 @@ class GenerateConfig:
             same 8 rooms the whole body was inside furniture on 0.97% of the walking frames at
             0.3 m (an arm's swing into a cabinet beside the route), 0.26% at 0.4.
         interaction_frames: frames of the sitting-down stage.
+        stand_up_frames: frames of standing up (a plan's stand_up; the SAMP augmentation's
+            stand-up segments last 56-163 frames, a median of 87).
         nav_goal_weight: J_g on the navigation (0: off).
         collision_weight: J_c on the navigation (0: off).
         clearance: the clearance (m) from the floor map's blocked cells that J_c keeps the pelvis
@@ -119,9 +118,10 @@ class GenerateConfig:
     front: Path
     future: Path
     room: str
-    nav_text: str
-    interact_text: str
     out: Path
+    nav_text: str = ""
+    interact_text: str = ""
+    plan: Path | None = None
     target: str = "auto"
     start: str = "auto"
     nav_goal: str = "auto"
@@ -133,6 +133,7 @@ class GenerateConfig:
     blend_to: Literal["time", "pace"] = "pace"
     margin: float = 0.4
     interaction_frames: int = 120
+    stand_up_frames: int = 90
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
     clearance: float = 0.0
@@ -171,23 +172,36 @@ def check_checkpoints(checkpoints: dict[str, Path]) -> None:
         _check_checkpoint(path, (path.stat().st_mtime_ns, path.stat().st_size))
 
 
-def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], Scene]:
-    """The checkpoints and the scene of `cfg`, or a `UsageError` before any model loads."""
+def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], list[Leg]]:
+    """The checkpoints and the legs of `cfg` (one walk and one sit, or its plan's), or a
+    `UsageError` before any model loads."""
     input_file("--front", cfg.front, "3D-FRONT house JSON")
     if not Path(cfg.future).is_dir():
         raise UsageError(f"--future {cfg.future}: no such folder (3D-FUTURE-model)")
-    if cfg.steps <= 0 or cfg.interaction_frames < 2:
-        raise UsageError("--steps must be > 0 and --interaction-frames >= 2")
+    if cfg.steps <= 0 or cfg.interaction_frames < 2 or cfg.stand_up_frames < 2:
+        raise UsageError("--steps must be > 0, --interaction-frames and --stand-up-frames >= 2")
     if not 0.0 <= cfg.blend <= 1.0:
         raise UsageError(f"--blend {cfg.blend}: must be in [0, 1]")
     for name in ("nav_goal_weight", "collision_weight", "clearance", "furniture_weight", "interaction_goal_weight",
                  "penetration_weight", "foot_planting", "known_blend"):
         positive(f"--{name.replace('_', '-')}", getattr(cfg, name), allow_zero=True)
     checkpoints = stage_checkpoints(cfg.runs)
-    scene = _scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text, cfg.interact_text,
-                   cfg.path, cfg.margin, cfg.nav_goal, cfg.sit_pose, Path(cfg.front).stat().st_mtime_ns)
+    version = Path(cfg.front).stat().st_mtime_ns
+    if cfg.plan is None:
+        legs = single_legs(_scene(cfg.front, cfg.future, cfg.room, cfg.target, cfg.start, cfg.nav_text,
+                                  cfg.interact_text, cfg.path, cfg.margin, cfg.nav_goal, cfg.sit_pose, version),
+                           cfg.nav_text, cfg.interact_text)
+    else:
+        given = [f"--{k.replace('_', '-')}" for k in ("target", "nav_goal", "sit_pose", "path")
+                 if getattr(cfg, k) != GenerateConfig.__dataclass_fields__[k].default]
+        if given:
+            raise UsageError(f"--plan {cfg.plan}: {', '.join(given)} belong to a single walk and sit; "
+                             "the plan's steps name the seats and poses")
+        input_file("--plan", cfg.plan, "JSON plan")
+        legs = _plan(cfg.plan, cfg.front, cfg.future, cfg.room, cfg.start, cfg.nav_text, cfg.interact_text,
+                     cfg.margin, version, Path(cfg.plan).stat().st_mtime_ns)
     check_checkpoints(checkpoints)  # weights only: nothing in them runs, and no model is built yet
-    return checkpoints, scene
+    return checkpoints, legs
 
 
 @functools.lru_cache(maxsize=16)
@@ -195,82 +209,16 @@ def _scene(front: Path, future: Path, room: str, target: str, start: str, nav_te
            path: str, margin: float, nav_goal: str, sit_pose: str, version: int) -> Scene:
     """`prepare_scene`, once per process for the same request and house file version: a batch
     or a benchmark checks every row first, then generates it."""
-    return prepare_scene(front, future, room, target, start, nav_text, interact_text, path, margin, 196, nav_goal,
-                         sit_pose)
+    return prepare_scene(front, future, room, target, start, nav_text, interact_text, path, margin, MAX_NAV_FRAMES,
+                         nav_goal, sit_pose)
 
 
-def _root(position_c: np.ndarray, yaw: float) -> np.ndarray:
-    return np.array([position_c[0], position_c[1], position_c[2], np.cos(yaw), np.sin(yaw)], np.float32)
-
-
-def _navigate(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(canonical_to_world, root, predicted root) of the navigation stage."""
-    run = trained.config
-    to_world = rigid_transform(scene.start.yaw, scene.start.position)
-    to_canonical = np.linalg.inv(to_world)
-    height = float(trained.mean[1])
-    goal = transform_points(to_canonical, scene.nav_goal.position * [1, 0, 1] + [0, scene.start.position[1], 0])
-    frames = frames_for(scene.route, scene.speed, run.denoiser.max_frames)
-    route = transform_points(to_canonical, np.insert(resample_path(scene.route, frames), 1, 0.0, axis=1))[:, [0, 2]]
-    fm = scene.floor_map
-    room_map = RoomMap(torch.from_numpy(fm.walkable.astype(np.uint8)), fm.resolution, *fm.origin)
-    request = NavRequest("generate", cfg.nav_text, _root([0.0, height, 0.0], 0.0),
-                         _root([goal[0], height, goal[2]], wrap_to_pi(scene.nav_goal.yaw - scene.start.yaw)), frames,
-                         crop_floor_map(room_map, to_world, run.floor_crop), route, cfg.blend, cfg.blend_to)
-    root, predicted = sample_navigation(trained, request, text, NavGuidance(cfg.nav_goal_weight, cfg.collision_weight, cfg.clearance),
-                                        cfg.steps, cfg.guidance_scale, cfg.seed)
-    # The sampler imposes the goal on the last frame; where the model stops short that frame is a
-    # jump, which the lifted body's root velocity then carries into the interaction's start
-    # frame (measured: a 0.41 m step, and a 2.4 m dash in the interaction's first 10 frames).
-    # The person ends where the model's own last frame is.
-    last = predicted[-1:].copy()
-    last[:, 3:] /= np.linalg.norm(last[:, 3:], axis=-1, keepdims=True)  # x0's heading is not unit
-    return to_world, np.concatenate([root[:-1], last]), predicted
-
-
-def _interact(cfg: GenerateConfig, scene: Scene, trained: TrainedModel, text, nav_to_world: np.ndarray,
-              last_root: np.ndarray, last_features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(canonical_to_world, (F, 268) vectors, (F, 22, 3) canonical joints) of the interaction,
-    which starts from the last lifted frame."""
-    heading = float(root_to_heading(last_root))
-    to_world = nav_to_world @ rigid_transform(heading, [last_root[0], 0.0, last_root[2]])
-    seated = transform_points(np.linalg.inv(to_world), scene.seated.position)
-    start_yaw = scene.start.yaw + heading
-    frames = cfg.interaction_frames
-    row = {"sample_id": "generate", "texts": [cfg.interact_text], "num_frames": frames,
-           "start_interaction": np.concatenate([[0.0, last_root[1], 0.0, 0.0, 1.0], last_features]).astype(np.float32),
-           "goal_root": _root(seated, wrap_to_pi(scene.seated.yaw - start_yaw))}
-    basis_points = None
-    if trained.config.stage == "body-object":
-        basis = trained.model.basis.cpu().numpy()
-        model_mesh = watertight_chair(str(cfg.future), scene.chair.model_id)
-        row["bps_object"], row["bps_center"] = canonical_bps(basis, model_mesh, scene.chair.to_world, to_world)
-        basis_points = len(basis)
-    row["canonical_to_world"] = to_world.ravel()
-    guidance = interaction_guidance([row], cfg.interaction_goal_weight, cfg.penetration_weight,
-                                    {row["sample_id"]: scene.chair_mesh})
-    body = generate_bodies(trained, [interaction_request(row, basis_points)],
-                           BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu",
-                                            known_blend=cfg.known_blend), text, guidance)[0]
-    return to_world, body.vectors, body.joints
-
-
-def _walking_guidance(cfg: GenerateConfig, scene: Scene, nav_to_world: np.ndarray) -> GuidanceTerms | None:
-    """J_p of the lifted body against the furniture near the route (None when off or none is)."""
-    if cfg.furniture_weight <= 0:
-        return None
-    near, _ = furniture_near(scene, scene.route)
-    if not near:
-        return None
-    sdf = MeshSDFBatch.from_meshes([mesh for _, mesh in near], [name for name, _ in near])
-    to_world = torch.from_numpy(nav_to_world.astype(np.float32))[None]
-
-    def terms(chunk: list, num_frames: int) -> list[GuidanceTerm]:
-        valid = torch.arange(num_frames)[None] < torch.tensor([len(r.known) for r in chunk])[:, None]
-        objective = furniture_penetration_objective(sdf, to_world.expand(len(chunk), -1, -1), valid, PENETRATION_MARGIN)
-        return [GuidanceTerm(cfg.furniture_weight, objective, through_network=False)]
-
-    return terms
+@functools.lru_cache(maxsize=16)
+def _plan(plan: Path, front: Path, future: Path, room: str, start: str, nav_text: str, interact_text: str,
+          margin: float, version: int, plan_version: int) -> list[Leg]:
+    """The legs of a plan file (`plan_legs`), once per process per version of both files."""
+    steps = read_plan(plan, nav_text, interact_text)
+    return plan_legs(steps, *room_grid(front, future, room), future, start, margin, MAX_NAV_FRAMES, plan)
 
 
 Models = tuple[dict[str, TrainedModel], dict]
@@ -282,57 +230,134 @@ def load_models(checkpoints: dict[str, Path]) -> Models:
     return models, {name: build_text_encoder(m.config.text_encoder) for name, m in models.items()}
 
 
-def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = load_models) -> dict:
-    """Run the three stages and write the output folder; returns the report. `load` gives the
-    models (a batch passes one that keeps them across rows)."""
-    seconds: dict[str, float] = {}
-    clock = time.perf_counter()
+class _Clock:
+    """Seconds per stage, summed over the legs, and per leg."""
 
-    def lap(name: str) -> None:
-        nonlocal clock
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self.leg: dict[str, float] = {}
+        self._last = time.perf_counter()
+
+    def lap(self, name: str) -> None:
         now = time.perf_counter()
-        seconds[name] = round(now - clock, 3)
-        clock = now
+        took = round(now - self._last, 3)
+        self.seconds[name] = round(self.seconds.get(name, 0.0) + took, 3)
+        self.leg[name] = round(self.leg.get(name, 0.0) + took, 3)
+        self._last = now
 
-    checkpoints, scene = check_inputs(cfg)
+    def take_leg(self) -> dict[str, float]:
+        leg, self.leg = self.leg, {}
+        return leg
+
+
+def _run_leg(cfg: GenerateConfig, leg: Leg, models: dict[str, TrainedModel], encoders: dict, state: BodyState | None,
+             lap: Callable[[str], None]) -> tuple[Segment, dict]:
+    """One leg from `state` (None: the start of the motion) and its metrics' inputs."""
+    scene = leg.scene
+    navigation, lifting = (models["navigation"], encoders["navigation"]), (models["lifting"], encoders["lifting"])
+    interaction = (models["interaction"], encoders["interaction"])
+    if leg.kind == "walk":
+        if state is not None:  # routed again from where the person actually stands
+            scene = walk_scene(scene, state.pose(), leg.text, cfg.margin, f"--plan {cfg.plan} step {leg.step}")
+        segment = walk(cfg, scene, navigation, lifting, leg.text, state, lap)
+        return segment, {"scene": scene}
+    if leg.kind == "sit":
+        segment = interact(cfg, scene, interaction, leg.text, state, scene.seated, cfg.interaction_frames, "sit")
+        lap("interaction")
+        return segment, {"scene": scene}
+    goal = standing_pose(scene.grid, state.pose(), float(models["navigation"].mean[1]))
+    if goal is None:  # nothing free straight ahead of where the body actually sits: the planned place
+        goal = standing_pose(scene.grid, scene.seated, float(models["navigation"].mean[1]))
+    segment = interact(cfg, scene, interaction, leg.text, state, goal, cfg.stand_up_frames, "stand_up")
+    lap("interaction")
+    return segment, {"scene": scene, "goal": goal.position}
+
+
+def _leg_metrics(segment: Segment, joints: np.ndarray, inputs: dict) -> dict:
+    scene = inputs["scene"]
+    if segment.kind == "walk":
+        return walk_metrics(scene, joints, segment.predicted_world, segment.lifted_joints, segment.root)
+    if segment.kind == "sit":
+        return sit_metrics(scene, joints)
+    return stand_up_metrics(scene, joints, inputs["goal"])
+
+
+# A seat is reached when the seated pelvis ends within this of its goal (issue 28's acceptance).
+SEAT_REACHED_M = 0.15
+
+
+def _plan_summary(steps: list[dict], joins: list[dict]) -> dict:
+    """What the plan's acceptance reads: every join smooth, every seat reached and sat on, the
+    walks' largest collision and body-in-furniture ratios."""
+    walks = [s["metrics"]["navigation"] for s in steps if s["kind"] == "walk"]
+    sits = [s["metrics"] for s in steps if s["kind"] == "sit"]
+    return {"joins_smooth": all(j["smooth"] for j in joins), "smooth_joins": sum(j["smooth"] for j in joins),
+            "joins": len(joins), "seats": len(sits),
+            "seats_reached": sum(s["seated_pelvis_error_m"] <= SEAT_REACHED_M for s in sits),
+            "seated_on_target": sum(bool(s["seated_on_target"]) for s in sits),
+            "walking_collision_ratio_max": max((w["collision_ratio"] for w in walks), default=0.0),
+            "walking_body_in_furniture_ratio_max": max((w["body_in_furniture"]["ratio"] for w in walks), default=0.0)}
+
+
+def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = load_models) -> dict:
+    """Run the legs (walk and sit, or the plan's) and write the output folder; returns the
+    report. `load` gives the models (a batch passes one that keeps them across rows)."""
+    clock = _Clock()
+    checkpoints, legs = check_inputs(cfg)
     if cfg.threads is not None:
         torch.set_num_threads(cfg.threads)
-    lap("scene")
+    clock.lap("scene")
     models, encoders = load(checkpoints)
-    lap("model_loading")
-    nav_to_world, root, predicted = _navigate(cfg, scene, models["navigation"], encoders["navigation"])
-    lap("navigation")
-    lifted = lift(models["lifting"], ["generate"], [cfg.nav_text], [root],
-                  BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu", foot_planting=cfg.foot_planting),
-                  encoders["lifting"], guidance=_walking_guidance(cfg, scene, nav_to_world))[0]
-    lap("lifting")
-    # The interaction starts from the last lifted body: its pelvis and the heading its features turn by.
-    int_to_world, vectors, int_joints = _interact(cfg, scene, models["interaction"], encoders["interaction"],
-                                                  nav_to_world, lifted.body_root[-1], lifted.features[-1])
-    lap("interaction")
-    lifted_world, interaction_world = transform_points(nav_to_world, lifted.joints), transform_points(int_to_world, int_joints)
-    joints = np.concatenate([lifted_world, interaction_world[1:]])
-    features = np.concatenate([lifted.features, vectors[1:, ROOT_DIM:INTERACTION_DIM]])
-    n_nav = len(root)
-    ranges = {"navigation": [0, n_nav], "lifting": [0, n_nav], "interaction": [n_nav - 1, len(joints)]}
+    clock.lap("model_loading")
+    clock.take_leg()
+    state, done = None, []
+    for leg in legs:
+        segment, inputs = _run_leg(cfg, leg, models, encoders, state, clock.lap)
+        done.append((leg, segment, inputs, clock.take_leg()))
+        state = segment.end
+    # Each segment's first frame is the frame the one before ended in: the joined motion keeps it once.
+    joints = np.concatenate([done[0][1].joints] + [segment.joints[1:] for _, segment, _, _ in done[1:]])
+    features = np.concatenate([done[0][1].features] + [segment.features[1:] for _, segment, _, _ in done[1:]])
+    ranges, begin = [], 0
+    for _, segment, _, _ in done:
+        ranges.append([begin, begin + len(segment.joints)])
+        begin += len(segment.joints) - 1
+    steps = [{"kind": leg.kind, "text": leg.text, "plan_step": leg.step, "implied": leg.implied,
+              **({"target": leg.scene.chair.instance_id} if leg.kind != "walk" or leg.scene.chair is not None else {}),
+              "frame_range": frames, "seconds": seconds, "metrics": _leg_metrics(segment, joints[slice(*frames)], inputs)}
+             for (leg, segment, inputs, seconds), frames in zip(done, ranges)]
+    joins = [{"from_step": k, "to_step": k + 1, **join_check(joints, ranges[k][0] + 1, done[k][1].joints[0])}
+             for k in range(1, len(done))]
+    seats = [leg.scene.chair for leg in legs if leg.kind == "sit"]
     report = {
         "inputs": {**{k: str(v) if isinstance(v, Path) else v for k, v in dataclasses.asdict(cfg).items()},
-                   "chair": scene.chair.instance_id, "chair_model": scene.chair.model_id,
-                   "start_pose": [*map(float, scene.start.position), float(np.degrees(scene.start.yaw))],
+                   "chair": seats[-1].instance_id if seats else None, "chair_model": seats[-1].model_id if seats else None,
+                   "chairs": [chair.instance_id for chair in seats],
+                   "start_pose": [*map(float, legs[0].scene.start.position), float(np.degrees(legs[0].scene.start.yaw))],
                    "checkpoints": {k: str(v) for k, v in checkpoints.items()},
                    "stages": {k: m.config.stage for k, m in models.items()}},
-        "seed": cfg.seed, "fps": FPS, "num_frames": len(joints), "frame_ranges": ranges,
-        "metrics": metrics(scene, joints, transform_points(nav_to_world, np.insert(predicted[:, [0, 2]], 1, 0.0, axis=1)),
-                           lifted.joints, root, n_nav, interaction_world[0]),
+        "seed": cfg.seed, "fps": FPS, "num_frames": len(joints),
     }
-    files = write_outputs(cfg, scene, joints.astype(np.float32), features.astype(np.float32))
-    lap("writing")
+    if cfg.plan is None:
+        (walked, sat) = steps
+        report["frame_ranges"] = {"navigation": walked["frame_range"], "lifting": walked["frame_range"],
+                                  "interaction": sat["frame_range"]}
+        report["metrics"] = {**walked["metrics"], "interaction": sat["metrics"],
+                             "joins": {"navigation_to_interaction": {k: v for k, v in joins[0].items()
+                                                                     if k not in ("from_step", "to_step")}}}
+    else:
+        report["metrics"] = {"plan": _plan_summary(steps, joins), "joins": joins}
+    report["steps"] = steps
+    walks = [inputs["scene"] for leg, _, inputs, _ in done if leg.kind == "walk"]  # as routed, with their seats
+    files = write_outputs(cfg, walks, joints.astype(np.float32), features.astype(np.float32))
+    clock.lap("writing")
     if cfg.video:
-        files.update(write_video(scene, joints, cfg.out, FPS))
-        lap("video")
+        files.update(write_video(legs[0].scene, joints, cfg.out, FPS))
+        clock.lap("video")
     report["files"] = {name: path.name for name, path in {**files, "report": Path(cfg.out) / "report.json"}.items()}
     stages = ("navigation", "lifting", "interaction")
-    report["seconds"] = {**seconds, "stages_total": round(sum(seconds[k] for k in stages), 3),
+    seconds = clock.seconds
+    report["seconds"] = {**seconds, "stages_total": round(sum(seconds.get(k, 0.0) for k in stages), 3),
                          "total_without_model_loading": round(sum(v for k, v in seconds.items() if k != "model_loading"), 3)}
     atomic_write_json(Path(cfg.out) / "report.json", report)
     return report

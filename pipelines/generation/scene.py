@@ -3,6 +3,7 @@ house, its walkable grid, the target seat and its goal poses, the start, and the
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,17 +25,18 @@ from sampaug.watertight import ChairRejected
 
 @dataclass(frozen=True)
 class Scene:
-    """Everything of the request that does not need a model (world frame, metres)."""
+    """Everything of one walk to a seat (and sitting on it) that does not need a model (world
+    frame, metres); a walk to a pose has no seat (`chair`, `chair_mesh`, `seat`, `seated` None)."""
 
     room: Room
     floor_map: FloorMap
     grid: WalkGrid
-    chair: FurnitureInstance
-    chair_mesh: trimesh.Trimesh  # watertight, world-placed
-    seat: Seat
+    chair: FurnitureInstance | None
+    chair_mesh: trimesh.Trimesh | None  # watertight, world-placed
+    seat: Seat | None
     start: Pose
     nav_goal: Pose
-    seated: Pose
+    seated: Pose | None
     route: np.ndarray  # (n, 2) xz from the start to the navigation goal
     speed: float
 
@@ -55,12 +57,14 @@ def is_seating(item: FurnitureInstance) -> bool:
     return item.category in SEATING_CATEGORIES or item.super_category in ("Chair", "Sofa", "Pier/Stool")
 
 
-def _seat_of(item: FurnitureInstance, room: Room, future: Path) -> tuple[trimesh.Trimesh, Seat]:
+def _seat_of(item: FurnitureInstance, room: Room, future: Path, option: str | None = None,
+             ) -> tuple[trimesh.Trimesh, Seat]:
     try:
         mesh = watertight_chair(str(future), item.model_id).copy().apply_transform(item.to_world)
         return mesh, find_seat(mesh, item.to_world, room.floor_height)
     except (MeshLoadError, ChairRejected, NoSeatError) as error:
-        raise UsageError(f"--target {item.instance_id}: {item.category or item.model_id} has no seat: {error}") from None
+        raise UsageError(f"{option or f'--target {item.instance_id}'}: {item.category or item.model_id} has no seat: "
+                         f"{error}") from None
 
 
 def parse_pose(option: str, text: str, names: str) -> tuple[float, ...] | None:
@@ -90,6 +94,76 @@ def _auto_start(grid: WalkGrid, reachable: np.ndarray, seat: Seat, margin: float
     return centres[int(np.argmax(distance))]
 
 
+def room_grid(front: Path, future: Path, room_id: str) -> tuple[Room, FloorMap, WalkGrid]:
+    """The room `room_id` of a house file, its floor map and its walkable grid."""
+    room = _room(front, future, room_id)
+    floor_map = rasterize_room(room)
+    x0, z0 = floor_map.origin
+    return room, floor_map, WalkGrid(floor_map.walkable, floor_map.resolution, x0, z0)
+
+
+def seating(room: Room, option: str, target: str, near: np.ndarray | None = None) -> FurnitureInstance:
+    """The seat `target` (an instance id) of the room, or for `auto` the seat nearest to the xz
+    point `near` (the first seat when None); a `UsageError` under `option` otherwise."""
+    seats = [item for item in room.furniture if is_seating(item)]
+    if target == "auto":
+        if not seats:
+            raise UsageError(f"{option} auto: {room.room_id} has no seating furniture")
+        seats.sort(key=lambda i: 0.0 if near is None else float(np.linalg.norm(i.to_world[[0, 2], 3] - near)))
+        return seats[0]
+    by_id = {item.instance_id: item for item in room.furniture}
+    if target not in by_id:
+        raise UsageError(f"{option} {target}: no furniture instance {target!r} in {room.room_id} "
+                         f"(seats: {', '.join(i.instance_id for i in seats) or 'none'})")
+    chair = by_id[target]
+    if not is_seating(chair):
+        raise UsageError(f"{option} {target}: a {chair.category or chair.model_id}, not seating furniture "
+                         f"(seats: {', '.join(i.instance_id for i in seats) or 'none'})")
+    return chair
+
+
+@dataclass(frozen=True)
+class SeatGoals:
+    """A seat of the room and the poses of sitting on it (world frame)."""
+
+    chair: FurnitureInstance
+    chair_mesh: trimesh.Trimesh  # watertight, world-placed
+    seat: Seat
+    nav_goal: Pose  # free floor in front of the seat, facing it
+    seated: Pose
+
+
+def seat_goals(chair: FurnitureInstance, room: Room, future: Path, grid: WalkGrid, reachable: np.ndarray,
+               margin: float, option: str | None = None) -> SeatGoals:
+    """The seat of `chair` and its approach (in the `reachable` cells) and seated poses; a
+    `UsageError` under `option` (default: --target and the chair) when it has none."""
+    option = option or f"--target {chair.instance_id}"
+    chair_mesh, seat = _seat_of(chair, room, future, option)
+    try:
+        goal, seated = approach(seat, grid, reachable, margin)
+    except NoApproachError as error:
+        raise UsageError(f"{option}: {error}") from None
+    return SeatGoals(chair, chair_mesh, seat, goal, seated)
+
+
+def route_between(grid: WalkGrid, start: np.ndarray, goal: np.ndarray, margin: float, option: str) -> np.ndarray:
+    """A shortest route (n, 2) from the xz `start` to `goal` (`shortest_path`); a start off the
+    free floor (e.g. where a person stood up in front of a seat) first steps to the nearest
+    free cell from which the goal is reachable. A `UsageError` under `option` otherwise."""
+    start = np.asarray(start, float)
+    try:
+        if grid.free(start):
+            return shortest_path(grid, start, goal, margin)
+        rows, cols = np.nonzero(grid.reachable(goal))
+        if not len(rows):
+            raise PathError(f"the goal {np.round(goal, 3).tolist()} is not on the walkable floor")
+        centres = grid.centre(np.stack([rows, cols], axis=-1))
+        entry = centres[int(np.argmin(np.linalg.norm(centres - start, axis=-1)))]
+        return np.concatenate([start[None], shortest_path(grid, entry, goal, margin)])
+    except PathError as error:
+        raise UsageError(f"{option}: {error}") from None
+
+
 def prepare_scene(front: Path, future: Path, room_id: str, target: str, start: str, nav_text: str,
                   interact_text: str, path: str, margin: float, max_frames: int, nav_goal: str = "auto",
                   sit_pose: str = "auto") -> Scene:
@@ -107,54 +181,40 @@ def prepare_scene(front: Path, future: Path, room_id: str, target: str, start: s
     start_pose = parse_pose("--start", start, "X,Z,YAW")
     goal_pose = parse_pose("--nav-goal", nav_goal, "X,Z,YAW")
     seated_pose = parse_pose("--sit-pose", sit_pose, "X,Y,Z,YAW")
-    room = _room(front, future, room_id)
-    floor_map = rasterize_room(room)
-    x0, z0 = floor_map.origin
-    grid = WalkGrid(floor_map.walkable, floor_map.resolution, x0, z0)
+    room, floor_map, grid = room_grid(front, future, room_id)
+    check_start(grid, start_pose, start, room_id)
+    chair = seating(room, "--target", target, np.array(start_pose[:2]) if start_pose else None)
+    reachable = grid.reachable(np.array(start_pose[:2])) if start_pose else grid.walkable
+    if goal_pose is None:
+        goals = seat_goals(chair, room, future, grid, reachable, margin)
+    else:
+        chair_mesh, seat = _seat_of(chair, room, future)
+        if not grid.free(np.array(goal_pose[:2])) or not reachable[grid.cell(np.array(goal_pose[:2]))]:
+            raise UsageError(f"--nav-goal {nav_goal}: not on walkable floor that the start can reach")
+        goals = SeatGoals(chair, chair_mesh, seat, Pose(np.array([goal_pose[0], 0.9, goal_pose[1]]), goal_pose[2]),
+                          sitting_pose(seat, seat_forwards(seat)[0]))
+    if seated_pose is not None:
+        goals = dataclasses.replace(goals, seated=Pose(np.array(seated_pose[:3]), seated_pose[3]))
+    speed = walking_speed(nav_text)
+    start_pose = start_pose or auto_start(grid, goals, margin, speed, max_frames)
+    start_xz = np.array(start_pose[:2])
+    route = route_between(grid, start_xz, goals.nav_goal.position[[0, 2]], margin, f"--start {start}") \
+        if user_path is None else np.concatenate([start_xz[None], user_path, goals.nav_goal.position[None, [0, 2]]])
+    return Scene(room, floor_map, grid, goals.chair, goals.chair_mesh, goals.seat,
+                 Pose(np.array([start_pose[0], room.floor_height, start_pose[1]]), float(start_pose[2])),
+                 goals.nav_goal, goals.seated, route, speed)
+
+
+def check_start(grid: WalkGrid, start_pose: tuple[float, ...] | None, start: str, room_id: str) -> None:
+    """A `UsageError` when a given start (X, Z, YAW) is not on the room's walkable floor."""
     if start_pose is not None and not grid.free(np.array(start_pose[:2])):
         raise UsageError(f"--start {start}: ({start_pose[0]}, {start_pose[1]}) is not on the walkable floor of "
                          f"{room_id} (inside furniture or outside the room)")
-    seats = [item for item in room.furniture if is_seating(item)]
-    if target == "auto":
-        if not seats:
-            raise UsageError(f"--target auto: {room_id} has no seating furniture")
-        where = np.array(start_pose[:2]) if start_pose else None
-        seats.sort(key=lambda i: 0.0 if where is None else float(np.linalg.norm(i.to_world[[0, 2], 3] - where)))
-        chair = seats[0]
-    else:
-        by_id = {item.instance_id: item for item in room.furniture}
-        if target not in by_id:
-            raise UsageError(f"--target {target}: no furniture instance {target!r} in {room_id} "
-                             f"(seats: {', '.join(i.instance_id for i in seats) or 'none'})")
-        chair = by_id[target]
-        if not is_seating(chair):
-            raise UsageError(f"--target {target}: a {chair.category or chair.model_id}, not seating furniture "
-                             f"(seats: {', '.join(i.instance_id for i in seats) or 'none'})")
-    chair_mesh, seat = _seat_of(chair, room, future)
-    reachable = grid.reachable(np.array(start_pose[:2])) if start_pose else grid.walkable
-    if goal_pose is None:
-        try:
-            goal, seated = approach(seat, grid, reachable, margin)
-        except NoApproachError as error:
-            raise UsageError(f"--target {chair.instance_id}: {error}") from None
-    else:
-        if not grid.free(np.array(goal_pose[:2])) or not reachable[grid.cell(np.array(goal_pose[:2]))]:
-            raise UsageError(f"--nav-goal {nav_goal}: not on walkable floor that the start can reach")
-        goal = Pose(np.array([goal_pose[0], 0.9, goal_pose[1]]), goal_pose[2])
-        seated = sitting_pose(seat, seat_forwards(seat)[0])
-    if seated_pose is not None:
-        seated = Pose(np.array(seated_pose[:3]), seated_pose[3])
-    speed = walking_speed(nav_text)
-    if start_pose is None:
-        xz = _auto_start(grid, grid.reachable(goal.position[[0, 2]]), seat, margin,
-                         0.8 * speed * (max_frames - 1) / FPS)
-        start_pose = (xz[0], xz[1], heading_yaw(goal.position[[0, 2]] - xz))
-    start_xz = np.array(start_pose[:2])
-    try:
-        route = shortest_path(grid, start_xz, goal.position[[0, 2]], margin) if user_path is None else \
-            np.concatenate([start_xz[None], user_path, goal.position[None, [0, 2]]])
-    except PathError as error:
-        raise UsageError(f"--start {start}: {error}") from None
-    return Scene(room, floor_map, grid, chair, chair_mesh, seat,
-                 Pose(np.array([start_pose[0], room.floor_height, start_pose[1]]), float(start_pose[2])),
-                 goal, seated, route, speed)
+
+
+def auto_start(grid: WalkGrid, goals: SeatGoals, margin: float, speed: float, max_frames: int) -> tuple[float, ...]:
+    """`--start auto`: X, Z, YAW of the free cell farthest from the seat that a walk of at most
+    0.8 of `max_frames` reaches, facing the navigation goal."""
+    goal = goals.nav_goal.position[[0, 2]]
+    xz = _auto_start(grid, grid.reachable(goal), goals.seat, margin, 0.8 * speed * (max_frames - 1) / FPS)
+    return xz[0], xz[1], heading_yaw(goal - xz)
