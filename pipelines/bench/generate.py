@@ -9,13 +9,20 @@ room sets with the same seats, starts and seeds at every step count:
   of other shapes with loose parts and holes, a seat type the SAMP augmentation never fits), up
   to `per_room` seats each that `generate` accepts.
 
+- `plans`: the `default` rooms again, each with a plan of two seats (`generate --plan`): sit on
+  the seat `default` uses, stand up, walk to another seat of the room, sit on it; the rooms
+  without a second seat that the plan accepts are counted as refused.
+
 Each set's summary holds what the acceptance reads: walking collision (the pelvis off the floor
 map's free cells; the body inside the room's meshes), the interaction's frames with a body point
-more than 3 cm inside the target seat, the share of runs seated on it and of smooth joins.
+more than 3 cm inside the target seat, the share of runs seated on it and of smooth joins; the
+plans' summary every join smooth, every seat reached, the walks' collision and the seconds of
+each kind of step.
 """
 
 from __future__ import annotations
 
+import json
 import shutil
 import tempfile
 import time
@@ -40,8 +47,8 @@ from pipelines.generation.scene import is_seating
 
 NAV_TEXT = "a person walks to the chair"
 INTERACT_TEXT = "a person sits down on the chair"
-ROOM_SETS = ("default", "heldout")
-CONTACT_SHEET = "contact_sheet.png"
+ROOM_SETS = ("default", "heldout", "plans")
+CONTACT_SHEET, TOPDOWN = "contact_sheet.png", "topdown.png"
 
 
 def _accepted(cfg: GenerateConfig) -> bool:
@@ -79,6 +86,53 @@ def _seat_configs(runs: Path, front: Path, future: Path, per_room: int | None = 
                 if per_room is not None and taken == per_room:
                     break
     return accepted, refused
+
+
+def _plan_configs(runs: Path, front: Path, future: Path, rooms: int, folder: Path) -> tuple[list[GenerateConfig], int]:
+    """Configs of a two-seat plan in each of the `default` set's rooms (their plan files written
+    to `folder`): the seat `auto` picks, stand up, walk to the first other seat (instance order)
+    that the plan accepts, sit; and how many rooms had no such second seat."""
+    singles, _ = _seat_configs(runs, front, future, rooms=rooms)
+    accepted, refused = [], 0
+    for index, single in enumerate(singles):
+        _, legs = check_inputs(single)
+        first = legs[-1].scene.chair.instance_id
+        room = legs[0].scene.room
+        for second in (item.instance_id for item in room.furniture if is_seating(item)):
+            if second == first:
+                continue
+            plan = Path(folder) / f"plan_{index}_{second.replace('/', '-')}.json"
+            plan.parent.mkdir(parents=True, exist_ok=True)
+            plan.write_text(json.dumps([{"sit": first}, {"stand_up": True}, {"walk_to": second}, {"sit": second}]))
+            cfg = GenerateConfig(**{**vars(single), "target": "auto", "plan": plan})
+            if _accepted(cfg):
+                accepted.append(cfg)
+                break
+        else:
+            refused += 1
+    return accepted, refused
+
+
+def plan_summary(rows: list[dict]) -> dict[str, float]:
+    """What the acceptance of plans reads from a set's runs (each a report's plan summary, its
+    steps' kinds and seconds)."""
+    plans = [row["plan"] for row in rows]
+    kinds: dict[str, list[float]] = {}
+    for row in rows:
+        for step in row["steps"]:
+            kinds.setdefault(step["kind"], []).append(sum(step["seconds"].values()))
+    return {
+        "runs": len(rows), "rooms": len({row["room"] for row in rows}),
+        "all_joins_smooth_rate": float(np.mean([p["joins_smooth"] for p in plans])),
+        "smooth_join_rate": float(sum(p["smooth_joins"] for p in plans) / max(sum(p["joins"] for p in plans), 1)),
+        "seats_reached_rate": float(sum(p["seats_reached"] for p in plans) / max(sum(p["seats"] for p in plans), 1)),
+        "seated_on_target_rate": float(sum(p["seated_on_target"] for p in plans) / max(sum(p["seats"] for p in plans), 1)),
+        "walking_collision_ratio_max": float(max(p["walking_collision_ratio_max"] for p in plans)),
+        "walking_body_in_furniture_ratio_max": float(max(p["walking_body_in_furniture_ratio_max"] for p in plans)),
+        "last_pelvis_step_m_max": float(max(p["last_pelvis_step_m_max"] for p in plans)),
+        "seconds_per_step_mean": {kind: float(np.mean(values)) for kind, values in kinds.items()},
+        "seconds_per_plan_mean": float(np.mean([row["seconds"] for row in rows])),
+    }
 
 
 def heldout_folder(folder: Path) -> tuple[Path, Path]:
@@ -140,12 +194,14 @@ def bench_generate(runs: Path, front: Path, future: Path, motions: int = 3,
         for name in room_sets:
             if name == "default":
                 configs, refused = _seat_configs(runs, front, future, rooms=motions)
+            elif name == "plans":
+                configs, refused = _plan_configs(runs, front, future, motions, Path(tmp) / "plans")
             else:
                 configs, refused = _seat_configs(runs, *heldout_folder(heldout or Path(tmp) / "heldout"), per_room=per_room)
             if not configs:
                 raise UsageError(f"room set {name}: no room with a seat that generate accepts")
             entry: dict = {"motions": len(configs), "refused": refused,
-                           "targets": [f"{c.room}:{c.target}" for c in configs]}
+                           "targets": [f"{c.room}:{c.target if c.plan is None else c.plan.stem}" for c in configs]}
             for steps in step_counts:
                 video = sheets is not None and steps == step_counts[-1]
                 rows = []
@@ -153,12 +209,26 @@ def bench_generate(runs: Path, front: Path, future: Path, motions: int = 3,
                     cfg = GenerateConfig(**{**vars(base), "steps": steps, "seed": seed, "video": video,
                                             "out": Path(tmp) / f"{name}_{steps}_{index}"})
                     report = generate(cfg, load=lambda _: models)
-                    rows.append({"room": cfg.room, "target": report["inputs"]["chair"], "num_frames": report["num_frames"],
-                                 **_numbers({"seconds": report["seconds"], "metrics": report["metrics"]})})
+                    if cfg.plan is not None:
+                        rows.append({"room": cfg.room, "target": "+".join(report["inputs"]["chairs"]),
+                                     "num_frames": report["num_frames"], "plan": report["metrics"]["plan"],
+                                     "joins": report["metrics"]["joins"],
+                                     "steps": [{k: s[k] for k in ("kind", "frame_range", "seconds")}
+                                               for s in report["steps"]],
+                                     "seconds": report["seconds"]["total_without_model_loading"]})
+                    else:
+                        rows.append({"room": cfg.room, "target": report["inputs"]["chair"],
+                                     "num_frames": report["num_frames"],
+                                     **_numbers({"seconds": report["seconds"], "metrics": report["metrics"]})})
                     if video:
                         sheet = Path(sheets) / f"{name}_{cfg.room}_{rows[-1]['target'].replace('/', '-')}.png"
                         sheet.parent.mkdir(parents=True, exist_ok=True)
                         shutil.copyfile(cfg.out / CONTACT_SHEET, sheet)
+                        if cfg.plan is not None:
+                            shutil.copyfile(cfg.out / TOPDOWN, sheet.with_name(f"{sheet.stem}_topdown.png"))
+                if name == "plans":
+                    entry[f"{steps}_steps"] = {"summary": plan_summary(rows), "per_motion": rows}
+                    continue
                 keys = [k for k in rows[0] if k not in ("room", "target", "num_frames") and all(k in r for r in rows)]
                 entry[f"{steps}_steps"] = {"summary": acceptance_summary(rows),
                                            "mean": {k: float(np.mean([r[k] for r in rows])) for k in keys},

@@ -287,14 +287,19 @@ SEAT_REACHED_M = 0.15
 
 
 def _plan_summary(steps: list[dict], joins: list[dict]) -> dict:
-    """What the plan's acceptance reads: every join smooth, every seat reached and sat on, the
-    walks' largest collision and body-in-furniture ratios."""
+    """What the plan's acceptance reads: every join smooth, every seat reached (within
+    `SEAT_REACHED_M` and seated on it), the walks' largest collision and body-in-furniture ratios."""
     walks = [s["metrics"]["navigation"] for s in steps if s["kind"] == "walk"]
     sits = [s["metrics"] for s in steps if s["kind"] == "sit"]
     return {"joins_smooth": all(j["smooth"] for j in joins), "smooth_joins": sum(j["smooth"] for j in joins),
             "joins": len(joins), "seats": len(sits),
-            "seats_reached": sum(s["seated_pelvis_error_m"] <= SEAT_REACHED_M for s in sits),
+            # The sampler imposes the goal pelvis on the last frame, so the error alone is ~0 by
+            # construction: reached also needs the independent ray cast onto the seat, and the
+            # last step says whether the pelvis snapped there.
+            "seats_reached": sum(s["seated_pelvis_error_m"] <= SEAT_REACHED_M and bool(s["seated_on_target"])
+                                 for s in sits),
             "seated_on_target": sum(bool(s["seated_on_target"]) for s in sits),
+            "last_pelvis_step_m_max": max((s["last_pelvis_step_m"] for s in sits), default=0.0),
             "walking_collision_ratio_max": max((w["collision_ratio"] for w in walks), default=0.0),
             "walking_body_in_furniture_ratio_max": max((w["body_in_furniture"]["ratio"] for w in walks), default=0.0)}
 

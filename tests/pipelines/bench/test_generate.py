@@ -49,3 +49,19 @@ def test_bench_generate_refuses_a_zero_count(runs, view_data, tmp_path, capsys):
 def test_bench_generate_names_missing_runs(view_data, tmp_path, capsys):
     assert_user_error(capsys, ["bench-generate", "--runs", tmp_path / "none", "--data", view_data, "--out", tmp_path],
                       "--runs", "nav-scene/last.pt")
+
+
+def test_bench_generate_runs_a_two_seat_plan_in_each_default_room(runs, house, tmp_path):
+    path, future, _ = house
+    result = bench_generate(runs, path.parent, future, motions=1, step_counts=(2,), room_sets=("plans",),
+                            sheets=tmp_path / "sheets")
+    entry = result["sets"]["plans"]
+    assert (entry["motions"], entry["refused"]) == (1, 0)  # the fixture's living room has five seats
+    run_ = entry["2_steps"]["per_motion"][0]
+    assert [s["kind"] for s in run_["steps"]] == ["walk", "sit", "stand_up", "walk", "sit"]
+    assert len(run_["target"].split("+")) == 2 and len(run_["joins"]) == 4
+    summary = entry["2_steps"]["summary"]
+    assert summary["runs"] == 1 and 0 <= summary["seats_reached_rate"] <= 1 and 0 <= summary["smooth_join_rate"] <= 1
+    assert set(summary["seconds_per_step_mean"]) == {"walk", "sit", "stand_up"}
+    assert all(v > 0 for v in summary["seconds_per_step_mean"].values())
+    assert {p.name.endswith("_topdown.png") for p in (tmp_path / "sheets").glob("plans_*.png")} == {True, False}
