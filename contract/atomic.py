@@ -11,7 +11,8 @@ import hashlib
 import json
 import os
 import socket
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -25,20 +26,28 @@ def temporary_path(path: Path) -> Path:
     return path.with_name(f".{path.name}{TMP_TAG}{socket.gethostname()}-{os.getpid()}")
 
 
-def atomic_write(path: Path, write: Callable[[BinaryIO], Any]) -> Path:
-    """Call `write(handle)` on a temporary file beside `path`, then move it onto `path`."""
+@contextmanager
+def atomic_file(path: Path) -> Iterator[BinaryIO]:
+    """A binary handle on a temporary file beside `path`, moved onto `path` (after a flush and
+    an fsync) when the block ends without an exception; removed when it raises."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = temporary_path(path)
     try:
         with open(tmp, "wb") as handle:
-            write(handle)
+            yield handle
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
-    return path
+
+
+def atomic_write(path: Path, write: Callable[[BinaryIO], Any]) -> Path:
+    """Call `write(handle)` on a temporary file beside `path`, then move it onto `path`."""
+    with atomic_file(path) as handle:
+        write(handle)
+    return Path(path)
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> Path:

@@ -9,6 +9,7 @@ file in every error.
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping, Sequence
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from contract.atomic import atomic_write_bytes, sha256_bytes
+from contract.atomic import atomic_file, atomic_write_bytes, sha256_bytes, sha256_file
 from contract.errors import DatasetError, SchemaVersionError
 from contract.schema import (
     META_SCHEMA_VERSION,
@@ -78,15 +79,88 @@ def _flatten_arrays(values: Any, type_: pa.DataType) -> Any:
     return flat
 
 
+def _writer_options() -> dict[str, Any]:
+    # No dictionary encoding: the big float-list columns never repeat, and trying costs about
+    # 40% of the write time of a pairs shard.
+    return dict(compression=COMPRESSION, compression_level=COMPRESSION_LEVEL, use_dictionary=False,
+                write_statistics=True, store_schema=True)
+
+
 def parquet_bytes(table: pa.Table) -> bytes:
     """The table serialised with the fixed, deterministic writer settings."""
     sink = pa.BufferOutputStream()
-    # No dictionary encoding: the big float-list columns never repeat, and trying costs about
-    # 40% of the write time of a pairs shard.
-    pq.write_table(table, sink, row_group_size=ROW_GROUP_SIZE, compression=COMPRESSION,
-                   compression_level=COMPRESSION_LEVEL, use_dictionary=False, write_statistics=True,
-                   store_schema=True)
+    pq.write_table(table, sink, row_group_size=ROW_GROUP_SIZE, **_writer_options())
     return sink.getvalue().to_pybytes()
+
+
+class TableFileWriter:
+    """One table file written as its rows arrive, a row group (`ROW_GROUP_SIZE` rows) at a time,
+    so that a shard never holds more than a row group of rows; the bytes are those of
+    `write_table_file` on all the rows at once (the same row groups).
+
+    Use as a context manager: the file is written to a temporary name and moved into place when
+    the block ends without an exception (then `rows` and `sha256` are set).
+    """
+
+    def __init__(self, path: Path, table: TableSchema, where: str | None = None) -> None:
+        self.path, self.table, self.where = Path(path), table, where or str(path)
+        self.rows = 0
+        self.sha256 = ""
+        self._rows: list[Mapping[str, Any]] = []
+        self._batches: list[pa.Table] = []
+        self._stack = ExitStack()
+        self._writer: pq.ParquetWriter | None = None
+
+    def __enter__(self) -> TableFileWriter:
+        handle = self._stack.enter_context(atomic_file(self.path))
+        self._writer = pq.ParquetWriter(handle, self.table.arrow(), **_writer_options())
+        return self
+
+    def write(self, data: Rows) -> None:
+        """Add rows: a list of `{column: value}` rows, a `{column: values}` mapping or a Table."""
+        if isinstance(data, list):
+            self._rows.extend(data)
+            if len(self._rows) >= ROW_GROUP_SIZE:
+                self._conform_rows()
+        elif data is not None:
+            self._batches.append(conform_table(data, self.table, self.where))
+        self._flush(final=False)
+
+    def write_row(self, row: Mapping[str, Any]) -> None:
+        """Add one `{column: value}` row."""
+        self._rows.append(row)
+        if len(self._rows) >= ROW_GROUP_SIZE:
+            self._conform_rows()
+            self._flush(final=False)
+
+    def _conform_rows(self) -> None:
+        if self._rows:
+            self._batches.append(conform_table(self._rows, self.table, self.where))
+            self._rows = []
+
+    def _flush(self, final: bool) -> None:
+        """Write every full row group held (and, when `final`, the rest)."""
+        held = sum(b.num_rows for b in self._batches)
+        if held < ROW_GROUP_SIZE and not final:
+            return
+        pending = pa.concat_tables(self._batches) if self._batches else self.table.arrow().empty_table()
+        full = held if final else held - held % ROW_GROUP_SIZE
+        if full or (final and self.rows == 0):  # an empty file still gets its (empty) row group
+            self._writer.write_table(pending.slice(0, full), row_group_size=ROW_GROUP_SIZE)
+        self.rows += full
+        rest = pending.slice(full)
+        self._batches = [rest] if rest.num_rows else []
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        try:
+            if exc_type is None:
+                self._conform_rows()
+                self._flush(final=True)
+            self._writer.close()
+        finally:
+            self._stack.__exit__(exc_type, exc, tb)
+        if exc_type is None:
+            self.sha256 = sha256_file(self.path)
 
 
 def write_table_file(path: Path, data: Rows, table: TableSchema, where: str | None = None) -> tuple[int, str]:

@@ -8,14 +8,19 @@ imports `pipelines`) and returns plain data::
      "counts": {"kept": 12, "rejected": 3},                              # optional counters
      "stats":  {"features": (count, mean, M2)}}                          # optional partial stats
 
+A table may also be an iterator (a generator) of rows or of row batches: it is written a row
+group at a time as it is consumed, before the other tables, counts and stats are read, so a
+shard never holds all its rows and the generator may fill the rejects list and the counters
+it returned beside it.
 Bad items must become rows of the rejects table (with a `reason` column), never exceptions.
 The executor validates the output against the dataset's schemas, writes every table file and
 then the completion marker from inside the worker (so on a multi-node Ray cluster `out_dir` must
 be on a shared file system), and assembles `manifest.json` once all shards are complete.
 The same `execute_shard` runs inline (workers=1), in a process pool, or as Ray tasks, and
 outputs are byte-identical whichever runs it. Each marker records where its shard was built
-(`built_on`: the host, and the Ray node when it is not the build's own node), which is
-provenance, not content: the plan, the manifest and the table files never depend on it.
+(`built_on`: the host, and the Ray node when it is not the build's own node) and by which
+process (`process`: its pid, its peak RSS at the end of the shard, the shard's seconds), which
+is provenance, not content: the plan, the manifest and the table files never depend on it.
 
 On Ray, a shard whose worker process or node dies (a system failure: the node was killed or
 lost, the worker crashed or was killed for memory) is resubmitted, up to `node_retries` times,
@@ -31,7 +36,9 @@ import json
 import logging
 import math
 import multiprocessing
+import os
 import socket
+import time
 import traceback
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -40,6 +47,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence
 
 import pyarrow as pa
+import pyarrow.parquet as pq
 
 from contract.atomic import atomic_write_json, remove_stale_tmp
 from contract.jsonable import canonical_json, config_hash, to_jsonable
@@ -53,12 +61,13 @@ from contract.manifest import (
     shard_stem,
     write_manifest,
 )
-from contract.parquet import conform_table, write_table_file
+from contract.parquet import TableFileWriter
 from contract.schema import SCHEMA_VERSION, TableSchema
 from contract.tables import StatsColumn
 from motion.skeleton import JOINT_NAMES
 from pipelines.build.markers import ShardMarker, TableFile, marker_dir, read_valid_marker, write_marker
-from pipelines.build.stats import RunningStats, column_samples, merge_all
+from pipelines.build.memory import peak_rss_bytes
+from pipelines.build.stats import RunningStats, file_stats, merge_all
 from pipelines.progress import ShardProgress
 
 log = logging.getLogger(__name__)
@@ -93,12 +102,17 @@ class ShardResult:
     stats: dict[str, RunningStats] = field(default_factory=dict)
 
     @classmethod
-    def from_output(cls, output: Any, where: str) -> ShardResult:
-        """Wrap the plain dict a shard function returns; ValueError naming `where` if malformed."""
+    def from_output(cls, output: Any, where: str, read_counts: bool = True) -> ShardResult:
+        """Wrap the plain dict a shard function returns; ValueError naming `where` if malformed.
+        With `read_counts` False only the tables are taken (counts and stats come later)."""
         if isinstance(output, ShardResult):
             return output
         if not isinstance(output, Mapping) or not set(output) <= {"tables", "counts", "stats"}:
             raise ValueError(f"{where}: a shard function must return a dict with keys tables/counts/stats")
+        if not isinstance(output.get("tables", {}), Mapping):
+            raise ValueError(f"{where}: a shard function's tables must be a dict of table name -> rows")
+        if not read_counts:
+            return cls(tables=dict(output.get("tables", {})))
         try:
             counts = {str(k): int(v) for k, v in dict(output.get("counts", {})).items()}
             stats = {str(k): RunningStats.coerce(v) for k, v in dict(output.get("stats", {})).items()}
@@ -253,48 +267,69 @@ class _ShardJob:
 def execute_shard(job: _ShardJob, built_on: Mapping[str, str] | None = None) -> ShardMarker:
     """Run one shard function, write its tables and then its marker; the unit every backend runs.
 
-    `built_on` is recorded in the marker (default: this host's name)."""
+    Tables are written a row group at a time (`contract.parquet.TableFileWriter`); a table the
+    shard function gives as an iterator is written as it is consumed, before the other tables,
+    and `counts` and `stats` are read only after that, so the shard function may fill them
+    while it yields rows. `built_on` is recorded in the marker (default: this host's name),
+    with this process's id, its peak RSS so far and the shard's seconds."""
     task, spec = job.task, job.spec
     where = f"{spec.name} shard {task.name}"
-    result = ShardResult.from_output(job.shard_fn(task), where)
-    unknown = sorted(set(result.tables) - set(spec.tables))
+    start = time.perf_counter()
+    output = job.shard_fn(task)
+    tables = ShardResult.from_output(output, where, read_counts=False).tables
+    unknown = sorted(set(tables) - set(spec.tables))
     if unknown:
         raise ValueError(f"{where}: returned unknown tables {unknown} (schemas: {sorted(spec.tables)})")
-    tables = {
-        name: conform_table(result.tables.get(name), schema, f"{where} table {name!r}")
-        for name, schema in sorted(spec.tables.items())
-    }
     files = {}
-    for name, table in tables.items():
+    for name in sorted(spec.tables, key=lambda n: not isinstance(tables.get(n), Iterator)):
         relpath = shard_relpath(name, task.split, task.index, task.count)
-        rows, digest = write_table_file(Path(job.out_dir) / relpath, table, spec.tables[name])
-        files[name] = TableFile(relpath, rows, digest)
+        files[name] = _write_table(Path(job.out_dir), relpath, tables.get(name), spec.tables[name],
+                                   f"{where} table {name!r}")
+    result = ShardResult.from_output(output, where)
     rejects: dict[str, int] = {}
     if spec.rejects_table is not None:
-        rejects = dict(Counter(tables[spec.rejects_table].column(spec.reason_column).to_pylist()))
+        path = Path(job.out_dir) / files[spec.rejects_table].path
+        reasons = pq.read_table(path, columns=[spec.reason_column]).column(spec.reason_column).to_pylist()
+        rejects = {str(k): v for k, v in Counter(reasons).items()}
     marker = ShardMarker(
         plan_hash=job.plan_hash,
         split=task.split,
         index=task.index,
         count=task.count,
         num_items=len(task.item_ids),
-        tables=files,
+        tables=dict(sorted(files.items())),
         counts=result.counts,
-        rejects={str(k): v for k, v in rejects.items()},
-        stats=_shard_stats(result, tables, spec, where) if task.split == spec.stats_split else {},
+        rejects=rejects,
+        stats=_shard_stats(result, files, job, where) if task.split == spec.stats_split else {},
         built_on=dict(built_on) if built_on is not None else {"host": socket.gethostname()},
+        process={"pid": os.getpid(), "peak_rss_bytes": peak_rss_bytes(),
+                 "seconds": round(time.perf_counter() - start, 3)},
     )
     write_marker(Path(job.out_dir), marker, spec.stage)
     return marker
 
 
-def _shard_stats(
-    result: ShardResult, tables: Mapping[str, pa.Table], spec: DatasetSpec, where: str
-) -> dict[str, RunningStats]:
+def _write_table(out_dir: Path, relpath: str, data: Any, schema: TableSchema, where: str) -> TableFile:
+    """One table file of a shard: `data` as `conform_table` takes it, or an iterator of rows
+    (`{column: value}`) or of row batches (lists of rows, Tables)."""
+    with TableFileWriter(out_dir / relpath, schema, where) as writer:
+        if isinstance(data, Iterator):
+            for item in data:
+                if isinstance(item, Mapping):
+                    writer.write_row(item)
+                else:
+                    writer.write(item)
+        else:
+            writer.write(data)
+    return TableFile(relpath, writer.rows, writer.sha256)
+
+
+def _shard_stats(result: ShardResult, files: Mapping[str, TableFile], job: _ShardJob, where: str
+                 ) -> dict[str, RunningStats]:
     stats = dict(result.stats)
-    for name, col in spec.stats_columns.items():
+    for name, col in job.spec.stats_columns.items():
         if name not in stats:
-            stats[name] = RunningStats.from_samples(column_samples(tables[col.table], col.column, col.dim))
+            stats[name] = file_stats(Path(job.out_dir) / files[col.table].path, col.column, col.dim)
         elif stats[name].dim != col.dim:
             raise ValueError(f"{where}: stats {name!r} has dim {stats[name].dim}, spec says {col.dim}")
     return stats
@@ -508,13 +543,16 @@ def run_build(
     out_dir: Path,
     spec: DatasetSpec,
     config: ExecutorConfig = ExecutorConfig(),
+    processes: list[dict[str, Any]] | None = None,
 ) -> Manifest:
     """Build (or resume) every shard of `tasks` into `out_dir`, then write `manifest.json` (for a
     stage: `_manifest.<stage>.json`, which later stages read; `merge_stage_manifests` writes the
     dataset's).
 
     Complete shards (valid marker, unchanged file hashes) are skipped. A shard whose task raises
-    is logged and the rest still run; then BuildError lists the failed shards.
+    is logged and the rest still run; then BuildError lists the failed shards. `processes`, when
+    given, gets one entry per shard built by this call: the shard, the stage, where it ran and
+    the marker's `process` (pid, peak RSS so far, seconds).
 
     Raises:
         PlanChangedError: `out_dir` holds another plan's build and `config.overwrite` is False.
@@ -553,6 +591,9 @@ def run_build(
             else:
                 markers[job.task.name] = outcome
                 built[_where(outcome.built_on)] += 1
+                if processes is not None:
+                    processes.append({"shard": job.task.name, "stage": spec.stage, **outcome.built_on,
+                                      **outcome.process})
                 progress.shard_done(outcome.num_items)
     if built:
         log.info("%s: built %d shard(s) on %s", spec.name, sum(built.values()),

@@ -44,6 +44,9 @@ class ShardMarker:
     function's own counters; `stats` are partial normalisation statistics (stats split only).
     `built_on` says where the shard was built (`host`; on a Ray node other than the build's own,
     also `ray_node_id` and `node_ip`): provenance only, never part of the plan or the manifest.
+    `process` (`pid`, `peak_rss_bytes`: the process's peak RSS at the end of the shard,
+    `seconds`: the shard's) travels back to the build with a freshly built marker and is never
+    written, so that markers stay the same bytes whichever process builds them.
     """
 
     plan_hash: str
@@ -56,6 +59,7 @@ class ShardMarker:
     rejects: dict[str, int] = field(default_factory=dict)
     stats: dict[str, RunningStats] = field(default_factory=dict)
     built_on: dict[str, str] = field(default_factory=dict, compare=False)
+    process: dict[str, float] = field(default_factory=dict, compare=False)
 
     @property
     def name(self) -> str:

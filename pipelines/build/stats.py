@@ -8,11 +8,14 @@ result depends on shard boundaries only through float rounding.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Iterable
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
+import pyarrow.parquet as pq
 
 
 @dataclass(frozen=True)
@@ -104,3 +107,38 @@ def column_samples(table: pa.Table, column: str, dim: int) -> np.ndarray:
     if values.size % dim:
         raise ValueError(f"column {column!r}: {values.size} values are not a multiple of dim {dim}")
     return values.reshape(-1, dim)
+
+
+def _sequential_sum(total: np.ndarray | None, rows: np.ndarray) -> np.ndarray:
+    """`total` plus the sum of `rows` over axis 0, added in row order: the same float sum as
+    one `sum(axis=0)` over all the rows at once (numpy adds the rows of a C-ordered array one
+    after another along axis 0), so chunked statistics equal the whole array's bit for bit."""
+    if total is not None:
+        rows = np.concatenate([total[None], rows])
+    return rows.sum(axis=0)
+
+
+def file_stats(path: Path, column: str, dim: int) -> RunningStats:
+    """`RunningStats.from_samples` of a flat list<float> column of a Parquet file (rows of
+    `frames x dim` values), read one row group at a time in two passes (mean, then squared
+    deviations): the same numbers as on the whole column, without holding it."""
+    parquet = pq.ParquetFile(path)
+    count, total = 0, None
+    for samples in _row_group_samples(parquet, column, dim):
+        count += len(samples)
+        total = _sequential_sum(total, samples)
+    if total is None or count == 0:
+        return RunningStats.empty(dim)
+    mean = total / count
+    m2 = None
+    for samples in _row_group_samples(parquet, column, dim):
+        m2 = _sequential_sum(m2, (samples - mean) ** 2)
+    return RunningStats(count, mean, m2)
+
+
+def _row_group_samples(parquet: pq.ParquetFile, column: str, dim: int) -> Iterator[np.ndarray]:
+    """Each row group's samples of `column` as a float64 `(frames, dim)` array (empty ones skipped)."""
+    for group in range(parquet.num_row_groups):
+        samples = column_samples(parquet.read_row_group(group, columns=[column]), column, dim)
+        if len(samples):
+            yield samples.astype(np.float64)
