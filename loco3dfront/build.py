@@ -9,13 +9,16 @@ their source motion) and by house (so by room): a clip is only placed into rooms
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 
 from contract.dataset import open_dataset
+from contract.parquet import read_table_file
 from contract.tables import LOCO3DFRONT
 from loco3dfront.floormap import FloorMap, RoomRasterConfig, rasterize_room
 from loco3dfront.front import HouseFormatError, ReadConfig, read_house, room_filter_reason
@@ -162,15 +165,40 @@ def motion_items(config: LocoBuildConfig) -> MotionSplits:
                          config.unlisted_motions)
 
 
-@lru_cache(maxsize=4)
+_RASTERS = {"floor": bool, "walkable": bool, "signed_distance": np.float32, "height_min": np.float32,
+            "height_max": np.float32}
+
+
+def floor_maps_from_table(rooms: pa.Table) -> Iterator[tuple[dict, FloorMap]]:
+    """Each row of a `rooms` table as (its scalar columns, its FloorMap): the same maps as
+    `floor_map_from_row`, with the rasters taken from the columns' buffers instead of Python
+    lists (a list of floats per cell is most of a split's memory otherwise)."""
+    scalars = rooms.drop_columns(list(_RASTERS)).to_pylist()
+    rasters = {}
+    for name in _RASTERS:
+        column = rooms.column(name).combine_chunks()
+        rasters[name] = (column.offsets.to_numpy(), column.values.to_numpy(zero_copy_only=False))
+    for i, row in enumerate(scalars):
+        shape = (int(row["height"]), int(row["width"]))
+        grid = Grid((row["center_x"], row["center_z"]), shape, float(row["resolution"]))
+        arrays = {name: np.array(values[offsets[i]:offsets[i + 1]], dtype=dtype).reshape(shape)
+                  for name, dtype in _RASTERS.items() for offsets, values in [rasters[name]]}
+        yield row, FloorMap(room_id=row["room_id"], grid=grid, mirrored=bool(row["mirrored"]), **arrays)
+
+
+@lru_cache(maxsize=1)
 def _split_rooms(out: str, split: str) -> tuple[tuple[str, ...], dict[str, FloorMap], dict[str, float]]:
-    """The split's non-mirrored floor maps, read back from the rooms stage's shards."""
+    """The split's non-mirrored floor maps, read back from the rooms stage's shards one file at
+    a time (a worker holds one split's: shards come split by split)."""
     maps: dict[str, FloorMap] = {}
     heights: dict[str, float] = {}
     rooms = open_dataset(Path(out), LOCO3DFRONT, stage="rooms")
-    for row in rooms.table("rooms", split, filters=[("mirrored", "=", False)]).to_pylist():
-        maps[row["room_id"]] = floor_map_from_row(row)
-        heights[row["room_id"]] = float(row["floor_height"])
+    schema = rooms.schema("rooms")
+    for path in rooms.paths("rooms", split):
+        table = read_table_file(path, schema, filters=[("mirrored", "=", False)])
+        for row, floor_map in floor_maps_from_table(table):
+            maps[row["room_id"]] = floor_map
+            heights[row["room_id"]] = float(row["floor_height"])
     return tuple(sorted(maps)), maps, heights
 
 
@@ -181,11 +209,17 @@ def _clip_features(clip) -> np.ndarray:
 
 
 def build_pairs_shard(task) -> dict:
-    """Read, select, place and mirror the clips of one shard's motion files."""
+    """Read, select, place and mirror the clips of one shard's motion files: the pairs come as a
+    generator (written a row group at a time); rejects and counts fill as it runs."""
+    rejects: list[dict] = []
+    counts: Counter[str] = Counter(pairs=0)
+    return {"tables": {"pairs": _pair_rows(task, rejects, counts), "rejects": rejects}, "counts": counts}
+
+
+def _pair_rows(task, rejects: list[dict], counts: Counter[str]) -> Iterator[dict]:
+    """The shard's pair rows in motion order; fills `rejects` and `counts` on the way."""
     config: LocoBuildConfig = task.config
     room_ids, maps, heights = _split_rooms(config.out, task.split)
-    rows, rejects = [], []
-    counts: Counter[str] = Counter()
     for motion_id in task.item_ids:
         skips = SkipLog()
         clips = list(iter_humanml3d(
@@ -219,8 +253,6 @@ def build_pairs_shard(task) -> dict:
                                 "details": placed.reject_details})
                 continue
             counts["clips_placed"] += 1
+            counts["pairs"] += len(placed.rows)
             for row in placed.rows:
-                rows.append({**row, "source_motion_id": motion_id, "split": task.split})
-    counts["pairs"] = len(rows)
-    return {"tables": {"pairs": rows, "rejects": rejects},
-            "counts": dict(counts)}
+                yield {**row, "source_motion_id": motion_id, "split": task.split}
