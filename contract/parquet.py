@@ -152,15 +152,25 @@ class TableFileWriter:
         self._batches = [rest] if rest.num_rows else []
 
     def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
-        try:
-            if exc_type is None:
+        if exc_type is None:
+            try:
                 self._conform_rows()
                 self._flush(final=True)
+            except BaseException as error:
+                self._abort(type(error), error, error.__traceback__)
+                raise
+            self._writer.close()
+            self._stack.close()  # moves the file into place
+            self.sha256 = sha256_file(self.path)
+        else:
+            self._abort(exc_type, exc, tb)
+
+    def _abort(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        """Close the writer and remove the temporary (the exception goes on)."""
+        try:
             self._writer.close()
         finally:
             self._stack.__exit__(exc_type, exc, tb)
-        if exc_type is None:
-            self.sha256 = sha256_file(self.path)
 
 
 def write_table_file(path: Path, data: Rows, table: TableSchema, where: str | None = None) -> tuple[int, str]:

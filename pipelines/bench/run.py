@@ -51,6 +51,15 @@ def bench_sampaug_build(targets: BenchTargets) -> dict:
     return run(targets)
 
 
+def bench_datasets_memory(targets: BenchTargets) -> dict:
+    import tempfile  # noqa: PLC0415
+
+    from pipelines.bench.datasets import DatasetsBenchConfig, bench_datasets  # noqa: PLC0415
+
+    with tempfile.TemporaryDirectory(prefix="bench-datasets-") as tmp:
+        return bench_datasets(DatasetsBenchConfig(Path(tmp) / "data", scale="small", workers=2))
+
+
 def bench_model(targets: BenchTargets) -> dict:
     from pipelines.bench.model import run_all  # noqa: PLC0415
 
@@ -70,6 +79,7 @@ BENCHMARKS: dict[str, Callable[[BenchTargets], dict]] = {
     "loco3dfront_build": bench_loco3dfront_build,
     "fitting": bench_fitting,
     "sampaug_build": bench_sampaug_build,
+    "datasets_memory": bench_datasets_memory,
     "model": bench_model,
     "body_model": bench_body_model,
 }

@@ -14,6 +14,7 @@ from loco3dfront.procedural import ProceduralConfig, generate_dataset
 from motion.synth.dataset import SynthConfig, write_synthetic_dataset
 from pipelines.build.executor import ExecutorConfig
 from pipelines.build.loco3dfront import timed_build
+from pipelines.build.memory import peak_rss_bytes, process_peaks, reset_peak
 from pipelines.build.sampaug import timed_build as timed_sampaug_build
 from sampaug.build import SampAugBuildConfig
 from sampaug.chairs import write_procedural_chairs
@@ -70,12 +71,14 @@ def write_sources(root: Path, config: SourcesConfig) -> dict:
 def build_datasets(data: Path, config: DatasetsConfig, executor: ExecutorConfig, scale: str = "") -> dict:
     """Sources into `data/sources/`, Loco-3D-FRONT into `data/loco3dfront/`, the SAMP
     augmentation into `data/sampaug/`; writes and returns a summary (`datasets_summary.json`,
-    with the resolved config)."""
+    with the resolved config and the peak RSS of this process in each stage and of each worker)."""
     data = Path(data)
     start = time.perf_counter()
     sources = data / "sources"
+    reset_peak()
     report = {"scale": scale, "workers": executor.workers, "config": to_jsonable(config),
               "sources": write_sources(sources, config.sources)}
+    report["sources"]["memory"] = process_peaks([], peak_rss_bytes())
     loco = LocoBuildConfig(
         humanml3d=str(sources / "HumanML3D"), front=str(sources / "3D-FRONT"),
         future=str(sources / "3D-FUTURE-model"), out=str(data / "loco3dfront"),

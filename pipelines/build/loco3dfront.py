@@ -16,8 +16,10 @@ ROOMS_SPEC = dict(tables={"rooms": ROOMS, "room_rejects": ROOM_REJECTS}, rejects
 PAIRS_SPEC = dict(tables={"pairs": PAIRS, "rejects": REJECTS}, stats_columns=dict(DATASETS[LOCO3DFRONT].stats))
 
 
-def build_loco3dfront(config: loco.LocoBuildConfig, executor: ExecutorConfig = ExecutorConfig()) -> Manifest:
-    """Build (or resume) Loco-3D-FRONT into `config.out`; writes the manifest and `config.json`."""
+def build_loco3dfront(config: loco.LocoBuildConfig, executor: ExecutorConfig = ExecutorConfig(),
+                      processes: list[dict] | None = None) -> Manifest:
+    """Build (or resume) Loco-3D-FRONT into `config.out`; writes the manifest and `config.json`.
+    `processes` gets an entry per shard built (see `run_build`)."""
     motions = loco.motion_items(config)  # before any work: split files may be inconsistent
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -27,12 +29,12 @@ def build_loco3dfront(config: loco.LocoBuildConfig, executor: ExecutorConfig = E
     rooms_spec = DatasetSpec(name=LOCO3DFRONT, stage="rooms",
                              extra=extra, **ROOMS_SPEC)
     room_tasks = plan_shards(loco.house_items(config), config.houses_per_shard, LOCO3DFRONT, config)
-    rooms = run_build(room_tasks, loco.build_rooms_shard, out, rooms_spec, executor)
+    rooms = run_build(room_tasks, loco.build_rooms_shard, out, rooms_spec, executor, processes)
     pairs_extra = {**extra, "mirrored_copies_left_out": motions.mirrored_copies, "splits": motions.record,
                    "unlisted_motion_ids": list(motions.unlisted)}
     pairs_spec = DatasetSpec(name=LOCO3DFRONT, stage="pairs", extra=pairs_extra, **PAIRS_SPEC)
     pair_tasks = plan_shards(motions.items, config.motions_per_shard, LOCO3DFRONT, config)
-    pairs = run_build(pair_tasks, loco.build_pairs_shard, out, pairs_spec, executor)
+    pairs = run_build(pair_tasks, loco.build_pairs_shard, out, pairs_spec, executor, processes)
     return merge_stage_manifests(out, {"rooms": rooms, "pairs": pairs})
 
 

@@ -24,9 +24,11 @@ INTERACTIONS_SPEC = dict(tables={"interactions": INTERACTIONS, "rejects": SAMPAU
                          stats_columns=dict(DATASETS[SAMPAUG].stats))
 
 
-def build_sampaug(config: aug.SampAugBuildConfig, executor: ExecutorConfig = ExecutorConfig()) -> Manifest:
+def build_sampaug(config: aug.SampAugBuildConfig, executor: ExecutorConfig = ExecutorConfig(),
+                  processes: list[dict] | None = None) -> Manifest:
     """Build (or resume) the SAMP augmentation into `config.out`; writes the manifest and
-    `config.json`. The manifest's `extra` holds the BPS basis and the chair folder."""
+    `config.json`. The manifest's `extra` holds the BPS basis and the chair folder. `processes`
+    gets an entry per shard built (see `run_build`)."""
     items, alternates, splits = aug.take_items(config)  # before any work: a bad test-takes file
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -37,12 +39,12 @@ def build_sampaug(config: aug.SampAugBuildConfig, executor: ExecutorConfig = Exe
     chairs_spec = DatasetSpec(name=SAMPAUG, stage="chairs",
                               extra=extra, **CHAIRS_SPEC)
     chair_tasks = plan_shards(aug.chair_items(config), config.chairs_per_shard, SAMPAUG, config)
-    chairs = run_build(chair_tasks, aug.build_chairs_shard, out, chairs_spec, executor)
+    chairs = run_build(chair_tasks, aug.build_chairs_shard, out, chairs_spec, executor, processes)
     spec = DatasetSpec(name=SAMPAUG, stage="interactions",
                        extra={**extra, "alternate_take_files_left_out": alternates, "splits": splits},
                        **INTERACTIONS_SPEC)
     tasks = plan_shards(items, config.takes_per_shard, SAMPAUG, config)
-    interactions = run_build(tasks, aug.build_interactions_shard, out, spec, executor)
+    interactions = run_build(tasks, aug.build_interactions_shard, out, spec, executor, processes)
     return merge_stage_manifests(out, {"chairs": chairs, "interactions": interactions})
 
 

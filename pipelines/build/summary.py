@@ -9,6 +9,7 @@ from typing import Any
 
 from contract.manifest import Manifest
 from pipelines.build.markers import COMPLETE_DIR
+from pipelines.build.memory import peak_rss_bytes, process_peaks, reset_peak
 
 
 class EmptyBuildError(RuntimeError):
@@ -49,16 +50,20 @@ def completed_shards(out: Path) -> int:
     return sum(1 for _ in (Path(out) / COMPLETE_DIR).rglob("*-of-*.json"))
 
 
-def timed_summary(build: Callable[[Any, Any], Manifest], config: Any, executor: Any, tables: tuple[str, ...],
+def timed_summary(build: Callable[..., Manifest], config: Any, executor: Any, tables: tuple[str, ...],
                   allow_empty: bool = False) -> dict:
-    """Run `build(config, executor)` and return its summary of `tables`, with `reused_shards`
-    (shards already complete before it ran, so its seconds are not all fresh work);
-    EmptyBuildError (with the reasons counted) when the first table got no rows, unless
-    `allow_empty`."""
+    """Run `build(config, executor, processes)` and return its summary of `tables`, with
+    `reused_shards` (shards already complete before it ran, so its seconds are not all fresh
+    work) and `memory` (the peak RSS of this process during the build and of each worker
+    process, `pipelines.build.memory.process_peaks`); EmptyBuildError (with the reasons
+    counted) when the first table got no rows, unless `allow_empty`."""
     reused = 0 if executor.overwrite else completed_shards(Path(config.out))
+    processes: list[dict] = []
+    reset_peak()
     start = time.perf_counter()
-    summary = build_summary(build(config, executor), time.perf_counter() - start, tables)
+    summary = build_summary(build(config, executor, processes), time.perf_counter() - start, tables)
     summary["reused_shards"] = reused
+    summary["memory"] = process_peaks(processes, peak_rss_bytes())
     if not allow_empty:
         require_rows(summary, tables[0], Path(config.out))
     return summary

@@ -45,6 +45,29 @@ def _datasets(args: argparse.Namespace) -> int:
     return _print(build_datasets(args.data, SCALES[args.scale], _executor(args), args.scale))
 
 
+def _bench_datasets(args: argparse.Namespace) -> int:
+    from contract.atomic import atomic_write_json  # noqa: PLC0415
+    from pipelines.bench.datasets import DatasetsBenchConfig, bench_datasets  # noqa: PLC0415
+
+    from pipelines.build.datasets import SCALES  # noqa: PLC0415
+
+    values = values_from(args, DatasetsBenchConfig)
+    if values["scale"] not in SCALES:
+        raise UsageError(f"--scale {values['scale']}: not a scale (choose from {', '.join(sorted(SCALES))})")
+    positive("--workers", values["workers"])
+    positive("--load-every", values["load_every"])
+    config = DatasetsBenchConfig(**values)
+    output_file("--out", args.out, (".json",))
+    if config.data.exists() and (not config.data.is_dir() or any(config.data.iterdir())):
+        raise UsageError(f"--data {config.data}: not a new folder (the bench measures a fresh build); "
+                         "give an absent or empty one")
+    if config.sources is not None:
+        input_dir("--sources", config.sources, contains=("HumanML3D", "SAMP", "3D-FRONT"), what="procedural sources")
+    result = bench_datasets(config)
+    atomic_write_json(args.out, result, sort_keys=False)
+    return _print(result)
+
+
 def check_humanml3d(path: Path) -> None:
     """A HumanML3D folder: `new_joints/`, `texts/` and at least one split file."""
     input_dir("--humanml3d", path, contains=("new_joints", "texts"), what="HumanML3D")
@@ -275,6 +298,15 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
                                "paper (the paper's 147,704 pairs and 13,346 sitting samples) (default: %(default)s)")
     add_options(datasets, ExecutorConfig)
     datasets.set_defaults(run=_datasets)
+
+    from pipelines.bench.datasets import DatasetsBenchConfig  # noqa: PLC0415
+
+    bench = commands.add_parser("bench-datasets", help="make datasets of one scale built fresh into a new folder: "
+                                "every process's peak RSS, stage times, machine and load, as JSON")
+    add_options(bench, DatasetsBenchConfig)
+    bench.add_argument("--out", type=Path, default=Path("bench") / "datasets_memory.json",
+                       help="the JSON file written (default: %(default)s)")
+    bench.set_defaults(run=_bench_datasets)
 
     build = commands.add_parser("build", help="build one dataset from source folders (real or procedural)")
     which = build.add_subparsers(dest="dataset", required=True)

@@ -97,3 +97,33 @@ def test_a_table_reads_files_from_the_version_it_last_changed_in(tmp_path):
     newer = TableSchema("d", "pairs", "items", TABLE.columns, since="2.1")
     with pytest.raises(SchemaVersionError, match=r"written with schema version '2.0', this reader expects '2.1'"):
         read_table_file(path, newer)
+
+
+@pytest.mark.parametrize("n", [0, 1, 255, 256, 257, 600])
+def test_rows_written_as_they_come_are_the_bytes_of_one_write(tmp_path, n):
+    from contract.parquet import TableFileWriter
+
+    rows = _rows(n)
+    expected = write_table_file(tmp_path / "whole.parquet", rows, TABLE)
+    as_rows = [{name: rows[name][k] for name in rows} for k in range(n)]
+    with TableFileWriter(tmp_path / "rows.parquet", TABLE) as writer:
+        for k, row in enumerate(as_rows):
+            writer.write_row(row) if k % 2 else writer.write([row])
+    with TableFileWriter(tmp_path / "batches.parquet", TABLE) as batches:
+        for start in range(0, n, 100):
+            batches.write(conform_table(as_rows[start:start + 100], TABLE, "t"))
+    assert (writer.rows, writer.sha256) == (batches.rows, batches.sha256) == expected
+    assert (tmp_path / "rows.parquet").read_bytes() == (tmp_path / "whole.parquet").read_bytes()
+
+
+def test_a_writer_that_fails_leaves_no_file(tmp_path):
+    from contract.parquet import TableFileWriter
+
+    with pytest.raises(DatasetError, match="columns differ"):
+        with TableFileWriter(tmp_path / "bad.parquet", TABLE) as writer:
+            writer.write_row({"item_id": "x"})
+    with pytest.raises(RuntimeError, match="stop"):
+        with TableFileWriter(tmp_path / "cut.parquet", TABLE) as writer:
+            writer.write(_rows(3))
+            raise RuntimeError("stop")
+    assert list(tmp_path.iterdir()) == []

@@ -175,3 +175,20 @@ def test_writer_rejects_bad_clips(tmp_path):
     with pytest.raises(ValueError, match="safe file name"):
         unsafe = HumanML3DClip("../x", _walk(50), None, good.captions, Path("x"))
         write_humanml3d(tmp_path, [unsafe], {})
+
+
+def test_writer_takes_clips_from_a_generator_one_at_a_time(tmp_path):
+    captions = [Caption("a person walks.", [])]
+    seen = []
+
+    def clips():
+        for k in range(3):
+            seen.append(k)
+            yield HumanML3DClip(f"00040{k}", _walk(50), None, captions, Path("x"))
+
+    write_humanml3d(tmp_path, clips(), {"train": ["000400", "000402"]})
+    assert seen == [0, 1, 2]
+    assert sorted(p.name for p in (tmp_path / "new_joints").iterdir()) == ["000400.npy", "000401.npy", "000402.npy"]
+    assert (tmp_path / "train.txt").read_text() == "000400\n000402\n"
+    write_humanml3d(tmp_path / "empty", [], {})
+    assert (tmp_path / "empty" / "new_joints").is_dir() and (tmp_path / "empty" / "texts").is_dir()

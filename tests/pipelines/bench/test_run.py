@@ -18,4 +18,4 @@ def test_unknown_benchmarks_are_refused(tmp_path):
     with pytest.raises(ValueError, match="unknown"):
         run_benchmarks(tmp_path, ["nope"])
     assert set(BENCHMARKS) == {"motion", "rooms", "placement", "loco3dfront_build", "fitting", "sampaug_build",
-                               "model", "body_model"}
+                               "datasets_memory", "model", "body_model"}

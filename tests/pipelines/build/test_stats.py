@@ -44,3 +44,23 @@ def test_column_samples_reshapes_flat_lists():
     np.testing.assert_array_equal(column_samples(table, "f", 3), np.arange(1, 10).reshape(3, 3))
     with pytest.raises(ValueError, match="multiple"):
         column_samples(table, "f", 2)
+
+
+def test_file_stats_are_the_whole_columns_bit_for_bit(tmp_path):
+    from contract.parquet import ROW_GROUP_SIZE, write_table_file
+    from pipelines.build.stats import file_stats
+    from tests.pipelines import fake_dataset
+
+    rng = np.random.default_rng(3)
+    frames = rng.integers(0, 9, size=2 * ROW_GROUP_SIZE + 7)
+    rows = [{"item_id": f"i{k}", "num_frames": int(n),
+             "features": (rng.normal(size=(n, fake_dataset.DIM)) * 50 + 3).astype(np.float32)}
+            for k, n in enumerate(frames)]
+    path = tmp_path / "pairs.parquet"
+    write_table_file(path, rows, fake_dataset.PAIRS)
+    whole = RunningStats.from_samples(np.concatenate([r["features"] for r in rows]))
+    streamed = file_stats(path, "features", fake_dataset.DIM)
+    assert streamed.count == whole.count
+    assert np.array_equal(streamed.mean, whole.mean) and np.array_equal(streamed.m2, whole.m2)
+    write_table_file(path, [], fake_dataset.PAIRS)
+    assert file_stats(path, "features", fake_dataset.DIM).count == 0
