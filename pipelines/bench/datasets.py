@@ -87,9 +87,10 @@ class LoadSampler:
         self.samples.append(os.getloadavg()[0])
 
     def summary(self) -> dict[str, float]:
-        return {"load1_start": self.samples[0], "load1_end": self.samples[-1],
-                "load1_mean": round(sum(self.samples) / len(self.samples), 2),
-                "load1_max": max(self.samples), "samples": len(self.samples)}
+        mean = sum(self.samples) / len(self.samples)
+        return {"load1_start": round(self.samples[0], 2), "load1_end": round(self.samples[-1], 2),
+                "load1_mean": round(mean, 2), "load1_max": round(max(self.samples), 2),
+                "samples": len(self.samples)}
 
 
 def _fresh(data: Path) -> None:
