@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 from collections import Counter
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -32,8 +33,8 @@ from motion.proxy import BodyProxy
 from motion.seeding import SplitConfig, item_rng, ranked_split
 from sampaug.bps import make_basis
 from sampaug.captions import detect_style, read_annotations, segment_captions
-from sampaug.chair_pool import cached_chair, chair_row
-from sampaug.chair_source import SEATING_CATEGORIES, LoadedChair, select_chairs
+from sampaug.chair_pool import PooledChair, cached_chair, chair_row
+from sampaug.chair_source import SEATING_CATEGORIES, select_chairs
 from sampaug.fitting import FitConfig, FitResult, fit_chairs
 from sampaug.samples import SampleFrames, canonical_bps, interaction_columns, mirror_object_transform, sample_frames
 from sampaug.segment import Segment, SegmentConfig, cut_segments, detect_phases, read_phase_labels
@@ -178,11 +179,11 @@ class _Proxy:
 
 
 class _TakeBuild:
-    """The rows of one take (see the module docstring)."""
+    """The rows of one take (see the module docstring): `run` yields them segment by segment;
+    `rejects` and `counts` fill as it runs."""
 
     def __init__(self, config: SampAugBuildConfig, split: str, name: str) -> None:
         self.config, self.split, self.name = config, split, name
-        self.rows: list[dict] = []
         self.rejects: list[dict] = []
         self.counts: Counter[str] = Counter()
         self.proxy = _Proxy.default()
@@ -192,7 +193,7 @@ class _TakeBuild:
     def reject(self, item: str, reason: str, details: str) -> None:
         self.rejects.append({"item": item, "reason": reason, "details": details})
 
-    def run(self) -> None:
+    def run(self) -> Iterator[dict]:
         config = self.config
         path = Path(config.samp) / self.name
         try:
@@ -217,7 +218,7 @@ class _TakeBuild:
         pools = {group: self.fit_group(take.take_id, joints, segments, group)
                  for group in sorted({s.events for s in segments})}
         for segment in segments:
-            self.add_segment(joints, phases, segment, pools[segment.events])
+            yield from self.segment_rows(joints, phases, segment, pools[segment.events])
 
     def fit_group(self, take_id: str, joints: np.ndarray, segments: list[Segment],
                   group: tuple[int, ...]) -> list[FitResult]:
@@ -256,7 +257,7 @@ class _TakeBuild:
         self.counts["fits_accepted"] += len(accepted)
         return accepted
 
-    def chair(self, model_id: str) -> LoadedChair:
+    def chair(self, model_id: str) -> PooledChair:
         """A chair the chairs stage accepted, loaded once per process."""
         return cached_chair(self.config.future, model_id, self.config.chair_categories,
                             self.config.sdf_resolution)
@@ -267,17 +268,18 @@ class _TakeBuild:
         return verify_fit(self.chair(fit.model_id).mesh, fit.object_to_world, points, self.proxy.masks,
                           joints[:, 0], self.config.verify, self.config.fit)
 
-    def add_segment(self, joints: np.ndarray, phases, segment: Segment, pool: list[FitResult]) -> None:
+    def segment_rows(self, joints: np.ndarray, phases, segment: Segment, pool: list[FitResult]) -> list[dict]:
+        """The segment's row and its mirror, or none (then a reject says why)."""
         if not pool:
             self.reject(segment.segment_id, "no_chair_fits", f"no accepted fit for events {segment.events}")
-            return
+            return []
         seated = segment.seated_frames - segment.start
         seated = seated[seated < segment.end - segment.start - 1]
         try:
             frames = sample_frames(joints, segment.start, segment.end, seated)
         except ValueError as error:
             self.reject(segment.segment_id, "bad_motion", str(error))
-            return
+            return []
         order = item_rng(self.config.seed, f"chair-choice:{segment.segment_id}").permutation(len(pool))
         failures = []
         for index in order:
@@ -290,14 +292,14 @@ class _TakeBuild:
             failures.append(f"{fit.model_id}: {report.reason}")
         else:
             self.reject(segment.segment_id, "verify_failed", "; ".join(failures))
-            return
+            return []
         texts = _annotations(self.config.annotations).get(segment.segment_id)
         if texts is None:
             style = detect_style(joints, segment, phases)
             texts = segment_captions(segment, style, self.config.seed, self.config.num_captions)
-        self.rows.append(self.row(segment, frames, seated, texts, fit, report, mirrored=False))
-        self.rows.append(self.row(segment, frames.mirrored(), seated, [mirror_caption(t) for t in texts],
-                                  fit, report, mirrored=True))
+        return [self.row(segment, frames, seated, texts, fit, report, mirrored=False),
+                self.row(segment, frames.mirrored(), seated, [mirror_caption(t) for t in texts],
+                         fit, report, mirrored=True)]
 
     def row(self, segment: Segment, frames: SampleFrames, seated: np.ndarray, texts: list[str],
             fit: FitResult, report: VerifyReport, mirrored: bool) -> dict:
@@ -343,18 +345,22 @@ def _one_torch_thread():
 
 
 def build_interactions_shard(task) -> dict:
-    """Segment, caption, fit and mirror the takes of one shard."""
+    """Segment, caption, fit and mirror the takes of one shard: the interactions come as a
+    generator (written a row group at a time); rejects and counts fill as it runs."""
+    rejects: list[dict] = []
+    counts: Counter[str] = Counter(samples=0)
+    return {"tables": {"interactions": _interaction_rows(task, rejects, counts), "rejects": rejects},
+            "counts": counts}
+
+
+def _interaction_rows(task, rejects: list[dict], counts: Counter[str]) -> Iterator[dict]:
+    """The shard's interaction rows in take order; fills `rejects` and `counts` on the way."""
     config: SampAugBuildConfig = task.config
-    rows, rejects = [], []
-    counts: Counter[str] = Counter()
     with _one_torch_thread():
         for name in task.item_ids:
             take = _TakeBuild(config, task.split, name)
-            take.run()
-            rows += take.rows
+            for row in take.run():
+                counts["samples"] += 1
+                yield row
             rejects += take.rejects
             counts.update(take.counts)
-    counts["samples"] = len(rows)
-    return {"tables": {"interactions": rows,
-                       "rejects": rejects},
-            "counts": dict(counts)}

@@ -2,16 +2,20 @@
 
 Stage `chairs` turns every seating model into a row (or a reject with its reason); the
 interaction stage then draws from the accepted chairs of its split and loads them through a
-per-process cache (watertight mesh + SDF grid), so a worker pays for each chair once.
+per-process cache (watertight mesh + exact distance grid, about 1 MiB a chair at 64^3), so a
+worker pays for each chair's load once.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+import trimesh
 
-from sampaug.chair_source import ChairModel, LoadedChair, load_chair, load_watertight, select_chairs
+from sampaug.chair_source import SDF_PADDING, ChairModel, load_watertight, select_chairs
+from sampaug.sdf import ChairSDF, DistanceGrid, distance_grid
 
 
 @lru_cache(maxsize=None)
@@ -19,10 +23,29 @@ def _models_by_id(future_dir: str, categories: tuple[str, ...]) -> dict[str, Cha
     return {m.model_id: m for m in select_chairs(future_dir, categories)}
 
 
+@dataclass(frozen=True)
+class PooledChair:
+    """A chair as a worker keeps it: its watertight mesh and exact distance grid; `sdf` (the
+    float32 grid with its gradient that fitting samples, 4 MiB at 64^3) is made again on each
+    use (about 10 ms), the same values as `load_chair`'s, so that a worker holding every chair
+    of its split stays small."""
+
+    model: ChairModel
+    mesh: trimesh.Trimesh
+    grid: DistanceGrid
+
+    @property
+    def sdf(self) -> ChairSDF:
+        return self.grid.sdf(self.model.model_id)
+
+
 @lru_cache(maxsize=256)
-def cached_chair(future_dir: str, model_id: str, categories: tuple[str, ...], resolution: int) -> LoadedChair:
-    """`load_chair` of one model, cached per process (raises ChairRejected like `load_chair`)."""
-    return load_chair(_models_by_id(future_dir, categories)[model_id], resolution)
+def cached_chair(future_dir: str, model_id: str, categories: tuple[str, ...], resolution: int) -> PooledChair:
+    """One model loaded as `load_chair` loads it, cached per process (raises ChairRejected like
+    `load_chair`)."""
+    model = _models_by_id(future_dir, categories)[model_id]
+    mesh = load_watertight(model)
+    return PooledChair(model, mesh, distance_grid(mesh, resolution, SDF_PADDING))
 
 
 def chair_row(model: ChairModel, split: str) -> dict:

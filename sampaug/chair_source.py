@@ -16,6 +16,8 @@ from loco3dfront.model_info import ModelInfo
 from sampaug.sdf import ChairSDF, compute_chair_sdf
 from sampaug.watertight import ChairRejected, make_watertight
 
+SDF_PADDING = 0.1  # metres around a chair's bounds that its SDF grid covers
+
 # 3D-FUTURE categories one can sit on upright (matched case-insensitively).
 SEATING_CATEGORIES: tuple[str, ...] = (
     "Dining Chair",
@@ -88,7 +90,7 @@ def load_watertight(chair: ChairModel) -> trimesh.Trimesh:
     return make_watertight(raw, chair.obj_path)
 
 
-def load_chair(chair: ChairModel, resolution: int = 64, padding: float = 0.1) -> LoadedChair:
+def load_chair(chair: ChairModel, resolution: int = 64, padding: float = SDF_PADDING) -> LoadedChair:
     """Load, repair and grid one chair (raises ChairRejected like `load_watertight`)."""
     mesh = load_watertight(chair)
     return LoadedChair(chair, mesh, compute_chair_sdf(mesh, chair.model_id, resolution, padding))

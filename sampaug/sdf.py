@@ -62,18 +62,44 @@ class ChairSDF:
         return (self.upper - self.lower) / (np.asarray(self.values.shape[1:]) - 1)
 
 
-def compute_chair_sdf(
-    mesh: trimesh.Trimesh, model_id: str, resolution: int = 64, padding: float = 0.1
-) -> ChairSDF:
-    """Sample the exact signed distance of `mesh` on a `resolution`^3 grid over its padded bounds."""
+@dataclass(frozen=True)
+class DistanceGrid:
+    """A chair's exact signed distance on the nodes of its padded bounds' grid: what `ChairSDF`
+    is made of, in a quarter of its bytes. The distance is kept as float32 when that is exact
+    (open3d computes it in float32), else float64; the gradient is taken in float64 either way."""
+
+    distance: np.ndarray  # (n, n, n) float32 or float64
+    lower: np.ndarray  # (3,) float64
+    upper: np.ndarray  # (3,) float64
+    steps: tuple[float, float, float]  # node spacing per axis, as the gradient takes it
+
+    def sdf(self, model_id: str) -> ChairSDF:
+        """The `ChairSDF` of this grid (its gradient computed now)."""
+        distance = self.distance.astype(np.float64)
+        gradient = np.gradient(distance, *self.steps)
+        values = np.stack([distance, *gradient]).astype(np.float32)
+        return ChairSDF(model_id, values, self.lower, self.upper)
+
+
+def distance_grid(mesh: trimesh.Trimesh, resolution: int = 64, padding: float = 0.1) -> DistanceGrid:
+    """The exact signed distance of `mesh` on a `resolution`^3 grid over its padded bounds."""
     lower = mesh.bounds[0] - padding
     upper = mesh.bounds[1] + padding
     axes = [np.linspace(lower[d], upper[d], resolution) for d in range(3)]
     nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    steps = tuple(axis[1] - axis[0] for axis in axes)
     distance = exact_signed_distance(mesh, nodes)
-    gradient = np.gradient(distance, *(axis[1] - axis[0] for axis in axes))
-    values = np.stack([distance, *gradient]).astype(np.float32)
-    return ChairSDF(model_id, values, lower.astype(np.float64), upper.astype(np.float64))
+    compact = distance.astype(np.float32)
+    if np.array_equal(compact, distance):
+        distance = compact
+    return DistanceGrid(distance, lower.astype(np.float64), upper.astype(np.float64), steps)
+
+
+def compute_chair_sdf(
+    mesh: trimesh.Trimesh, model_id: str, resolution: int = 64, padding: float = 0.1
+) -> ChairSDF:
+    """Sample the exact signed distance of `mesh` on a `resolution`^3 grid over its padded bounds."""
+    return distance_grid(mesh, resolution, padding).sdf(model_id)
 
 
 @dataclass(frozen=True)
