@@ -107,3 +107,15 @@ def test_mesh_sdf_gradient_is_the_derivative_of_its_distance(chair):
     moved, _ = batch.sample(points.detach() + 1e-4 * gradient.detach())
     rise = (moved - values.detach())[0, (values.detach().abs() > 1e-3)[0]].numpy()
     assert np.mean(np.abs(rise - 1e-4) < 5e-6) > 0.95
+
+
+def test_a_distance_grid_makes_the_same_sdf_in_a_quarter_of_the_bytes(chair):
+    from sampaug.sdf import distance_grid
+
+    mesh, sdf = chair
+    grid = distance_grid(mesh, resolution=48)
+    again = grid.sdf("dining")
+    assert grid.distance.dtype == np.float32  # open3d's distances are float32: kept exactly
+    assert grid.distance.nbytes * 4 == sdf.values.nbytes
+    assert np.array_equal(again.values, sdf.values)
+    assert np.array_equal(again.lower, sdf.lower) and np.array_equal(again.upper, sdf.upper)
