@@ -85,3 +85,29 @@ def furniture_penetration_objective(sdf: MeshSDFBatch, canonical_to_world: torch
         return _frame_mean(depth, weight[:, :used])
 
     return objective
+
+
+# HumanML3D joints of the feet: ankles and toes (left, right), and the heights (m) above the floor
+# below which they count as down. Measured on the SAMP augmentation's last 10 frames: standing up
+# ends with ankles at a median 0.09 m (95th percentile 0.15), toes 0.02 (0.075); sitting down
+# ends with ankles at 0.08, toes 0.02 (95th percentile 0.27 and 0.15: some sit with a leg up).
+FEET = (7, 8, 10, 11)
+PLANTED_HEIGHT = torch.tensor([0.1, 0.1, 0.05, 0.05])
+
+
+def feet_on_floor_objective(lengths: torch.Tensor, frames: int, floor_height: torch.Tensor | float = 0.0) -> Objective:
+    """Feet down at the end of an interaction: per sample, the mean over its last `frames` valid
+    frames of the summed heights (m) of the ankles and toes above their planted heights over
+    the canonical floor (y = `floor_height`, per sample (B,) or one), so a sitting or standing
+    person ends with both feet on the floor instead of a leg raised."""
+
+    def objective(vector: torch.Tensor) -> torch.Tensor:
+        joints = interaction_to_joints(vector)
+        index = torch.arange(vector.shape[1], device=vector.device)[None]
+        end = lengths.to(vector.device)[:, None]
+        weight = ((index < end) & (index >= end - frames)).to(vector)
+        floor = torch.as_tensor(floor_height, dtype=vector.dtype, device=vector.device).reshape(-1, 1, 1)
+        raised = torch.relu(joints[:, :, FEET, 1] - floor - PLANTED_HEIGHT.to(vector)).sum(-1)
+        return _frame_mean(raised, weight)
+
+    return objective

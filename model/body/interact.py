@@ -12,7 +12,7 @@ import trimesh
 from contract.dataset import open_dataset
 from contract.parquet import write_table_file
 from contract.tables import INTERACTION_SAMPLES, INTERACTIONS, SAMPAUG
-from model.body.guidance import interaction_goal_objective, penetration_objective
+from model.body.guidance import feet_on_floor_objective, interaction_goal_objective, penetration_objective
 from model.body.joints import MASK_KINDS, known_masks
 from model.body.metrics import watertight_chair
 from model.body.sampling import BodyRequest, BodySampleConfig, GuidanceTerms, generate_bodies
@@ -49,11 +49,13 @@ def interaction_request(row: dict, basis_points: int | None) -> BodyRequest:
 
 
 def interaction_guidance(rows: list[dict], goal_weight: float, penetration_weight: float,
-                         chairs: dict[str, trimesh.Trimesh]) -> GuidanceTerms:
+                         chairs: dict[str, trimesh.Trimesh], feet_weight: float = 0.0,
+                         feet_frames: int = 10) -> GuidanceTerms:
     """Test-time guidance of the rows' interactions: J_g towards each row's goal pelvis (through
     the denoiser) and J_p, the depth beyond `PENETRATION_MARGIN` in its chair (`chairs`:
     watertight world-placed meshes by sample id, queried exactly), as a step on the predicted x0
-    itself (`model.core.guidance.GuidanceTerm`)."""
+    itself (`model.core.guidance.GuidanceTerm`); with `feet_weight`, the feet brought down onto
+    the canonical floor over the last `feet_frames` frames the same way (`feet_on_floor_objective`)."""
     by_id = {row["sample_id"]: row for row in rows}
 
     def terms(chunk: list[BodyRequest], num_frames: int) -> list:
@@ -67,6 +69,8 @@ def interaction_guidance(rows: list[dict], goal_weight: float, penetration_weigh
             sdf = MeshSDFBatch.from_meshes([chairs[r.sample_id] for r in chunk])
             objective = penetration_objective(sdf, to_world, valid, margin=PENETRATION_MARGIN)
             used.append(GuidanceTerm(penetration_weight, objective, through_network=False))
+        if feet_weight > 0:
+            used.append(GuidanceTerm(feet_weight, feet_on_floor_objective(lengths, feet_frames), through_network=False))
         return used
 
     return terms

@@ -61,6 +61,27 @@ def at_own_pace(points: torch.Tensor, path: torch.Tensor) -> torch.Tensor:
     return (1.0 - weight) * take(low) + weight * take(low + 1)
 
 
+def ease_in(root: np.ndarray, frames: int) -> np.ndarray:
+    """A root trajectory (N, 5) `[x, y, z, cos θ, sin θ]` re-timed to start from rest: frame t of
+    the first `frames` is the trajectory at time c t^2 / (2 frames) (speed rising from 0), the
+    rest at c (t - frames / 2), with c = (N - 1) / (N - 1 - frames / 2) so that it still ends on
+    its last frame (the speed continuous, the rest of the walk c times the model's). For a walk
+    that continues a motion standing still (e.g. after standing up), where frame 1 at the
+    model's walking speed is a jerk."""
+    root = np.asarray(root, np.float64)
+    count = len(root)
+    if frames < 1 or count <= frames + 1:
+        return root.astype(np.float32)
+    t = np.arange(count, dtype=np.float64)
+    pace = (count - 1) / (count - 1 - frames / 2)  # the rest a little faster, to end on time
+    times = pace * np.where(t < frames, t ** 2 / (2 * frames), t - frames / 2)
+    low = np.minimum(np.floor(times).astype(int), count - 2)
+    weight = (times - low)[:, None]
+    eased = (1.0 - weight) * root[low] + weight * root[low + 1]
+    eased[:, 3:] /= np.linalg.norm(eased[:, 3:], axis=-1, keepdims=True).clip(min=1e-9)
+    return eased.astype(np.float32)
+
+
 def path_blend(path: torch.Tensor, s: float, mean: torch.Tensor, std: torch.Tensor, to: str = "time") -> X0Correction:
     """The sampler's blend hook p~ = s * p_hat + (1 - s) * p on the xz of the predicted x0 over the
     path's frames (`path` (B, n, 2) metres, evenly spaced), p the path's point of the same frame

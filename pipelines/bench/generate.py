@@ -9,9 +9,9 @@ room sets with the same seats, starts and seeds at every step count:
   of other shapes with loose parts and holes, a seat type the SAMP augmentation never fits), up
   to `per_room` seats each that `generate` accepts.
 
-- `plans`: the `default` rooms again, each with a plan of two seats (`generate --plan`): sit on
-  the seat `default` uses, stand up, walk to another seat of the room, sit on it; the rooms
-  without a second seat that the plan accepts are counted as refused.
+- `plans`: the first `motions` of the rooms `default` takes from that have two seats, each with
+  a plan (`generate --plan`): sit on the seat `auto` picks, stand up, walk to another seat of
+  the room, sit on it; the rooms without a second seat that the plan accepts are counted.
 
 Each set's summary holds what the acceptance reads: walking collision (the pelvis off the floor
 map's free cells; the body inside the room's meshes), the interaction's frames with a body point
@@ -88,13 +88,17 @@ def _seat_configs(runs: Path, front: Path, future: Path, per_room: int | None = 
     return accepted, refused
 
 
-def _plan_configs(runs: Path, front: Path, future: Path, rooms: int, folder: Path) -> tuple[list[GenerateConfig], int]:
-    """Configs of a two-seat plan in each of the `default` set's rooms (their plan files written
-    to `folder`): the seat `auto` picks, stand up, walk to the first other seat (instance order)
-    that the plan accepts, sit; and how many rooms had no such second seat."""
-    singles, _ = _seat_configs(runs, front, future, rooms=rooms)
+def _plan_configs(runs: Path, front: Path, future: Path, rooms: int, folder: Path,
+                  skip: int = 0) -> tuple[list[GenerateConfig], int]:
+    """Configs of a two-seat plan in each of the first `rooms` rooms after `skip` of those the
+    `default` set takes from (their plan files written to `folder`): the seat `auto` picks,
+    stand up, walk to the first other seat (instance order) that the plan accepts, sit; and how
+    many rooms on the way had no such second seat."""
+    singles, _ = _seat_configs(runs, front, future, rooms=3 * (rooms + skip))
     accepted, refused = [], 0
     for index, single in enumerate(singles):
+        if len(accepted) == rooms + skip:
+            break
         _, legs = check_inputs(single)
         first = legs[-1].scene.chair.instance_id
         room = legs[0].scene.room
@@ -110,7 +114,7 @@ def _plan_configs(runs: Path, front: Path, future: Path, rooms: int, folder: Pat
                 break
         else:
             refused += 1
-    return accepted, refused
+    return accepted[skip:], refused
 
 
 def plan_summary(rows: list[dict]) -> dict[str, float]:

@@ -106,6 +106,12 @@ class GenerateConfig:
             these models: the arrival error of 8 test rows went from 0.21 to 1.42 m, 100 gave 0.17 m).
         penetration_weight: J_p on the interaction, a step on its predicted x0 in metres
             (`model.core.guidance.x0_descent`; 0: off).
+        feet_weight: the feet brought down onto the floor over the last 10 frames of standing up
+            (a plan's stand_up), a step on the predicted x0 in metres like J_p (0: off). On 8
+            two-seat plans in procedural rooms that no bench uses: smooth joins 24/32 at 0 and
+            30, 30/32 at 100, 28/32 at 300; the highest foot joint at the end of standing up
+            0.60 m above the floor at 0, 0.28 at 100; the body in the seat while standing up on
+            0.29 of its frames at 0, 0.40 at 100.
         foot_planting: stiffness of the foot planting of the lifting (`model.body.foot_planting`; 0: off).
         known_blend: frames over which the interaction's misses of its imposed start pose and
             goal pelvis are faded into the frames around them (`model.body.known_blend`; 0: off).
@@ -140,6 +146,7 @@ class GenerateConfig:
     furniture_weight: float = 0.0
     interaction_goal_weight: float = 100.0
     penetration_weight: float = 1.0
+    feet_weight: float = 100.0
     foot_planting: float = LIFT_FOOT_PLANTING
     known_blend: int = 10
     guidance_scale: float | None = None
@@ -183,7 +190,7 @@ def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], list[Leg]]:
     if not 0.0 <= cfg.blend <= 1.0:
         raise UsageError(f"--blend {cfg.blend}: must be in [0, 1]")
     for name in ("nav_goal_weight", "collision_weight", "clearance", "furniture_weight", "interaction_goal_weight",
-                 "penetration_weight", "foot_planting", "known_blend"):
+                 "penetration_weight", "feet_weight", "foot_planting", "known_blend"):
         positive(f"--{name.replace('_', '-')}", getattr(cfg, name), allow_zero=True)
     checkpoints = stage_checkpoints(cfg.runs)
     version = Path(cfg.front).stat().st_mtime_ns
@@ -268,7 +275,7 @@ def _run_leg(cfg: GenerateConfig, leg: Leg, models: dict[str, TrainedModel], enc
     goal = standing_pose(scene.grid, state.pose(), float(models["navigation"].mean[1]))
     if goal is None:  # nothing free straight ahead of where the body actually sits: the planned place
         goal = standing_pose(scene.grid, scene.seated, float(models["navigation"].mean[1]))
-    segment = interact(cfg, scene, interaction, leg.text, state, goal, cfg.stand_up_frames, "stand_up")
+    segment = interact(cfg, scene, interaction, leg.text, state, goal, cfg.stand_up_frames, "stand_up", cfg.feet_weight)
     lap("interaction")
     return segment, {"scene": scene, "goal": goal.position}
 

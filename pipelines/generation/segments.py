@@ -22,13 +22,17 @@ from model.core.guidance import GuidanceTerm
 from model.nav.floormap import RoomMap, crop_floor_map
 from model.nav.goals import Pose
 from model.nav.paths import frames_for, resample_path
-from model.nav.trajectory import NavGuidance, NavRequest, sample_navigation
+from model.nav.trajectory import NavGuidance, NavRequest, ease_in, sample_navigation
 from motion.geometry import rigid_transform, transform_points, wrap_to_pi
 from motion.root import INTERACTION_DIM, ROOT_DIM, root_to_heading, split_interaction_vector
 from pipelines.generation.collisions import furniture_near
 from pipelines.generation.scene import Scene
 from sampaug.samples import canonical_bps
 from sampaug.sdf import MeshSDFBatch
+
+
+# Frames over which a walk that continues a motion (after standing up) speeds up from rest.
+EASE_IN_FRAMES = 10
 
 
 @dataclass(frozen=True)
@@ -125,12 +129,14 @@ def walk(cfg, scene: Scene, navigation: tuple[TrainedModel, object], lifting: tu
          text: str, state: BodyState | None = None, lap: Callable[[str], None] = lambda stage: None) -> Segment:
     """Walk from `scene.start` along `scene.route` to `scene.nav_goal`: the navigation model's
     root trajectory, lifted to a body. From a `state` (e.g. after standing up) the walk starts at
-    its pelvis height and the lifting imposes its pose on the first frame (its misses faded in
-    over `cfg.known_blend` frames); without one, at the walking height the model learnt. `lap`
+    its pelvis height, speeds up from rest over `EASE_IN_FRAMES` (`ease_in`), and the lifting
+    imposes its pose on the first frame (its misses faded in over `cfg.known_blend` frames); without one, at the walking height the model learnt. `lap`
     is told when the navigation and the lifting are done."""
     trained, encoder = navigation
     height = float(trained.mean[1]) if state is None else float(state.root[1])
     to_world, root, predicted = _navigate(cfg, scene, trained, encoder, text, height)
+    if state is not None:
+        root = ease_in(root, EASE_IN_FRAMES)
     lap("navigation")
     lifter, lift_encoder = lifting
     sample = BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu", foot_planting=cfg.foot_planting,
@@ -146,9 +152,10 @@ def walk(cfg, scene: Scene, navigation: tuple[TrainedModel, object], lifting: tu
 
 
 def interact(cfg, scene: Scene, interaction: tuple[TrainedModel, object], text: str, state: BodyState,
-             goal: Pose, frames: int, kind: str) -> Segment:
+             goal: Pose, frames: int, kind: str, feet_weight: float = 0.0) -> Segment:
     """An interaction with `scene.chair` (sitting down on it, standing up from it) from `state`
-    to the world pelvis `goal` on its last frame, in `frames` frames, guided by J_g and J_p."""
+    to the world pelvis `goal` on its last frame, in `frames` frames, guided by J_g and J_p (and
+    with `feet_weight`, the feet brought down at the end)."""
     trained, encoder = interaction
     to_world = state.anchored()
     start_yaw = state.frame_yaw + state.heading
@@ -163,7 +170,7 @@ def interact(cfg, scene: Scene, interaction: tuple[TrainedModel, object], text: 
         basis_points = len(basis)
     row["canonical_to_world"] = to_world.ravel()
     guidance = interaction_guidance([row], cfg.interaction_goal_weight, cfg.penetration_weight,
-                                    {row["sample_id"]: scene.chair_mesh})
+                                    {row["sample_id"]: scene.chair_mesh}, feet_weight)
     body = generate_bodies(trained, [interaction_request(row, basis_points)],
                            BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu",
                                             known_blend=cfg.known_blend), encoder, guidance)[0]

@@ -124,3 +124,13 @@ def test_impose_is_the_default_and_guide_imposes_nothing(body_root, body_checkpo
     assert not np.array_equal(unconditioned.joints, free.joints)  # the path is the network's condition
     with pytest.raises(ValueError, match="unknown in-painting"):
         lift(trained, ids, texts, roots, cfg, text, inpainting=InpaintingConfig("blend"))
+
+
+def test_lifting_known_imposes_a_start_pose_on_the_first_frame_only():
+    root = np.array([[0.0, 0.9, 0.1 * i, 1.0, 0.0] for i in range(4)], np.float32)
+    start = np.arange(263, dtype=np.float32)
+    known, mask = lifting_known(root, start)
+    plain_known, plain_mask = lifting_known(root)
+    assert mask[0].all() and np.array_equal(mask[1:], plain_mask[1:])
+    np.testing.assert_array_equal(known[0, 9:], start[4:])  # the pose; the root channels stay the trajectory's
+    np.testing.assert_array_equal(known[:, :9], plain_known[:, :9])

@@ -3,7 +3,9 @@ import torch
 import trimesh
 
 from model.body.guidance import (
+    FEET,
     chair_sdf,
+    feet_on_floor_objective,
     furniture_penetration_objective,
     interaction_goal_objective,
     penetration_objective,
@@ -167,3 +169,28 @@ def test_direct_terms_step_x0_in_metres_on_their_channels_at_every_step():
     hook, reference = x0_guidance(terms, mean, std), x0_guidance(terms[:1], mean, std)
     torch.testing.assert_close(hook(0.5 * xt, xt, torch.tensor([5])), reference(0.5 * xt, xt, torch.tensor([5])))
     assert x0_guidance(terms[1:], mean, std) is None
+
+
+def test_the_feet_objective_brings_a_raised_foot_down_at_the_end_and_leaves_planted_feet():
+    from model.body.joints import interaction_to_joints
+
+    vector = _standing_body()  # (1, 3, 268): feet near the floor, pelvis at 0.6 m
+    lengths = torch.tensor([3])
+    objective = feet_on_floor_objective(lengths, frames=2)
+    planted = float(objective(vector))
+    raised = vector.clone()
+    right_foot = ROOT_DIM + RIC.start + 3 * (11 - 1) + 1  # the right toe's height (RIC holds joints 1..21)
+    raised[:, :, right_foot] += 0.8  # the fixture's feet are 0.3 m below its floor
+    assert float(objective(raised)) > planted + 0.3
+    mean, std = torch.zeros(INTERACTION_DIM), torch.ones(INTERACTION_DIM)
+    descent = x0_descent([GuidanceTerm(0.5, objective, through_network=False)], mean, std,
+                         slice(ROOT_DIM, INTERACTION_DIM))
+    stepped = descent(raised, torch.tensor([0]))
+    torch.testing.assert_close(stepped[..., :ROOT_DIM], raised[..., :ROOT_DIM])  # the pelvis stays
+    assert float(objective(stepped)) < float(objective(raised))
+    heights = interaction_to_joints(stepped)[0, :, FEET, 1]
+    assert float(heights[1:, 3].max()) < float(interaction_to_joints(raised)[0, 1:, 11, 1].min())  # the last 2 frames
+    # Only the last `frames` frames count: a foot raised on the first frame costs nothing.
+    early = vector.clone()
+    early[:, 0, right_foot] += 0.8
+    assert float(objective(early)) == planted

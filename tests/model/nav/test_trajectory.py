@@ -5,7 +5,7 @@ import torch
 from model.core.text import HashingTextEncoder
 from model.nav.floormap import RoomMap, crop_floor_map
 from model.nav.paths import resample_path
-from model.nav.trajectory import NavGuidance, NavRequest, at_own_pace, path_blend, sample_navigation
+from model.nav.trajectory import NavGuidance, NavRequest, at_own_pace, ease_in, path_blend, sample_navigation
 from model.stages.trained import model_from_checkpoint
 from tests.helpers.tiny_runs import train_tiny_runs
 
@@ -74,3 +74,19 @@ def test_guided_navigation_imposes_start_and_goal(runs):
     np.testing.assert_allclose(root[-1], request.goal, atol=1e-5)
     assert not np.array_equal(predicted[1:-1], sample_navigation(
         trained, request, HashingTextEncoder(384), NavGuidance(0.0, 0.0), sample_steps=4)[1][1:-1])
+
+
+def test_ease_in_starts_a_walk_from_rest_on_the_same_path_and_ends_on_time():
+    root = np.zeros((40, 5), np.float32)
+    root[:, 0] = np.arange(40) * 0.05
+    root[:, 2] = np.sin(np.arange(40) * 0.1)
+    heading = np.arange(40) * 0.02
+    root[:, 3], root[:, 4] = np.cos(heading), np.sin(heading)
+    eased = ease_in(root, 10)
+    assert eased.shape == root.shape
+    np.testing.assert_allclose(eased[[0, -1]], root[[0, -1]], atol=1e-6)
+    speed = np.linalg.norm(np.diff(eased[:, [0, 2]], axis=0), axis=-1)
+    assert speed[0] < 0.2 * speed[12] and np.all(np.diff(speed[:10]) > 0)  # from rest, speeding up
+    assert np.abs(np.diff(speed[8:13])).max() < 0.01  # no jump where the ramp ends
+    np.testing.assert_allclose(np.linalg.norm(eased[:, 3:], axis=-1), 1.0, atol=1e-6)
+    assert np.array_equal(ease_in(root[:5], 10), root[:5])  # too short to ease: unchanged
