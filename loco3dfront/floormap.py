@@ -108,10 +108,17 @@ class FloorMap:
 
     def is_walkable(self, xz: np.ndarray) -> np.ndarray:
         """(N,) bool: whether each (x, z) lies in a walkable cell (False off the grid)."""
+        return self._cells_of(self.walkable, xz)
+
+    def is_floor(self, xz: np.ndarray) -> np.ndarray:
+        """(N,) bool: whether each (x, z) lies on the room's floor, furniture or not (False off the grid)."""
+        return self._cells_of(self.floor, xz)
+
+    def _cells_of(self, mask: np.ndarray, xz: np.ndarray) -> np.ndarray:
         row, col = self.grid.cells(np.atleast_2d(xz))
         inside = self.grid.contains(row, col)
         result = np.zeros(row.shape, dtype=bool)
-        result[inside] = self.walkable[row[inside], col[inside]]
+        result[inside] = mask[row[inside], col[inside]]
         return result
 
     def sample_signed_distance(self, xz: np.ndarray) -> np.ndarray:

@@ -134,6 +134,7 @@ def plan_summary(rows: list[dict]) -> dict[str, float]:
         "walking_collision_ratio_max": float(max(p["walking_collision_ratio_max"] for p in plans)),
         "walking_body_in_furniture_ratio_max": float(max(p["walking_body_in_furniture_ratio_max"] for p in plans)),
         "last_pelvis_step_m_max": float(max(p["last_pelvis_step_m_max"] for p in plans)),
+        "interaction_pelvis_off_floor_ratio_max": float(max(p["interaction_pelvis_off_floor_ratio_max"] for p in plans)),
         "seconds_per_step_mean": {kind: float(np.mean(values)) for kind, values in kinds.items()},
         "seconds_per_plan_mean": float(np.mean([row["seconds"] for row in rows])),
     }
@@ -175,6 +176,7 @@ def acceptance_summary(rows: list[dict]) -> dict[str, float]:
         "walking_body_in_furniture_ratio_max": float(body.max()),
         "seat_inside_3cm_ratio_mean": float(seat.mean()), "seat_inside_3cm_ratio_max": float(seat.max()),
         "seated_on_target_rate": float(column("metrics.interaction.seated_on_target").mean()),
+        "interaction_pelvis_off_floor_ratio_max": float(column("metrics.interaction.pelvis_off_floor_ratio").max()),
         "smooth_join_rate": float(column("metrics.joins.navigation_to_interaction.smooth").mean()),
         "arrival_error_m_mean": float(column("metrics.navigation.arrival_error_m").mean()),
         "seconds_per_motion_mean": float(column("seconds.total_without_model_loading").mean()),

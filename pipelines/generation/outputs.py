@@ -82,6 +82,7 @@ def sit_metrics(scene: Scene, joints: np.ndarray) -> dict:
         "last_pelvis_step_m": float(np.linalg.norm(pelvis[-1] - pelvis[-2])),
         "pelvis_step_max_before_m": float(np.linalg.norm(np.diff(pelvis[-JOIN_WINDOW - 2:-1], axis=0), axis=-1).max()),
         "penetration_m": depth, "penetration_ratio": ratio, **seated_check(scene, pelvis[-1]),
+        "pelvis_off_floor_ratio": off_floor(scene, pelvis),
     }
 
 
@@ -92,7 +93,13 @@ def stand_up_metrics(scene: Scene, joints: np.ndarray, goal: np.ndarray) -> dict
     return {"standing_pelvis_error_m": float(np.linalg.norm(pelvis[-1] - goal)),
             "pelvis_height_m": float(pelvis[-1, 1] - scene.room.floor_height),
             "on_free_floor": bool(scene.floor_map.is_walkable(pelvis[-1:, [0, 2]])[0]),
-            "penetration_m": depth, "penetration_ratio": ratio}
+            "penetration_m": depth, "penetration_ratio": ratio, "pelvis_off_floor_ratio": off_floor(scene, pelvis)}
+
+
+def off_floor(scene: Scene, pelvis: np.ndarray) -> float:
+    """The fraction of frames whose pelvis (F, 3) is off the room's floor (through a wall): the
+    interactions' own paths, which nothing keeps on the floor map."""
+    return float(1.0 - scene.floor_map.is_floor(pelvis[:, [0, 2]]).mean())
 
 
 def draw_topdown(scenes: list[Scene], joints: np.ndarray, out: Path) -> Path:

@@ -308,6 +308,8 @@ def _plan_summary(steps: list[dict], joins: list[dict]) -> dict:
             "seated_on_target": sum(bool(s["seated_on_target"]) for s in sits),
             "last_pelvis_step_m_max": max((s["last_pelvis_step_m"] for s in sits), default=0.0),
             "walking_collision_ratio_max": max((w["collision_ratio"] for w in walks), default=0.0),
+            "interaction_pelvis_off_floor_ratio_max": max(s["metrics"]["pelvis_off_floor_ratio"] for s in steps
+                                                          if s["kind"] != "walk"),
             "walking_body_in_furniture_ratio_max": max((w["body_in_furniture"]["ratio"] for w in walks), default=0.0)}
 
 

@@ -54,6 +54,9 @@ def test_lookups_agree_with_arrays(tmp_path):
     row, col = fm.world_to_cell(centres)
     np.testing.assert_array_equal(row.reshape(fm.shape), np.arange(fm.shape[0])[:, None].repeat(fm.shape[1], 1))
     np.testing.assert_array_equal(fm.is_walkable(centres).reshape(fm.shape), fm.walkable)
+    np.testing.assert_array_equal(fm.is_floor(centres).reshape(fm.shape), fm.floor)
+    assert fm.is_floor(np.array([[1.5, 1.5]]))[0] and not fm.is_walkable(np.array([[1.5, 1.5]]))[0]  # under the table
+    assert not fm.is_floor(np.array([[-5.0, 1.0]]))[0]  # off the grid
     np.testing.assert_allclose(fm.sample_signed_distance(centres).reshape(fm.shape), fm.signed_distance, atol=1e-6)
 
 

@@ -152,6 +152,7 @@ def test_generate_plan_sits_stands_up_walks_and_sits_again(runs, house, tmp_path
     # The second walk starts where the stand-up ended, not where the plan guessed.
     np.testing.assert_allclose(joints[ranges[3][0], 0, [0, 2]], joints[ranges[2][1] - 1, 0, [0, 2]], atol=1e-5)
     assert steps[2]["metrics"]["standing_pelvis_error_m"] < 0.05  # the sampler imposes its goal pelvis
+    assert all(0 <= s["metrics"]["pelvis_off_floor_ratio"] <= 1 for s in steps if s["kind"] != "walk")
     panel = generate_panel(out)  # the viewer reads the folder
     assert len(panel.joints) == len(joints) and panel.surroundings is not None
 
