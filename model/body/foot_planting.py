@@ -44,6 +44,8 @@ from motion.skeleton import (
 # How far a straightened leg may stretch to keep a held ankle (`two_bone_ik`): not at all, a
 # foot the leg cannot reach is released.
 STRETCH = 1.0
+# The data weight of a frame whose pose is known, against 1 elsewhere: it stays where it is.
+KNOWN_ANCHOR = 1e4
 # FOOT_JOINTS order (left ankle, right ankle, left toe, right toe): the other joint of each foot.
 FOOT_PARTNER = [2, 3, 0, 1]
 LEGS = ((LEFT_HIP, LEFT_KNEE, LEFT_ANKLE, LEFT_FOOT), (RIGHT_HIP, RIGHT_KNEE, RIGHT_ANKLE, RIGHT_FOOT))
@@ -114,17 +116,18 @@ def _ric_index(joint: int) -> int:
 
 
 def plant_feet(vector: torch.Tensor, valid: torch.Tensor, stiffness: float, height: float = SKATE_HEIGHT_M,
-               softness: float = 0.01) -> torch.Tensor:
+               softness: float = 0.01, anchors: torch.Tensor | None = None) -> torch.Tensor:
     """(B, N, 268) interaction vectors (metres) with the feet held while planted (see the module),
     the legs following by IK (`two_bone_ik`) and the toes keeping their distance from the ankles; only the root-relative positions
-    of ankles, toes and knees change."""
+    of ankles, toes and knees change. `anchors` (B, N): how strongly each frame's feet stay where
+    they are (`hold_planted`; default 1)."""
     joints = interaction_to_joints(vector)
     feet = list(FOOT_JOINTS)
     weights = planted_weights(joints[:, :, feet], valid, height, softness)
     # A foot is held as a whole while either of its joints is planted, so it keeps its length.
     weights = torch.maximum(weights, weights[..., FOOT_PARTNER])
     moved = joints.clone()
-    moved[:, :, feet, 0::2] = hold_planted(joints[:, :, feet, 0::2], weights, stiffness)
+    moved[:, :, feet, 0::2] = hold_planted(joints[:, :, feet, 0::2], weights, stiffness, anchors)
     for hip, knee, ankle, toe in LEGS:
         held = moved[:, :, ankle]
         moved[:, :, knee], moved[:, :, ankle] = two_bone_ik(joints[:, :, hip], joints[:, :, knee], joints[:, :, ankle], held)
@@ -146,11 +149,15 @@ def plant_feet(vector: torch.Tensor, valid: torch.Tensor, stiffness: float, heig
 def foot_planting_correction(stiffness: float, known: torch.Tensor, known_mask: torch.Tensor, valid: torch.Tensor,
                              mean: torch.Tensor, std: torch.Tensor) -> X0Correction:
     """The sampler's x0 correction (on normalised x0) that plants the feet of x0 with the known
-    values imposed (so the pelvis is the one the sample will have), at every step."""
+    values imposed (so the pelvis is the one the sample will have), at every step. A frame whose
+    whole pose is known (e.g. the pose a walk continues from) anchors the feet: the planted feet
+    of the frames after it start where its feet are, instead of pulling it to theirs, which
+    the imposition then undid (measured: a foot 0.86 m from one frame to the next)."""
+    anchors = torch.where(known_mask[..., ROOT_DIM:].bool().all(-1), KNOWN_ANCHOR, 1.0)
 
     def correction(x0: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         imposed = torch.where(known_mask.bool(), known, x0)
-        planted = plant_feet(imposed * std + mean, valid, stiffness)
+        planted = plant_feet(imposed * std + mean, valid, stiffness, anchors=anchors)
         return (planted - mean) / std * (1 - known_mask) + x0 * known_mask
 
     return correction

@@ -122,3 +122,23 @@ def test_foot_planting_correction_keeps_the_known_values_and_plants_at_every_ste
         corrected = correction(x0, torch.tensor([step]))
         torch.testing.assert_close(corrected[..., :ROOT_DIM], x0[..., :ROOT_DIM])
         assert foot_skating_ratio(interaction_to_joints(corrected * std)[0].numpy()) < 0.2
+
+
+def test_a_known_first_pose_anchors_the_planted_feet_of_the_frames_after_it():
+    vector = _gliding_body()
+    mean, std = torch.zeros(INTERACTION_DIM), torch.ones(INTERACTION_DIM)
+    first = vector[:, :1].clone()
+    ankle = ROOT_DIM + RIC.start + (LEFT_ANKLE - 1) * 3
+    first[..., ankle + 2] -= 0.4  # the known first pose has its left foot 0.4 m back
+    known_mask = torch.zeros_like(vector)
+    known_mask[..., :ROOT_DIM] = 1.0
+    known_mask[:, 0] = 1.0  # the whole first frame is known (a motion the walk continues)
+    known = vector * known_mask
+    known[:, :1] = first
+    valid = torch.ones(1, vector.shape[1], dtype=torch.bool)
+    corrected = foot_planting_correction(1000.0, known, known_mask, valid, mean, std)(vector, torch.tensor([0]))
+    imposed = torch.where(known_mask.bool(), known, corrected)  # what the sampler keeps
+    joints = interaction_to_joints(imposed)[0]
+    # Frame 1's planted left ankle starts where the known frame's is (0.05 m on; the leg then lifts
+    # it as the pelvis walks on), not where its own stance was, 0.45 m away (before the anchors).
+    assert float((joints[1, LEFT_ANKLE] - joints[0, LEFT_ANKLE])[[0, 2]].norm()) < 0.1
