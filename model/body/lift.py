@@ -51,10 +51,8 @@ def root_channels(root: np.ndarray) -> np.ndarray:
     return np.concatenate([velocities, root[:, 1:2]], axis=1)
 
 
-def lifting_known(root: np.ndarray, start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(known, mask), each (N, 268) float32, of lifting a root trajectory (N, 5); with `start`
-    (263-d features, e.g. the last frame of a motion the walk continues), the first frame's
-    pose is known too (its root channels stay the trajectory's)."""
+def lifting_known(root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(known, mask), each (N, 268) float32, of lifting a root trajectory (N, 5)."""
     root = np.asarray(root, dtype=np.float32)
     known = np.zeros((len(root), INTERACTION_DIM), dtype=np.float32)
     known[:, :3], known[:, 3], known[:, 4] = root[:, :3], root[:, 4], root[:, 3]
@@ -63,10 +61,22 @@ def lifting_known(root: np.ndarray, start: np.ndarray | None = None) -> tuple[np
         known[:, ROOT_DIM + index.start: ROOT_DIM + index.stop] = piece
     mask = np.zeros_like(known)
     mask[:, :LIFTING_DIMS] = 1.0
+    return known, mask
+
+
+def lifting_request(sample_id: str, text: str, root: np.ndarray, start: np.ndarray | None = None) -> BodyRequest:
+    """The request of lifting a root trajectory (N, 5); with `start` (263-d features, e.g. the
+    last frame of a motion the walk continues) the first frame's pose (its root channels stay the
+    trajectory's) is faded in (`BodyRequest.faded`): the body-base never saw a known pose beside
+    a lifting path, and imposed it continued from its own first frame instead (a foot 0.63 m
+    from the first frame to the second)."""
+    known, mask = lifting_known(root)
+    faded = None
     if start is not None:
         known[0, LIFTING_DIMS:] = np.asarray(start, np.float32)[LIFTING_DIMS - ROOT_DIM:]
-        mask[0] = 1.0
-    return known, mask
+        faded = np.zeros_like(mask)
+        faded[0, LIFTING_DIMS:] = 1.0
+    return BodyRequest(sample_id, text, known, mask, faded=faded)
 
 
 @dataclass
@@ -95,8 +105,7 @@ def lift(trained: TrainedModel, sample_ids: Sequence[str], texts: Sequence[str],
         raise ValueError(f"lifting needs a body-base checkpoint, got {trained.config.stage}")
     inpainting = inpainting or InpaintingConfig()
     starts = starts if starts is not None else [None] * len(roots)
-    requests = [BodyRequest(sid, text, *lifting_known(root, start))
-                for sid, text, root, start in zip(sample_ids, texts, roots, starts)]
+    requests = [lifting_request(sid, text, root, start) for sid, text, root, start in zip(sample_ids, texts, roots, starts)]
     if inpainting.inpainting == "impose":
         bodies = generate_bodies(trained, requests, cfg, text_encoder, guidance, progress)
     elif inpainting.inpainting == "guide":

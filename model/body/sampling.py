@@ -59,13 +59,21 @@ class BodySampleConfig:
 @dataclass
 class BodyRequest:
     """One motion to generate: (N, 268) known values and mask, per-sample condition arrays
-    (e.g. the chair's `bps_object` and `bps_center` for the object branch)."""
+    (e.g. the chair's `bps_object` and `bps_center` for the object branch), and optionally a
+    mask `faded` (N, 268) of values of `known` that are neither imposed nor shown to the
+    network but reached by the known blend alone (the sample ends on them, the frames around
+    them shifted towards them), for a value the network was never trained to see."""
 
     sample_id: str
     text: str
     known: np.ndarray
     mask: np.ndarray
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    faded: np.ndarray | None = None
+
+    def held(self) -> np.ndarray:
+        """(N, 268) the values the sample ends on: imposed or faded in."""
+        return self.mask if self.faded is None else np.maximum(self.mask, self.faded)
 
 
 @dataclass
@@ -87,8 +95,8 @@ def _output_body(request: BodyRequest, vectors: np.ndarray, joints: np.ndarray, 
     vectors = vectors.astype(np.float32)
     if not skeleton:
         return GeneratedBody(request.sample_id, request.text, vectors, network, network)
-    # Frames whose whole pose is imposed (e.g. the start pose) keep their feet.
-    pinned = np.asarray(request.mask)[:, POSE_CHANNELS].all(axis=-1)
+    # Frames whose whole pose is imposed or faded in (e.g. the start pose) keep their feet.
+    pinned = np.asarray(request.held())[:, POSE_CHANNELS].all(axis=-1)
     body, settled = settle_body(network, pinned, rotations=vectors[:, ROOT_DIM + ROT6D.start:ROOT_DIM + ROT6D.stop])
     return GeneratedBody(request.sample_id, request.text, vectors if settled is None else settled, body, network)
 
@@ -137,12 +145,15 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
         chunk = requests[begin: begin + cfg.batch_size]
         lengths = [len(r.known) for r in chunk]
         known = torch.zeros(len(chunk), run.denoiser.max_frames, INTERACTION_DIM, device=cfg.device)
-        mask = torch.zeros_like(known)
+        mask, held, held_mask = torch.zeros_like(known), torch.zeros_like(known), torch.zeros_like(known)
         for row, request in enumerate(chunk):
             imposed = torch.from_numpy(np.asarray(request.mask, np.float32)).to(cfg.device)
-            values = torch.from_numpy(np.asarray(request.known, np.float32)).to(cfg.device)
-            known[row, : lengths[row]] = (values - mean) / std * imposed
+            reached = torch.from_numpy(np.asarray(request.held(), np.float32)).to(cfg.device)
+            values = (torch.from_numpy(np.asarray(request.known, np.float32)).to(cfg.device) - mean) / std
+            known[row, : lengths[row]] = values * imposed
             mask[row, : lengths[row]] = imposed
+            held[row, : lengths[row]] = values * reached
+            held_mask[row, : lengths[row]] = reached
         valid = torch.arange(known.shape[1], device=cfg.device)[None] < torch.tensor(lengths, device=cfg.device)[:, None]
         cond = {"text": text_encoder.encode([r.text for r in chunk]).to(cfg.device), "known": known,
                 "known_mask": mask, "valid": valid}
@@ -154,10 +165,10 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
         steps = [] if corrections is None else corrections(chunk, valid)
         steps += [] if descent is None else [descent]
         if cfg.known_blend > 0 and impose:
-            steps.append(known_blend_correction(known, mask, valid, cfg.known_blend))
+            steps.append(known_blend_correction(held, held_mask, valid, cfg.known_blend))
         if cfg.foot_planting > 0:
-            held = (known, mask) if impose else (torch.zeros_like(known), torch.zeros_like(mask))
-            steps.append(foot_planting_correction(cfg.foot_planting, *held, valid, mean, std))
+            planted = (held, held_mask) if impose else (torch.zeros_like(known), torch.zeros_like(mask))
+            steps.append(foot_planting_correction(cfg.foot_planting, *planted, valid, mean, std))
         sample, _ = diffusion.sample_with_prediction(denoiser, tuple(known.shape), model.prepare(cond),
                                                      known=known if impose else None,
                                                      known_mask=mask if impose else None, device=cfg.device,

@@ -5,7 +5,7 @@ import torch
 from contract.dataset import open_dataset
 from contract.parquet import read_table_file, write_table_file
 from contract.tables import BODY_SAMPLES, NAV_SAMPLES
-from model.body.lift import lift, lift_to_parquet, lifting_known, root_channels, root_of_body
+from model.body.lift import lift, lift_to_parquet, lifting_known, lifting_request, root_channels, root_of_body
 from model.body.sampling import BodySampleConfig
 from model.body.trajectory_guidance import InpaintingConfig
 from model.core.config import with_stage
@@ -126,11 +126,13 @@ def test_impose_is_the_default_and_guide_imposes_nothing(body_root, body_checkpo
         lift(trained, ids, texts, roots, cfg, text, inpainting=InpaintingConfig("blend"))
 
 
-def test_lifting_known_imposes_a_start_pose_on_the_first_frame_only():
+def test_a_lifting_request_fades_in_a_start_pose_on_the_first_frame_only():
     root = np.array([[0.0, 0.9, 0.1 * i, 1.0, 0.0] for i in range(4)], np.float32)
     start = np.arange(263, dtype=np.float32)
-    known, mask = lifting_known(root, start)
+    request = lifting_request("x", "walk", root, start)
     plain_known, plain_mask = lifting_known(root)
-    assert mask[0].all() and np.array_equal(mask[1:], plain_mask[1:])
-    np.testing.assert_array_equal(known[0, 9:], start[4:])  # the pose; the root channels stay the trajectory's
-    np.testing.assert_array_equal(known[:, :9], plain_known[:, :9])
+    assert np.array_equal(request.mask, plain_mask)  # nothing more imposed, nothing more shown
+    assert request.faded[0, 9:].all() and not request.faded[0, :9].any() and not request.faded[1:].any()
+    np.testing.assert_array_equal(request.known[0, 9:], start[4:])  # the pose; the root channels stay the trajectory's
+    np.testing.assert_array_equal(request.known[:, :9], plain_known[:, :9])
+    assert request.held()[0].all() and lifting_request("x", "walk", root).faded is None
