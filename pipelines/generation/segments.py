@@ -130,7 +130,7 @@ def walk(cfg, scene: Scene, navigation: tuple[TrainedModel, object], lifting: tu
     """Walk from `scene.start` along `scene.route` to `scene.nav_goal`: the navigation model's
     root trajectory, lifted to a body. From a `state` (e.g. after standing up) the walk starts at
     its pelvis height, speeds up from rest over `EASE_IN_FRAMES` (`ease_in`), and the lifting
-    imposes its pose on the first frame (its misses faded in over `cfg.known_blend` frames); without one, at the walking height the model learnt. `lap`
+    fades its pose in on the first frame over `cfg.known_blend` frames (`lifting_request`); without one, at the walking height the model learnt. `lap`
     is told when the navigation and the lifting are done."""
     trained, encoder = navigation
     height = float(trained.mean[1]) if state is None else float(state.root[1])
