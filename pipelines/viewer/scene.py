@@ -8,6 +8,8 @@ the project's readers only.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,15 +84,16 @@ def floor_mesh(room: Room) -> trimesh.Trimesh:
     return mesh
 
 
-def room_surroundings(room: Room, highlight: str | None = None) -> Surroundings:
-    """The room's floor and furniture (the instance `highlight` in green). Hanging lamps are left
-    out: they hide the body from above."""
+def room_surroundings(room: Room, highlight: str | Sequence[str] | None = None) -> Surroundings:
+    """The room's floor and furniture (the instance `highlight`, or each of several, in green).
+    Hanging lamps are left out: they hide the body from above."""
+    highlighted = {highlight} if isinstance(highlight, str) else set(highlight or ())
     scene = trimesh.Scene()
     scene.add_geometry(_coloured(floor_mesh(room), FLOOR), geom_name="floor")
     for item in room.furniture:
         if item.is_obstacle and not item.blocks_walking:
             continue
-        colour = HIGHLIGHT if highlight and item.instance_id == highlight else COLOURS.get(item.super_category, GRAY)
+        colour = HIGHLIGHT if item.instance_id in highlighted else COLOURS.get(item.super_category, GRAY)
         scene.add_geometry(_coloured(item.mesh(), colour), geom_name=f"{item.instance_id or item.model_id}")
     return Surroundings(f"{room.room_id}{'#M' if room.mirrored else ''}", scene, room.floor_height)
 
@@ -250,7 +253,8 @@ def generate_panel(folder: Path) -> Panel:
             if not path.exists():
                 raise ViewerInputError(f"{report_file}: inputs.{key} {path} is not there")
         room, _ = find_room(house, future, str(inputs["room"]))
-        # `chair` is the seat generate chose (also for --target auto).
-        target = inputs.get("chair") or (inputs.get("target") if inputs.get("target") != "auto" else None)
+        # `chairs`: the seats of a plan; `chair` the seat generate chose (also for --target auto).
+        target = inputs.get("chairs") or inputs.get("chair") or (
+            inputs.get("target") if inputs.get("target") != "auto" else None)
         surroundings = room_surroundings(room, highlight=target)
     return Panel(folder.name, text, joints.astype(np.float32), float(report.get("fps", 20.0)), surroundings)

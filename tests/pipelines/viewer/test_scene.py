@@ -60,6 +60,8 @@ def test_room_surroundings_hold_floor_and_furniture_and_highlight_the_target(vie
     assert all(_colour(geometry[f.instance_id]) != HIGHLIGHT for f in shown[1:])
     assert np.allclose(geometry[target].vertices, shown[0].mesh().vertices)
     assert surroundings.floor_y == room.floor_height
+    both = room_surroundings(room, highlight=[f.instance_id for f in shown[:2]]).meshes.geometry  # a plan's seats
+    assert [_colour(both[f.instance_id]) == HIGHLIGHT for f in shown[:3]] == [True, True, False][:len(shown[:3])]
 
 
 def test_a_pair_is_shown_in_its_room_and_a_mirrored_pair_in_the_mirrored_room(view_data):
