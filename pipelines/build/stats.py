@@ -109,6 +109,9 @@ def column_samples(table: pa.Table, column: str, dim: int) -> np.ndarray:
     return values.reshape(-1, dim)
 
 
+_BLOCK_FRAMES = 4096
+
+
 def _sequential_sum(total: np.ndarray | None, rows: np.ndarray) -> np.ndarray:
     """`total` plus the sum of `rows` over axis 0, added in row order: the same float sum as
     one `sum(axis=0)` over all the rows at once (numpy adds the rows of a C-ordered array one
@@ -137,8 +140,9 @@ def file_stats(path: Path, column: str, dim: int) -> RunningStats:
 
 
 def _row_group_samples(parquet: pq.ParquetFile, column: str, dim: int) -> Iterator[np.ndarray]:
-    """Each row group's samples of `column` as a float64 `(frames, dim)` array (empty ones skipped)."""
+    """The samples of `column` in file order, as float64 `(frames, dim)` blocks of at most
+    `_BLOCK_FRAMES` frames (empty ones skipped): a few MiB at a time, not a row group's worth."""
     for group in range(parquet.num_row_groups):
         samples = column_samples(parquet.read_row_group(group, columns=[column]), column, dim)
-        if len(samples):
-            yield samples.astype(np.float64)
+        for start in range(0, len(samples), _BLOCK_FRAMES):
+            yield samples[start:start + _BLOCK_FRAMES].astype(np.float64)
