@@ -136,14 +136,14 @@ def bench_datasets(config: DatasetsBenchConfig) -> dict[str, Any]:
     if config.sources is not None:
         _link_sources(data, config.sources, config.scale)
     executor = ExecutorConfig(workers=config.workers, progress=False)
-    started = datetime.datetime.now().astimezone()
+    started, commit = datetime.datetime.now().astimezone(), _commit()
     with LoadSampler(config.load_every) as load:
         report = build_datasets(data, SCALES[config.scale], executor, config.scale)
     rows = process_rows(report)
     largest = rows[0]["max_rss_mib"]
     return {
         "what": f"make datasets SCALE={config.scale} built fresh into a new folder, every process's peak RSS",
-        "commit": _commit(), "date": started.isoformat(timespec="seconds"),
+        "commit": commit, "date": started.isoformat(timespec="seconds"),
         "config": {**to_jsonable(config), "data": str(data)},
         "machine": {**machine(), "workers": config.workers}, "load": load.summary(),
         "sources_reused": config.sources is not None,
