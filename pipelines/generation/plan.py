@@ -50,6 +50,7 @@ STAND_UP_TEXT = "a person stands up from the chair"
 # goal is the first free floor from there on, up to `STAND_UP_REACH_M`.
 STAND_UP_STEP_M = 0.46
 STAND_UP_REACH_M = 1.0
+STAND_UP_ANGLES = np.radians([0, 30, -30, 60, -60, 90, -90])
 STEP_KINDS = ("sit", "stand_up", "walk_to")
 
 
@@ -133,13 +134,15 @@ def read_plan(path: Path, nav_text: str = "", interact_text: str = "") -> list[P
 
 def standing_pose(grid: WalkGrid, seated: Pose, height: float) -> Pose | None:
     """Where a person seated at `seated` stands up to: `STAND_UP_STEP_M` ahead of the seated
-    pelvis, or the first free cell straight ahead up to `STAND_UP_REACH_M` (None: none is),
-    at pelvis `height`, facing as seated."""
-    forward = np.array([np.sin(seated.yaw), np.cos(seated.yaw)])
-    for distance in np.arange(STAND_UP_STEP_M, STAND_UP_REACH_M + 1e-9, 0.05):
-        point = seated.position[[0, 2]] + distance * forward
-        if grid.free(point):
-            return Pose(np.array([point[0], height, point[1]]), float(seated.yaw))
+    pelvis, or the first free cell from there up to `STAND_UP_REACH_M` straight ahead, then
+    turned by `STAND_UP_ANGLES` (a dining chair at its table: out to the side); None when none is
+    free. At pelvis `height`, facing as seated."""
+    for angle in STAND_UP_ANGLES:
+        direction = np.array([np.sin(seated.yaw + angle), np.cos(seated.yaw + angle)])
+        for distance in np.arange(STAND_UP_STEP_M, STAND_UP_REACH_M + 1e-9, 0.05):
+            point = seated.position[[0, 2]] + distance * direction
+            if grid.free(point):
+                return Pose(np.array([point[0], height, point[1]]), float(seated.yaw))
     return None
 
 
@@ -196,7 +199,7 @@ def plan_legs(steps: list[PlanStep], room: Room, floor_map: FloorMap, grid: Walk
         if seated_on is not None:
             standing = standing_pose(grid, seated_on.seated, seated_on.nav_goal.position[1])
             if standing is None:
-                raise UsageError(f"{where}: no free floor within {STAND_UP_REACH_M} m in front of "
+                raise UsageError(f"{where}: no free floor within {STAND_UP_REACH_M} m in front of or beside "
                                  f"{seated_on.chair.instance_id} to stand up on")
             legs.append(Leg("stand_up", step.text if step.kind == "stand_up" else STAND_UP_TEXT, number,
                             step.kind != "stand_up", seated_on))

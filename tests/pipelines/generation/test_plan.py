@@ -117,7 +117,11 @@ def test_standing_pose_is_ahead_of_the_seated_pelvis_on_free_floor():
     assert STAND_UP_STEP_M < further.position[2] - 0.5 <= 1.0 and WalkGrid(walkable, 0.05, 0.0, 0.0).free(
         further.position[[0, 2]])
     walkable[:] = False
-    walkable[:, :2] = True
+    walkable[:, 34:] = True  # only the floor to the seat's left (+x) is free: a chair at its table
+    aside = standing_pose(WalkGrid(walkable, 0.05, 0.0, 0.0), seated, 0.9)
+    assert aside.position[0] - 1.0 >= 0.7 * STAND_UP_STEP_M and aside.yaw == 0.0  # out to the side, still facing +z
+    walkable[:] = False
+    walkable[-1, :] = True  # free floor only 1.45 m ahead, beyond reach: none within 1 m
     assert standing_pose(WalkGrid(walkable, 0.05, 0.0, 0.0), seated, 0.9) is None
 
 
