@@ -273,7 +273,7 @@ def _run_leg(cfg: GenerateConfig, leg: Leg, models: dict[str, TrainedModel], enc
         lap("interaction")
         return segment, {"scene": scene}
     goal = standing_pose(scene.grid, state.pose(), float(models["navigation"].mean[1]))
-    if goal is None:  # nothing free straight ahead of where the body actually sits: the planned place
+    if goal is None:  # no free floor around where the body actually sits: the planned place (checked free)
         goal = standing_pose(scene.grid, scene.seated, float(models["navigation"].mean[1]))
     segment = interact(cfg, scene, interaction, leg.text, state, goal, cfg.stand_up_frames, "stand_up", cfg.feet_weight)
     lap("interaction")
@@ -308,8 +308,8 @@ def _plan_summary(steps: list[dict], joins: list[dict]) -> dict:
             "seated_on_target": sum(bool(s["seated_on_target"]) for s in sits),
             "last_pelvis_step_m_max": max((s["last_pelvis_step_m"] for s in sits), default=0.0),
             "walking_collision_ratio_max": max((w["collision_ratio"] for w in walks), default=0.0),
-            "interaction_pelvis_off_floor_ratio_max": max(s["metrics"]["pelvis_off_floor_ratio"] for s in steps
-                                                          if s["kind"] != "walk"),
+            "interaction_pelvis_off_floor_ratio_max": max((s["metrics"]["pelvis_off_floor_ratio"] for s in steps
+                                                           if s["kind"] != "walk"), default=0.0),
             "walking_body_in_furniture_ratio_max": max((w["body_in_furniture"]["ratio"] for w in walks), default=0.0)}
 
 

@@ -178,3 +178,22 @@ def test_generate_plan_refuses_the_options_of_a_single_walk(runs, house, tmp_pat
                       "--target belong to a single walk and sit")
     assert_user_error(capsys, ["generate", "--runs", runs, "--front", path, "--future", future, "--room", room.room_id,
                                "--plan", tmp_path / "missing.json", "--out", tmp_path / "o"], "missing.json")
+
+
+def test_generate_plan_walks_to_poses_without_a_seat(runs, house, tmp_path, capsys):
+    path, future, room = house
+    _, _, grid = room_grid(path, future, room.room_id)
+    rows, cols = np.nonzero(grid.clearance >= 0.5)
+    centres = grid.centre(np.stack([rows, cols], axis=-1))
+    start = centres[0]
+    goal = centres[int(np.argmax(np.linalg.norm(centres - start, axis=-1)))]
+    plan = _write(tmp_path, [{"walk_to": f"{goal[0]},{goal[1]},90"}])
+    out = tmp_path / "walk"
+    status, _, err = run(capsys, "generate", "--runs", runs, "--front", path, "--future", future, "--room", room.room_id,
+                         "--plan", plan, "--nav-text", "a person walks", "--start", f"{start[0]},{start[1]},0",
+                         "--out", out, "--steps", "3", "--no-video")
+    assert status == 0, err
+    report = json.loads((out / "report.json").read_text())
+    assert [s["kind"] for s in report["steps"]] == ["walk"] and report["metrics"]["joins"] == []
+    assert report["inputs"]["chairs"] == [] and report["metrics"]["plan"]["seats"] == 0
+    assert report["steps"][0]["metrics"]["navigation"]["arrival_error_m"] < 1.0
