@@ -158,3 +158,16 @@ def test_a_rerun_with_other_rows_is_refused_and_keeps_the_batch(runs, house, tmp
     config = (out / "config.json").read_text()
     assert_user_error(capsys, _args(runs, house, rows, out, "--steps", "4"), str(out), "different plan")
     assert (out / "config.json").read_text() == config
+
+
+def test_a_row_may_run_a_plan(runs, house, tmp_path, capsys):
+    seat = next(item.instance_id for item in house[2].furniture if item.category == "armchair")
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps([{"sit": seat, "walk_text": "a person walks to the armchair"}]))
+    rows = tmp_path / "rows.csv"
+    rows.write_text(f"id,room,plan\nplanned,{house[2].room_id},{plan}\n")
+    status, stdout, err = run(capsys, *_args(runs, house, rows, tmp_path / "out"))
+    assert status == 0, err
+    report = json.loads((tmp_path / "out" / "planned" / "report.json").read_text())
+    assert [s["kind"] for s in report["steps"]] == ["walk", "sit"] and report["metrics"]["plan"]["seats"] == 1
+    assert _summary(tmp_path / "out").loc["planned", "status"] == "done"
