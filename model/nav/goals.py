@@ -18,6 +18,8 @@ PELVIS_BEHIND_CENTRE = 0.05  # metres towards the back from the seat's centroid
 # from 0.2-0.3 m in front of a sofa the interaction models splayed the legs into it (the body
 # inside the sofa on 64-96% of the frames), from 0.8 m they sit (0-33%).
 PREFERRED_APPROACH = 0.8
+# Metres: the pelvis height of a standing navigation goal (the lifting imposes the model's own).
+STANDING_PELVIS_HEIGHT = 0.9
 APPROACH_DISTANCES = sorted((round(0.1 * k, 1) for k in range(3, 14)), key=lambda d: (abs(d - PREFERRED_APPROACH), -d))
 APPROACH_ANGLES = np.radians([0, 20, -20, 40, -40, 60, -60])
 
@@ -60,7 +62,7 @@ def _rotated(v: np.ndarray, angle: float) -> np.ndarray:
 
 
 def approach(seat: Seat, grid: WalkGrid, reachable: np.ndarray, margin: float = 0.2,
-             pelvis_height: float = 0.9) -> tuple[Pose, Pose]:
+             pelvis_height: float = STANDING_PELVIS_HEIGHT) -> tuple[Pose, Pose]:
     """(navigation goal, seated pose): the free cell (clearance `margin`) in front of the seat
     nearest to `PREFERRED_APPROACH` from its front edge (0.3 to 1.3 m), within 60 degrees of
     straight ahead and in the `reachable` cells (H, W) bool (e.g. `grid.reachable(start)`),

@@ -30,7 +30,7 @@ import numpy as np
 
 from loco3dfront.floormap import FloorMap
 from loco3dfront.scene import Room
-from model.nav.goals import Pose
+from model.nav.goals import STANDING_PELVIS_HEIGHT, Pose
 from model.nav.paths import WalkGrid, walking_speed
 from pipelines.checks import UsageError
 from pipelines.generation.scene import (
@@ -208,7 +208,7 @@ def plan_legs(steps: list[PlanStep], room: Room, floor_map: FloorMap, grid: Walk
                 continue
         xz = position.position[[0, 2]]
         if step.pose is not None:
-            goal = Pose(np.array([step.pose[0], 0.9, step.pose[1]]), step.pose[2])
+            goal = Pose(np.array([step.pose[0], STANDING_PELVIS_HEIGHT, step.pose[1]]), step.pose[2])
             if not grid.free(np.array(step.pose[:2])):
                 raise UsageError(f"{where}: walk_to ({step.pose[0]}, {step.pose[1]}) is not on the walkable floor")
             base = Scene(room, floor_map, grid, None, None, None, position, goal, None, np.zeros((0, 2)), 0.0)

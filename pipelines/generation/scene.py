@@ -15,7 +15,15 @@ from loco3dfront.front import HouseFormatError, read_house
 from loco3dfront.meshes import MeshLoadError
 from loco3dfront.scene import FurnitureInstance, Room
 from model.body.metrics import watertight_chair
-from model.nav.goals import NoApproachError, Pose, approach, heading_yaw, seat_forwards, sitting_pose
+from model.nav.goals import (
+    STANDING_PELVIS_HEIGHT,
+    NoApproachError,
+    Pose,
+    approach,
+    heading_yaw,
+    seat_forwards,
+    sitting_pose,
+)
 from model.nav.paths import FPS, PathError, WalkGrid, read_path_csv, shortest_path, walking_speed
 from pipelines.checks import UsageError
 from sampaug.chair_source import SEATING_CATEGORIES
@@ -191,7 +199,8 @@ def prepare_scene(front: Path, future: Path, room_id: str, target: str, start: s
         chair_mesh, seat = _seat_of(chair, room, future)
         if not grid.free(np.array(goal_pose[:2])) or not reachable[grid.cell(np.array(goal_pose[:2]))]:
             raise UsageError(f"--nav-goal {nav_goal}: not on walkable floor that the start can reach")
-        goals = SeatGoals(chair, chair_mesh, seat, Pose(np.array([goal_pose[0], 0.9, goal_pose[1]]), goal_pose[2]),
+        goal = Pose(np.array([goal_pose[0], STANDING_PELVIS_HEIGHT, goal_pose[1]]), goal_pose[2])
+        goals = SeatGoals(chair, chair_mesh, seat, goal,
                           sitting_pose(seat, seat_forwards(seat)[0]))
     if seated_pose is not None:
         goals = dataclasses.replace(goals, seated=Pose(np.array(seated_pose[:3]), seated_pose[3]))
