@@ -69,5 +69,5 @@ class ObjectDenoiser(nn.Module):
         return self.base(xt, t, cond, residuals=residuals)
 
     def prepare(self, cond: dict) -> dict:
-        """Nothing to precompute: B^n changes at every step."""
-        return cond
+        """The base's (B^n changes at every step)."""
+        return self.base.prepare(cond)

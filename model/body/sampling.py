@@ -19,7 +19,7 @@ from model.body.known_blend import known_blend_correction
 from model.body.skeleton import settle_body
 from model.core.checkpoint import TrainedModel
 from model.core.data import Progress
-from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
+from model.core.diffusion import GaussianDiffusion, Sampler, X0Correction, classifier_free
 from model.core.guidance import GuidanceTerm, x0_descent, x0_guidance
 from model.core.seeds import generators
 from model.core.text import TextEncoder
@@ -41,6 +41,7 @@ class BodySampleConfig:
             0 leaves it out).
         known_blend: frames over which the miss of each known value (start pose, goal pelvis)
             is faded into the frames around it at every step (`model.body.known_blend`; 0: none).
+        sampler: "ddpm" (ancestral) or "ddim" (eta 0; `GaussianDiffusion.sample_with_prediction`).
         skeleton: put each output on the dataset's skeleton with its feet planted by its legs,
             and give it the features of that body (`model.body.skeleton`); False returns the
             network's own joints and features (to look at the network alone).
@@ -53,6 +54,7 @@ class BodySampleConfig:
     device: str = "cuda" if torch.cuda.is_available() else "cpu"
     foot_planting: float = 0.0
     known_blend: int = 0
+    sampler: Sampler = "ddpm"
     skeleton: bool = True
 
 
@@ -173,7 +175,8 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
                                                      known=known if impose else None,
                                                      known_mask=mask if impose else None, device=cfg.device,
                                                      x0_guidance=hook, x0_correction=chain(steps),
-                                                     generator=generators(cfg.seed, [r.sample_id for r in chunk]))
+                                                     generator=generators(cfg.seed, [r.sample_id for r in chunk]),
+                                                     sampler=cfg.sampler)
         vectors = sample * std + mean
         joints = interaction_to_joints(vectors).cpu().numpy()
         vectors = vectors.cpu().numpy()

@@ -18,6 +18,8 @@ from model.core.config import DenoiserConfig, RunConfig
 from model.core.diffusion import TEXT_DROPPED, GaussianDiffusion
 
 PREFIX_TOKENS = 2  # timestep, text
+# Condition keys `MotionDenoiser.prepare` fills: `known_anchor` of the condition, once per sampling.
+KNOWN_ANCHOR, KNOWN_GAPS = "known_anchor", "known_gaps"
 
 
 def sinusoidal_encoding(position: torch.Tensor, dim: int, min_period: float = 0.0) -> torch.Tensor:
@@ -166,7 +168,7 @@ class MotionEmbedding(nn.Module):
         positions = torch.cat([self.positions[:PREFIX_TOKENS], frame_positions]).expand(batch, -1, -1)
         anchor = None
         if self.cfg.known_relative:
-            anchor, gaps = known_anchor(cond)
+            anchor, gaps = (cond[KNOWN_ANCHOR], cond[KNOWN_GAPS]) if KNOWN_ANCHOR in cond else known_anchor(cond)
             # "No known frame on that side" as max_frames, not this batch's padded length.
             gaps = torch.where(gaps >= num_frames, float(self.cfg.max_frames), gaps)
             frames += [anchor, gaps / self.cfg.max_frames]
@@ -244,8 +246,12 @@ class MotionDenoiser(nn.Module):
         return abar.sqrt() * token_mean(residual, cond["valid"], self.cfg.frames_per_token) + (1 - abar).sqrt() * head
 
     def prepare(self, cond: dict) -> dict:
-        """Per-sequence work done once before sampling (nothing for the base)."""
-        return cond
+        """Per-sequence work done once before sampling: with `cfg.known_relative`, the known
+        values' anchor and gaps (`known_anchor`), which only the known values decide."""
+        if not self.cfg.known_relative:
+            return cond
+        anchor, gaps = known_anchor(cond)
+        return {**cond, KNOWN_ANCHOR: anchor, KNOWN_GAPS: gaps}
 
 
 def build_denoiser(cfg: RunConfig, extra_frame_dim: int = 0) -> MotionDenoiser:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, Literal, Sequence
 
 import numpy as np
 import torch
@@ -16,6 +16,8 @@ import torch
 Denoiser = Callable[[torch.Tensor, torch.Tensor, dict], torch.Tensor]
 X0Guidance = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 X0Correction = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
+Sampler = Literal["ddpm", "ddim"]
+SAMPLERS: tuple[str, ...] = ("ddpm", "ddim")
 
 TEXT_DROPPED = "text_dropped"
 # Set by `classifier_free`: the batch is twice the same samples, with and without their text.
@@ -231,17 +233,21 @@ class GaussianDiffusion:
     def sample_with_prediction(self, model: Denoiser, shape: tuple[int, ...], cond: dict, *,
                                known: torch.Tensor | None = None, known_mask: torch.Tensor | None = None,
                                x0_guidance: X0Guidance | None = None, x0_correction: X0Correction | None = None,
-                               generator: Generators = None,
+                               generator: Generators = None, sampler: Sampler = "ddpm",
                                device: torch.device | str = "cpu") -> tuple[torch.Tensor, torch.Tensor]:
-        """Ancestral sampling from noise; returns the sample and the model's own x0 prediction at
-        the final step before the imposition (the imposed frames make errors measured on the
-        sample zero by construction; measure them on the prediction).
+        """Sampling from noise; returns the sample and the model's own x0 prediction at the final
+        step before the imposition (the imposed frames make errors measured on the sample zero
+        by construction; measure them on the prediction).
 
         At every step the predicted x0 goes through `x0_guidance`, then `x0_correction(x0, t)` (a
         change of x0 without gradients, e.g. the trajectory blend or the foot planting), then the
         imposition x0 = m * known + (1 - m) * x0 (`known_mask` m); the sample satisfies the
-        imposition exactly.
+        imposition exactly. `sampler` "ddpm" steps by the ancestral posterior (fresh noise at
+        every step), "ddim" by DDIM with eta 0 (Song et al. 2021: the noise the step implies is
+        kept, no fresh noise after the first draw), which needs fewer steps for the same motion.
         """
+        if sampler not in SAMPLERS:
+            raise ValueError(f"unknown sampler {sampler!r} ({' or '.join(SAMPLERS)})")
         x = randn(shape, generator, device)
         predicted = x
         for i in reversed(range(self.num_steps)):
@@ -254,10 +260,19 @@ class GaussianDiffusion:
                 x0 = torch.where(known_mask.bool(), known, x0)
             if i == 0:
                 x = x0
+            elif sampler == "ddim":
+                x = self.ddim_step(x0, x, t)
             else:
                 mean, log_var = self.q_posterior(x0, x, t)
                 x = mean + torch.exp(0.5 * log_var) * randn(shape, generator, device)
         return x, predicted
+
+    def ddim_step(self, x0: torch.Tensor, xt: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """x_{t-1} of deterministic DDIM: x0 noised again with the noise x_t implies,
+        eps = (x_t - sqrt(abar_t) x0) / sqrt(1 - abar_t)."""
+        eps = (xt - _gather(self.sqrt_alphas_cumprod, t, xt) * x0) / _gather(self.sqrt_one_minus_alphas_cumprod, t, xt)
+        previous = _gather(self.alphas_cumprod_prev, t, xt)
+        return previous.sqrt() * x0 + (1.0 - previous).sqrt() * eps
 
 
 def classifier_free(model: Denoiser, scale: float) -> Denoiser:

@@ -60,7 +60,8 @@ def floor_penetration(distance: torch.Tensor, root: torch.Tensor, valid: torch.T
 
 
 class SceneModule(nn.Module):
-    """Map encoder and the per-frame pelvis query shared by the scene variants.
+    """Map encoder and the per-frame pelvis query shared by the scene variants, each of which
+    names the `MotionDenoiser` it runs as `denoiser`.
 
     Args:
         root_mean, root_std: root normalisation (5,), to put the noisy pelvis back in metres.
@@ -75,8 +76,9 @@ class SceneModule(nn.Module):
         self.register_buffer("root_std", torch.as_tensor(root_std, dtype=torch.float32).clone())
 
     def prepare(self, cond: dict) -> dict:
-        """Encode the floor map once (sampling); training encodes it at every call."""
-        return {**cond, "map_features": self.map_encoder(cond["floor_map"])}
+        """Encode the floor map once (sampling; training encodes it at every call), and the
+        denoiser's own (`MotionDenoiser.prepare`)."""
+        return {**self.denoiser.prepare(cond), "map_features": self.map_encoder(cond["floor_map"])}
 
     def pelvis_features(self, xt: torch.Tensor, cond: dict) -> torch.Tensor:
         """Map features (B, N, C) at each frame's imposed noisy pelvis (x, z)."""
@@ -99,6 +101,10 @@ class ControlNetDenoiser(SceneModule):
         residuals = self.control.residuals(xt, t, cond, self.pelvis_features(xt, cond))
         return self.base(xt, t, cond, residuals=residuals)
 
+    @property
+    def denoiser(self) -> MotionDenoiser:
+        return self.base
+
 
 class SingleSceneDenoiser(SceneModule):
     """One denoiser whose frame inputs are `[x~_t ; m ; f_t]` (TRACE-style), trained from scratch."""
@@ -110,3 +116,7 @@ class SingleSceneDenoiser(SceneModule):
 
     def forward(self, xt: torch.Tensor, t: torch.Tensor, cond: dict) -> torch.Tensor:
         return self.net(xt, t, cond, extra=self.pelvis_features(xt, cond))
+
+    @property
+    def denoiser(self) -> MotionDenoiser:
+        return self.net

@@ -9,7 +9,7 @@ import numpy as np
 import torch
 
 from model.core.checkpoint import TrainedModel
-from model.core.diffusion import GaussianDiffusion, X0Correction, classifier_free
+from model.core.diffusion import GaussianDiffusion, Sampler, X0Correction, classifier_free
 from model.core.guidance import GuidanceTerm, x0_guidance
 from model.core.seeds import generators
 from model.core.text import TextEncoder
@@ -112,9 +112,10 @@ def path_blend(path: torch.Tensor, s: float, mean: torch.Tensor, std: torch.Tens
 def sample_navigation(trained: TrainedModel, request: NavRequest, text_encoder: TextEncoder,
                       guidance: NavGuidance = NavGuidance(), sample_steps: int | None = None,
                       guidance_scale: float | None = None, seed: int = 0,
-                      device: str = "cpu") -> tuple[np.ndarray, np.ndarray]:
+                      device: str = "cpu", sampler: Sampler = "ddpm") -> tuple[np.ndarray, np.ndarray]:
     """(root, predicted), each (num_frames, 5) canonical metres: the sample (start and goal
-    imposed) and the model's own last x0 before the imposition."""
+    imposed) and the model's own last x0 before the imposition (`sampler`: see
+    `GaussianDiffusion.sample_with_prediction`)."""
     run = trained.config
     frames = run.denoiser.max_frames
     if not 2 <= request.num_frames <= frames:
@@ -143,6 +144,6 @@ def sample_navigation(trained: TrainedModel, request: NavRequest, text_encoder: 
     outputs = diffusion.sample_with_prediction(
         classifier_free(model, scale), (1, frames, len(mean)), cond, known=cond["known"],
         known_mask=cond["known_mask"], x0_guidance=x0_guidance(terms, mean, std), x0_correction=blend,
-        generator=generators(seed, [request.sample_id]), device=device)
+        generator=generators(seed, [request.sample_id]), sampler=sampler, device=device)
     root, predicted = ((x * std + mean)[0, : request.num_frames].cpu().numpy().astype(np.float32) for x in outputs)
     return root, predicted

@@ -34,6 +34,7 @@ from loco3dfront.front import read_house
 from loco3dfront.heldout import write_heldout
 from loco3dfront.heldout.houses import SUMMARY_NAME
 from loco3dfront.procedural.dataset import FRONT_DIR, FUTURE_DIR
+from model.core.diffusion import Sampler
 from pipelines.checks import UsageError
 from pipelines.generation.run import (
     GenerateConfig,
@@ -77,7 +78,7 @@ def _seat_configs(runs: Path, front: Path, future: Path, per_room: int | None = 
             taken = 0
             for target in targets:
                 cfg = GenerateConfig(runs, house, future, room.room_id, Path("unused"), NAV_TEXT, INTERACT_TEXT,
-                                     target=target, video=False, threads=1)
+                                     target=target, video=False)
                 if not _accepted(cfg):
                     refused += 1
                     continue
@@ -186,11 +187,14 @@ def acceptance_summary(rows: list[dict]) -> dict[str, float]:
 def bench_generate(runs: Path, front: Path, future: Path, motions: int = 3,
                    step_counts: tuple[int, ...] = (1000, 50), seed: int = 0,
                    room_sets: tuple[str, ...] = ROOM_SETS, heldout: Path | None = None,
-                   per_room: int = 3, sheets: Path | None = None) -> dict:
-    """Per room set and step count: each motion's seconds and metrics, their means and the
-    acceptance summary. `heldout`: the held-out houses' folder (written there when missing; a
-    temporary one when None). `sheets`: where the contact sheets of the last step count's runs
-    are copied, as `<set>_<room>_<target>.png` (None: no video, no sheets)."""
+                   per_room: int = 3, sheets: Path | None = None, samplers: tuple[Sampler, ...] = ("ddim",),
+                   threads: int | None = None) -> dict:
+    """Per room set, sampler and step count (entries `<sampler>_<steps>_steps`): each motion's
+    seconds and metrics, their means and the acceptance summary. `heldout`: the held-out
+    houses' folder (written there when missing; a temporary one when None). `sheets`: where the
+    contact sheets of the last sampler and step count's runs are copied, as
+    `<set>_<room>_<target>.png` (None: no video, no sheets). `threads`: torch's CPU threads of
+    every run (None: torch's default, all cores)."""
     checkpoints = stage_checkpoints(Path(runs))  # first: a missing or refused run is not a refused room
     check_checkpoints(checkpoints)
     start = time.perf_counter()
@@ -208,12 +212,13 @@ def bench_generate(runs: Path, front: Path, future: Path, motions: int = 3,
                 raise UsageError(f"room set {name}: no room with a seat that generate accepts")
             entry: dict = {"motions": len(configs), "refused": refused,
                            "targets": [f"{c.room}:{c.target if c.plan is None else c.plan.stem}" for c in configs]}
-            for steps in step_counts:
-                video = sheets is not None and steps == step_counts[-1]
+            for sampler, steps in [(sampler, steps) for sampler in samplers for steps in step_counts]:
+                key = f"{sampler}_{steps}_steps"
+                video = sheets is not None and (sampler, steps) == (samplers[-1], step_counts[-1])
                 rows = []
                 for index, base in enumerate(configs):
-                    cfg = GenerateConfig(**{**vars(base), "steps": steps, "seed": seed, "video": video,
-                                            "out": Path(tmp) / f"{name}_{steps}_{index}"})
+                    cfg = GenerateConfig(**{**vars(base), "steps": steps, "sampler": sampler, "seed": seed,
+                                            "video": video, "threads": threads, "out": Path(tmp) / f"{name}_{key}_{index}"})
                     report = generate(cfg, load=lambda _: models)
                     if cfg.plan is not None:
                         rows.append({"room": cfg.room, "target": "+".join(report["inputs"]["chairs"]),
@@ -233,10 +238,10 @@ def bench_generate(runs: Path, front: Path, future: Path, motions: int = 3,
                         if cfg.plan is not None:
                             shutil.copyfile(cfg.out / TOPDOWN, sheet.with_name(f"{sheet.stem}_topdown.png"))
                 if name == "plans":
-                    entry[f"{steps}_steps"] = {"summary": plan_summary(rows), "per_motion": rows}
+                    entry[key] = {"summary": plan_summary(rows), "per_motion": rows}
                     continue
                 keys = [k for k in rows[0] if k not in ("room", "target", "num_frames") and all(k in r for r in rows)]
-                entry[f"{steps}_steps"] = {"summary": acceptance_summary(rows),
+                entry[key] = {"summary": acceptance_summary(rows),
                                            "mean": {k: float(np.mean([r[k] for r in rows])) for k in keys},
                                            "per_motion": rows}
             result["sets"][name] = entry

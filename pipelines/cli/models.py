@@ -294,8 +294,11 @@ def _bench_generate(args: argparse.Namespace) -> int:
     built = open_dataset(input_dataset("--data", args.data, LOCO3DFRONT), LOCO3DFRONT)
     front, future = built.source_folder("front", args.data), built.source_folder("future", args.data)
     positive("--per-room", args.per_room)
+    if args.threads is not None:
+        positive("--threads", args.threads)
     result = bench_generate(args.runs, front, future, args.motions, tuple(args.steps), args.seed, tuple(args.rooms),
-                            args.heldout or args.out / "heldout-rooms", args.per_room, args.sheets)
+                            args.heldout or args.out / "heldout-rooms", args.per_room, args.sheets,
+                            tuple(args.samplers), args.threads)
     result["machine"] = machine_info()
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(args.out / "generate.json", result)
@@ -315,6 +318,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         ObjectConfig,
         TrainConfig,
     )
+    from model.core.diffusion import SAMPLERS  # noqa: PLC0415
     from model.nav.sample import SampleConfig  # noqa: PLC0415
     from pipelines.bench import BENCHMARKS  # noqa: PLC0415
     from pipelines.bench.generate import ROOM_SETS  # noqa: PLC0415
@@ -428,8 +432,8 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     bench.add_argument("--only", nargs="*", choices=sorted(BENCHMARKS), default=None, help="benchmark names to run")
     bench.set_defaults(run=_bench)
 
-    bench_gen = commands.add_parser("bench-generate", help="generate's seconds and metrics at 1000 and 50 steps on "
-                                    "trained runs: --out/generate.json")
+    bench_gen = commands.add_parser("bench-generate", help="generate's seconds and metrics per sampler and step count "
+                                    "on trained runs: --out/generate.json")
     bench_gen.add_argument("--runs", type=Path, default=Path("runs"), help="run folder (default: %(default)s)")
     bench_gen.add_argument("--data", type=Path, default=Path("data"),
                            help="data root whose loco3dfront/ names the 3D-FRONT sources (default: %(default)s)")
@@ -438,6 +442,10 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     bench_gen.add_argument("--motions", type=int, default=3, help="rooms, one motion each (default: %(default)s)")
     bench_gen.add_argument("--steps", type=int, nargs="+", default=[1000, 50],
                            help="respaced step counts, each timed on every room (default: %(default)s)")
+    bench_gen.add_argument("--samplers", nargs="+", choices=SAMPLERS, default=["ddim"],
+                           help="samplers, each run at every --steps count (default: %(default)s)")
+    bench_gen.add_argument("--threads", type=int, default=None,
+                           help="torch CPU threads of every run (default: torch's, all cores)")
     bench_gen.add_argument("--seed", type=int, default=0, help="seed of every generated motion (default: %(default)s)")
     bench_gen.add_argument("--rooms", nargs="+", choices=ROOM_SETS, default=list(ROOM_SETS),
                            help="room sets: default (the build's sources, --motions rooms) and heldout (rooms no build "

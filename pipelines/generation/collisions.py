@@ -49,13 +49,24 @@ def furniture_inside(scene: Scene, joints: np.ndarray) -> dict:
     inside = np.zeros(len(joints), bool)
     deepest, entered = 0.0, []
     for instance_id, mesh in near:
-        signed = exact_signed_distance(mesh, points)
+        signed = _signed_distance_in_box(mesh, points)
         frames = (signed < -PENETRATION_DEPTH_M).any(axis=-1)
         if frames.any():
             entered.append(instance_id)
             deepest = max(deepest, float(-signed.min()))
         inside |= frames
     return {"ratio": float(inside.mean()), "deepest_m": deepest, "items": entered, "unchecked_items": unchecked}
+
+
+def _signed_distance_in_box(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
+    """`exact_signed_distance` of the points (..., 3) in the mesh's bounding box, +inf for the
+    rest (none of which can be inside): most of a walk's points are far from most furniture."""
+    low, high = mesh.bounds
+    boxed = ((points >= low) & (points <= high)).all(axis=-1)
+    signed = np.full(points.shape[:-1], np.inf)
+    if boxed.any():
+        signed[boxed] = exact_signed_distance(mesh, points[boxed])
+    return signed
 
 
 def seated_on_target(pelvis_to_surface_below_m: float | None) -> bool:

@@ -43,6 +43,7 @@ import torch
 from contract.atomic import atomic_write_json
 from model.core.checkpoint import TrainedModel
 from model.core.config import LIFT_FOOT_PLANTING
+from model.core.diffusion import Sampler
 from model.core.text import build_text_encoder
 from model.nav.paths import FPS
 from pipelines.checks import UsageError, input_checkpoint, input_file, positive
@@ -75,10 +76,13 @@ class GenerateConfig:
         out: output folder.
         plan: a JSON plan of steps (sit, stand_up, walk_to; `pipelines.generation.plan`) instead of
             one walk and one sit; --target, --nav-goal, --sit-pose and --path stay as they are.
-        steps: respaced denoising steps of every stage. 20: on 8 procedural rooms (not the
-            bench's) as good as 50 on every acceptance figure (joins smooth 8/8 against 7/8, seat
-            frames 0.37 against 0.42, walking collision 0 and arrival 0.014 m both) in 3.5 s per
-            motion against 8.2 (video apart); 10 steps: 2.1 s, seat frames 0.39.
+        steps: respaced denoising steps of every stage. 10 with DDIM: on the 3 bench rooms
+            1.5 s per motion (2 cores, video apart) against 2.6 s for DDPM at 20 and 6.0 at 50,
+            joins smooth 3/3 (DDPM 20: 3/3, 50: 2/3), arrival 0.014 m and walking collision 0 as
+            at 50, seat frames 0.49 against 0.66 at DDPM 50; on 8 procedural rooms no bench
+            uses, joins smooth 6/8 against 8/8 for DDPM at 20 (docs/results.md).
+        sampler: ddim (eta 0) or ddpm (ancestral) steps of every stage
+            (`model.core.diffusion.GaussianDiffusion.sample_with_prediction`).
         seed: global seed of the noise.
         path: astar (a shortest route with clearance) or a CSV of x,z points.
         blend: trajectory blending s (1: the model alone, 0: the route). On 8 procedural rooms
@@ -132,7 +136,8 @@ class GenerateConfig:
     start: str = "auto"
     nav_goal: str = "auto"
     sit_pose: str = "auto"
-    steps: int = 20
+    steps: int = 10
+    sampler: Sampler = "ddim"
     seed: int = 0
     path: str = "astar"
     blend: float = 0.1

@@ -97,7 +97,7 @@ def _navigate(cfg, scene: Scene, trained: TrainedModel, text, text_prompt: str, 
                          frames, crop_floor_map(room_map, to_world, run.floor_crop), route, cfg.blend, cfg.blend_to)
     root, predicted = sample_navigation(trained, request, text, NavGuidance(cfg.nav_goal_weight, cfg.collision_weight,
                                                                             cfg.clearance),
-                                        cfg.steps, cfg.guidance_scale, cfg.seed)
+                                        cfg.steps, cfg.guidance_scale, cfg.seed, sampler=cfg.sampler)
     # The sampler imposes the goal on the last frame; where the model stops short that frame is a
     # jump, which the lifted body's root velocity then carries into the interaction's start
     # frame (measured: a 0.41 m step, and a 2.4 m dash in the interaction's first 10 frames).
@@ -140,7 +140,7 @@ def walk(cfg, scene: Scene, navigation: tuple[TrainedModel, object], lifting: tu
     lap("navigation")
     lifter, lift_encoder = lifting
     sample = BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu", foot_planting=cfg.foot_planting,
-                              known_blend=0 if state is None else cfg.known_blend)
+                              known_blend=0 if state is None else cfg.known_blend, sampler=cfg.sampler)
     lifted = lift(lifter, ["generate"], [text], [root], sample, lift_encoder,
                   guidance=_walking_guidance(cfg, scene, to_world),
                   starts=None if state is None else [state.features])[0]
@@ -173,7 +173,7 @@ def interact(cfg, scene: Scene, interaction: tuple[TrainedModel, object], text: 
                                     {row["sample_id"]: scene.chair_mesh}, feet_weight)
     body = generate_bodies(trained, [interaction_request(row, basis_points)],
                            BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu",
-                                            known_blend=cfg.known_blend), encoder, guidance)[0]
+                                            known_blend=cfg.known_blend, sampler=cfg.sampler), encoder, guidance)[0]
     joints = transform_points(to_world, body.joints)
     root = split_interaction_vector(body.vectors[-1])[0]
     features = body.vectors[:, ROOT_DIM:INTERACTION_DIM]

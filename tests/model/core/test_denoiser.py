@@ -2,7 +2,7 @@ import pytest
 import torch
 
 from model.core.config import DenoiserConfig
-from model.core.denoiser import PREFIX_TOKENS, MotionDenoiser, impose, known_anchor, token_mean
+from model.core.denoiser import KNOWN_ANCHOR, PREFIX_TOKENS, MotionDenoiser, impose, known_anchor, token_mean
 from model.core.diffusion import TEXT_DROPPED, GaussianDiffusion
 
 
@@ -115,6 +115,20 @@ def test_classifier_free_in_one_doubled_batch_equals_two_passes():
     uncond = net(xt, t, {**cond, TEXT_DROPPED: torch.ones(2, dtype=torch.bool)})
     expected = uncond + 2.5 * (net(xt, t, cond) - uncond)
     torch.testing.assert_close(classifier_free(net, 2.5)(xt, t, cond), expected, atol=1e-5, rtol=1e-5)
+
+
+@pytest.mark.parametrize("known_relative", [False, True])
+def test_prepare_precomputes_the_known_anchor_without_changing_the_output(known_relative):
+    from model.core.diffusion import classifier_free
+
+    net = _net(known_relative, 3)
+    cond = _cond(2, 10, [6, 10])
+    cond["known_mask"][:, -1] = 1
+    prepared = net.prepare(cond)
+    assert (KNOWN_ANCHOR in prepared) == known_relative
+    xt, t = torch.randn(2, 10, 5), torch.tensor([3, 700])
+    for denoiser in (net, classifier_free(net, 2.5)):  # the pair doubles the prepared tensors too
+        torch.testing.assert_close(denoiser(xt, t, prepared), denoiser(xt, t, cond), atol=0, rtol=0)
 
 
 def test_cubic_token_interpolation_keeps_constants_and_ramps_and_bends_less_than_linear():

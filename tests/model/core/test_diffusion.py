@@ -93,6 +93,45 @@ def test_prediction_is_the_models_final_x0_before_imposition():
     torch.testing.assert_close(sample, torch.where(mask.bool(), known, predicted))
 
 
+def test_ddim_keeps_the_noise_of_its_first_draw_on_the_line_to_a_fixed_x0():
+    """Deterministic DDIM: with a denoiser that always predicts x0*, every x_t after the first
+    is sqrt(abar_t) x0* + sqrt(1 - abar_t) z for the noise z the first draw implies, and it
+    ends on x0*."""
+    d = GaussianDiffusion.cosine(100).respaced(8)
+    target = torch.linspace(-1.0, 1.0, 12).reshape(1, 4, 3)
+    seen = []
+
+    def model(xt, t, cond):
+        seen.append(xt.clone())
+        return target.clone()
+
+    out = d.sample(model, tuple(target.shape), {}, generator=torch.Generator().manual_seed(3), sampler="ddim")
+    first = torch.randn(tuple(target.shape), generator=torch.Generator().manual_seed(3))
+    last = d.num_steps - 1
+    noise = (first - d.sqrt_alphas_cumprod[last] * target) / d.sqrt_one_minus_alphas_cumprod[last]
+    assert torch.equal(seen[0], first)
+    for i, xt in zip(reversed(range(d.num_steps)), seen):
+        expected = d.sqrt_alphas_cumprod[i] * target + d.sqrt_one_minus_alphas_cumprod[i] * noise
+        torch.testing.assert_close(xt, expected.float(), atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(out, target)
+    # The ancestral sampler draws fresh noise at every step: off that line.
+    seen.clear()
+    d.sample(model, tuple(target.shape), {}, generator=torch.Generator().manual_seed(3))
+    i = d.num_steps - 2
+    off = d.sqrt_alphas_cumprod[i] * target + d.sqrt_one_minus_alphas_cumprod[i] * noise
+    assert not torch.allclose(seen[1], off.float(), atol=1e-3)
+
+
+def test_ddim_imposes_known_values_and_rejects_unknown_samplers():
+    d = GaussianDiffusion.cosine(100).respaced(6)
+    known, mask = _start_goal_known(2)
+    out = d.sample(lambda xt, t, cond: 0.5 * xt, known.shape, {}, known=known, known_mask=mask,
+                   generator=torch.Generator().manual_seed(0), sampler="ddim")
+    assert torch.equal(out[:, 0], known[:, 0]) and torch.equal(out[:, -1], known[:, -1])
+    with pytest.raises(ValueError, match="unknown sampler 'euler'"):
+        d.sample(lambda xt, t, cond: xt, known.shape, {}, sampler="euler")
+
+
 def test_classifier_free_guidance_combines_cond_and_uncond():
     def model(xt, t, cond):
         dropped = cond.get(TEXT_DROPPED, torch.zeros(len(xt), dtype=torch.bool))

@@ -4,13 +4,20 @@ from pipelines.bench.generate import bench_generate
 from tests.pipelines.cli_helpers import assert_user_error, run
 
 
-def test_bench_generate_times_and_scores_the_same_rooms_at_each_step_count(runs, house):
+def test_bench_generate_times_and_scores_the_same_rooms_per_sampler_and_step_count(runs, house):
     path, future, _ = house
-    result = bench_generate(runs, path.parent, future, motions=1, step_counts=(3, 2), room_sets=("default",))
+    result = bench_generate(runs, path.parent, future, motions=1, step_counts=(3, 2), room_sets=("default",),
+                            samplers=("ddim", "ddpm"))
     entry = result["sets"]["default"]
     assert entry["motions"] == 1 and result["model_loading_s"] > 0
-    for steps in (3, 2):
-        scored = entry[f"{steps}_steps"]
+    assert {k for k in entry if k.endswith("_steps")} == {"ddim_3_steps", "ddim_2_steps", "ddpm_3_steps", "ddpm_2_steps"}
+    # The same seat, and a different motion from each sampler.
+    seats = {entry[key]["per_motion"][0]["metrics.interaction.seat_height_m"] for key in ("ddim_2_steps", "ddpm_2_steps")}
+    assert len(seats) == 1
+    assert entry["ddim_2_steps"]["per_motion"][0]["metrics.joins.navigation_to_interaction.joint_step_m"] != \
+        entry["ddpm_2_steps"]["per_motion"][0]["metrics.joins.navigation_to_interaction.joint_step_m"]
+    for key in ("ddim_3_steps", "ddpm_2_steps"):
+        scored = entry[key]
         assert [f"{row['room']}:auto" for row in scored["per_motion"]] == entry["targets"]
         assert scored["mean"]["seconds.stages_total"] > 0
         assert "metrics.navigation.body_in_furniture.ratio" in scored["mean"]
@@ -24,7 +31,7 @@ def test_bench_generate_runs_the_held_out_rooms_at_their_seats_and_copies_the_co
     result = bench_generate(runs, path.parent, future, step_counts=(2,), room_sets=("heldout",),
                             heldout=tmp_path / "rooms", per_room=1, sheets=tmp_path / "sheets")
     entry = result["sets"]["heldout"]
-    summary = entry["2_steps"]["summary"]
+    summary = entry["ddim_2_steps"]["summary"]
     assert summary["rooms"] == summary["runs"] == entry["motions"] == 4
     assert all(not target.endswith(":auto") for target in entry["targets"])
     assert len(list((tmp_path / "sheets").glob("heldout_*.png"))) == 4
@@ -35,7 +42,7 @@ def test_bench_generate_command_writes_its_json(runs, view_data, tmp_path, capsy
                          "--motions", "1", "--steps", "2", "--rooms", "default")
     assert status == 0, err
     written = json.loads((tmp_path / "generate.json").read_text())
-    assert written["sets"]["default"]["2_steps"]["per_motion"]
+    assert written["sets"]["default"]["ddim_2_steps"]["per_motion"]
     assert set(written["machine"]) == {"python", "cpus", "machine"}
 
 
@@ -57,10 +64,10 @@ def test_bench_generate_runs_a_two_seat_plan_in_each_default_room(runs, house, t
                             sheets=tmp_path / "sheets")
     entry = result["sets"]["plans"]
     assert (entry["motions"], entry["refused"]) == (1, 0)  # the fixture's living room has five seats
-    run_ = entry["2_steps"]["per_motion"][0]
+    run_ = entry["ddim_2_steps"]["per_motion"][0]
     assert [s["kind"] for s in run_["steps"]] == ["walk", "sit", "stand_up", "walk", "sit"]
     assert len(run_["target"].split("+")) == 2 and len(run_["joins"]) == 4
-    summary = entry["2_steps"]["summary"]
+    summary = entry["ddim_2_steps"]["summary"]
     assert summary["runs"] == 1 and 0 <= summary["seats_reached_rate"] <= 1 and 0 <= summary["smooth_join_rate"] <= 1
     assert set(summary["seconds_per_step_mean"]) == {"walk", "sit", "stand_up"}
     assert all(v > 0 for v in summary["seconds_per_step_mean"].values())
