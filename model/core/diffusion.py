@@ -34,9 +34,12 @@ def cosine_betas(num_steps: int, s: float = 0.008, max_beta: float = 0.999) -> n
 
 
 def respaced_timesteps(num_steps: int, sample_steps: int) -> np.ndarray:
-    """`sample_steps` evenly spaced timesteps of a `num_steps` schedule, always keeping 0 and the last."""
+    """`sample_steps` evenly spaced timesteps of a `num_steps` schedule, always keeping 0 and the
+    last (one step: the last alone)."""
     if not 1 <= sample_steps <= num_steps:
         raise ValueError(f"sample_steps must be in [1, {num_steps}], got {sample_steps}")
+    if sample_steps == 1:  # one step denoises from pure noise: the last step, not the first
+        return np.array([num_steps - 1])
     return np.unique(np.round(np.linspace(0, num_steps - 1, sample_steps)).astype(np.int64))
 
 
@@ -110,7 +113,9 @@ class GaussianDiffusion:
         self.sqrt_one_minus_alphas_cumprod = np.sqrt(1.0 - self.alphas_cumprod)
         self.posterior_variance = self.betas * (1.0 - self.alphas_cumprod_prev) / (1.0 - self.alphas_cumprod)
         # Clip the first (zero) variance as improved-diffusion does, for the log.
-        self.posterior_log_variance = np.log(np.append(self.posterior_variance[1], self.posterior_variance[1:]))
+        # (A one-step process has no posterior step: its variance is never read.)
+        first = self.posterior_variance[1] if self.num_steps > 1 else self.betas[0]
+        self.posterior_log_variance = np.log(np.append(first, self.posterior_variance[1:]))
         self.posterior_mean_coef1 = self.betas * np.sqrt(self.alphas_cumprod_prev) / (1.0 - self.alphas_cumprod)
         self.posterior_mean_coef2 = (1.0 - self.alphas_cumprod_prev) * np.sqrt(alphas) / (1.0 - self.alphas_cumprod)
 

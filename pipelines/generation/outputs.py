@@ -122,7 +122,9 @@ def draw_topdown(scenes: list[Scene], joints: np.ndarray, out: Path) -> Path:
     ax.plot(first.start.position[0], first.start.position[2], "o", color="tab:purple", label="start")
     ax.legend(fontsize=6, loc="upper right")
     out = Path(out)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
+    # Not bbox_inches="tight": its second layout pass was 40% of the drawing, and the default
+    # margins hold the axis labels and the colour bar.
+    fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
 

@@ -328,6 +328,10 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
     clock.lap("scene")
     models, encoders = load(checkpoints)
     clock.lap("model_loading")
+    for name, trained in models.items():
+        if cfg.steps > trained.config.diffusion.num_steps:
+            raise UsageError(f"--steps {cfg.steps}: the {name} model ({checkpoints[name]}) was trained on "
+                             f"{trained.config.diffusion.num_steps} steps, the most it can be sampled with")
     clock.take_leg()
     state, done = None, []
     for leg in legs:

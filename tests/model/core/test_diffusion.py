@@ -173,6 +173,20 @@ def test_respacing_rejects_bad_step_counts():
         respaced_timesteps(100, 0)
 
 
+@pytest.mark.parametrize("sampler", ["ddpm", "ddim"])
+def test_one_step_denoises_pure_noise_at_the_last_step(sampler):
+    assert respaced_timesteps(1000, 1).tolist() == [999]
+    d = GaussianDiffusion.cosine(1000).respaced(1)
+    seen = []
+
+    def model(xt, t, cond):
+        seen.append(int(t[0]))
+        return torch.full_like(xt, 2.0)
+
+    out = d.sample(model, (1, 3, 2), {}, generator=torch.Generator().manual_seed(0), sampler=sampler)
+    assert seen == [999] and torch.equal(out, torch.full((1, 3, 2), 2.0))
+
+
 def test_known_weight_scales_the_loss_of_imposed_values():
     diffusion = GaussianDiffusion.cosine(10)
     x0 = torch.zeros(1, 4, 2)

@@ -23,6 +23,21 @@ def _args(runs, house, out, *extra):
             "--steps", "3", "--interaction-frames", "20", *extra]
 
 
+def test_generate_samples_with_either_sampler_at_any_step_count_up_to_the_trained_ones(runs, house, tmp_path, capsys):
+    motions = {}
+    for sampler, steps in (("ddim", "1"), ("ddpm", "1"), ("ddpm", "3")):
+        out = tmp_path / f"{sampler}{steps}"
+        status, _, err = run(capsys, *_args(runs, house, out)[:-4], "--no-video", "--interaction-frames", "20",
+                             "--steps", steps, "--sampler", sampler)
+        assert status == 0, err
+        report = json.loads((out / "report.json").read_text())
+        assert (report["inputs"]["sampler"], report["inputs"]["steps"]) == (sampler, int(steps))
+        motions[sampler + steps] = np.load(out / "motion.npy")
+    assert not np.array_equal(motions["ddpm1"], motions["ddpm3"])
+    assert_user_error(capsys, [*_args(runs, house, tmp_path / "many")[:-4], "--steps", "100000"],
+                      "--steps 100000", "trained on")
+
+
 def test_generate_writes_a_motion_from_the_start_to_seated_on_the_chair(runs, house, tmp_path, capsys):
     _, _, room = house
     status, out, err = run(capsys, *_args(runs, house, tmp_path / "out"))
