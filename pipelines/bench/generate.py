@@ -167,6 +167,8 @@ def acceptance_summary(rows: list[dict]) -> dict[str, float]:
     def column(key: str) -> np.ndarray:
         return np.array([row[key] for row in rows], float)
 
+    # The video is drawn only where the bench copies the contact sheets: not part of the motion's seconds.
+    video = np.array([row.get("seconds.video", 0.0) for row in rows], float)
     walking = column("metrics.navigation.collision_ratio")
     body = column("metrics.navigation.body_in_furniture.ratio")
     seat = column("metrics.interaction.penetration_ratio")
@@ -180,7 +182,9 @@ def acceptance_summary(rows: list[dict]) -> dict[str, float]:
         "interaction_pelvis_off_floor_ratio_max": float(column("metrics.interaction.pelvis_off_floor_ratio").max()),
         "smooth_join_rate": float(column("metrics.joins.navigation_to_interaction.smooth").mean()),
         "arrival_error_m_mean": float(column("metrics.navigation.arrival_error_m").mean()),
-        "seconds_per_motion_mean": float(column("seconds.total_without_model_loading").mean()),
+        "seconds_per_motion_mean": float((column("seconds.total_without_model_loading") - video).mean()),
+        "seconds_per_motion_max": float((column("seconds.total_without_model_loading") - video).max()),
+        "video_seconds_mean": float(video.mean()),
     }
 
 

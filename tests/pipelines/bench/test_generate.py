@@ -1,5 +1,8 @@
 import json
 
+import numpy as np
+import pytest
+
 from pipelines.bench.generate import bench_generate
 from tests.pipelines.cli_helpers import assert_user_error, run
 
@@ -35,6 +38,11 @@ def test_bench_generate_runs_the_held_out_rooms_at_their_seats_and_copies_the_co
     assert summary["rooms"] == summary["runs"] == entry["motions"] == 4
     assert all(not target.endswith(":auto") for target in entry["targets"])
     assert len(list((tmp_path / "sheets").glob("heldout_*.png"))) == 4
+    # The video drawn for the sheets is not counted in the seconds per motion.
+    rows = entry["ddim_2_steps"]["per_motion"]
+    assert summary["video_seconds_mean"] > 0
+    assert summary["seconds_per_motion_mean"] == pytest.approx(
+        np.mean([r["seconds.total_without_model_loading"] - r["seconds.video"] for r in rows]))
 
 
 def test_bench_generate_command_writes_its_json(runs, view_data, tmp_path, capsys):
