@@ -19,40 +19,65 @@ SEATED_PELVIS_ABOVE_SURFACE_M = 0.25
 NEAR_PATH_M = 1.5
 
 
-def furniture_near(scene: Scene, path: np.ndarray) -> tuple[list[tuple[str, trimesh.Trimesh]], list[str]]:
-    """The obstacle furniture of the scene's room whose footprint lies within `NEAR_PATH_M` of
-    a world xz path (n, 2), as (instance id, watertight world-placed mesh) pairs (each model
-    made watertight as the chairs are, `sampaug.watertight`, so loose parts and holes do not
-    break the sign), and the ids of those the repair refused."""
-    near, unchecked = [], []
+def _obstacles_near(scene: Scene, path: np.ndarray) -> list:
+    """The obstacle furniture of the scene's room whose footprint (its placed mesh's box) lies
+    within `NEAR_PATH_M` of a world xz path (n, 2)."""
+    near = []
     for item in scene.room.furniture:
         if not item.is_obstacle:
             continue
+        low, high = item.mesh().bounds[:, [0, 2]]
+        if np.linalg.norm(np.clip(path, low, high) - path, axis=-1).min() <= NEAR_PATH_M:
+            near.append(item)
+    return near
+
+
+def _watertight(item) -> trimesh.Trimesh:
+    """The item's model made watertight as the chairs are (`sampaug.watertight`, so loose parts
+    and holes do not break the sign), placed in the world; raises `ChairRejected`."""
+    return watertight_chair(str(item.library.future_dir), item.model_id).copy().apply_transform(item.to_world)
+
+
+def furniture_near(scene: Scene, path: np.ndarray) -> tuple[list[tuple[str, trimesh.Trimesh]], list[str]]:
+    """The obstacle furniture near a world xz path (n, 2) (`_obstacles_near`), as (instance id,
+    watertight world-placed mesh) pairs, and the ids of those the repair refused."""
+    near, unchecked = [], []
+    for item in _obstacles_near(scene, path):
         try:
-            mesh = watertight_chair(str(item.library.future_dir), item.model_id).copy().apply_transform(item.to_world)
+            near.append((item.instance_id, _watertight(item)))
         except ChairRejected:
             unchecked.append(item.instance_id)
-            continue
-        low, high = mesh.bounds[:, [0, 2]]
-        if np.linalg.norm(np.clip(path, low, high) - path, axis=-1).min() <= NEAR_PATH_M:
-            near.append((item.instance_id, mesh))
     return near, unchecked
+
+
+# Metres by which a placed mesh's box is grown before "no body point in it" skips its repair:
+# the watertight repair may close a part a little outside the raw mesh's box.
+BOX_SLACK_M = 0.05
 
 
 def furniture_inside(scene: Scene, joints: np.ndarray) -> dict:
     """Frames of a world motion (F, 22, 3) with a body proxy point more than
-    `PENETRATION_DEPTH_M` inside any piece of furniture near its path (`furniture_near`):
+    `PENETRATION_DEPTH_M` inside any piece of furniture near its path (`_obstacles_near`):
     their fraction, the deepest point (m), the items entered, and the items that could not be
-    checked (refused by the repair), by instance id."""
+    checked (refused by the watertight repair), by instance id. Only the items with a body
+    point in their box (grown by `BOX_SLACK_M`) are repaired and queried: the repair of a
+    messy real model takes seconds, and no other item can hold a point."""
     points = BodyProxy.default().pose(joints)
-    near, unchecked = furniture_near(scene, joints[:, 0][:, [0, 2]])
     inside = np.zeros(len(joints), bool)
-    deepest, entered = 0.0, []
-    for instance_id, mesh in near:
+    deepest, entered, unchecked = 0.0, [], []
+    for item in _obstacles_near(scene, joints[:, 0][:, [0, 2]]):
+        low, high = item.mesh().bounds
+        if not ((points >= low - BOX_SLACK_M) & (points <= high + BOX_SLACK_M)).all(axis=-1).any():
+            continue
+        try:
+            mesh = _watertight(item)
+        except ChairRejected:
+            unchecked.append(item.instance_id)
+            continue
         signed = _signed_distance_in_box(mesh, points)
         frames = (signed < -PENETRATION_DEPTH_M).any(axis=-1)
         if frames.any():
-            entered.append(instance_id)
+            entered.append(item.instance_id)
             deepest = max(deepest, float(-signed.min()))
         inside |= frames
     return {"ratio": float(inside.mean()), "deepest_m": deepest, "items": entered, "unchecked_items": unchecked}

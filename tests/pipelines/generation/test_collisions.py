@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from loco3dfront.heldout import write_heldout
+from motion.proxy import BodyProxy
 from motion.synth.locomotion import synthesize_locomotion
 from pipelines.generation.collisions import SEATED_PELVIS_ABOVE_SURFACE_M, furniture_inside, seated_on_target
 from pipelines.generation.scene import prepare_scene
@@ -43,6 +44,25 @@ def test_a_walk_through_the_sofa_is_inside_it_in_every_frame_it_crosses(lounge):
     low, high = sofa.mesh().bounds[:, 0]
     well_within = (walk[:, 0, 0] > low + 0.2) & (walk[:, 0, 0] < high - 0.2)
     assert well_within.mean() > 0.5 and checked["ratio"] >= well_within.mean()
+
+
+def test_only_furniture_with_a_body_point_in_its_box_is_repaired(lounge, monkeypatch):
+    import pipelines.generation.collisions as collisions
+
+    repaired = []
+    real = collisions._watertight
+    monkeypatch.setattr(collisions, "_watertight", lambda item: repaired.append(item.instance_id) or real(item))
+    walk = _walk_at(4.0, 0.9)
+    furniture_inside(lounge, walk)
+    points = BodyProxy.default().pose(walk)
+    boxed = {item.instance_id for item in lounge.room.furniture
+             if ((points >= item.mesh().bounds[0] - 0.05) & (points <= item.mesh().bounds[1] + 0.05)).all(-1).any()}
+    assert set(repaired) <= boxed and len(repaired) < len(lounge.room.furniture)  # e.g. the arc lamp over the floor
+    repaired.clear()
+    sofa = next(item for item in lounge.room.furniture if "sofa" in item.category.lower())
+    checked = furniture_inside(lounge, _walk_at(1.6, 3.8))
+    assert sofa.instance_id in repaired and len(repaired) < len(lounge.room.furniture)
+    assert checked["items"] == [sofa.instance_id]
 
 
 def test_seated_means_over_the_seat_and_close_above_its_surface():
