@@ -14,13 +14,19 @@ import torch
 
 from motion.features import FOOT_CONTACT, RIC, ROT6D, ik_reference
 from motion.proxy import BodyProxy
+from motion.quality import HIP_ABDUCTION_DEG, HIP_FLEXION_DEG
 from motion.root import INTERACTION_DIM, ROOT_DIM
 from motion.skeleton import (
     FEET_LEFT,
     FEET_RIGHT,
+    FOOT_JOINTS,
+    LEFT_HIP,
+    LEFT_KNEE,
     NUM_JOINTS,
     PARENTS,
     RAW_OFFSETS,
+    RIGHT_HIP,
+    RIGHT_KNEE,
     bone_lengths,
     target_skeleton_positions,
 )
@@ -138,6 +144,55 @@ def rotation_position_loss(predicted: torch.Tensor, target: torch.Tensor, valid:
     joints = interaction_to_joints(target)
     posed = rotations_to_joints(predicted, _bone_lengths(joints))
     error = (((posed - posed[..., :1, :]) - (joints - joints[..., :1, :])) ** 2).sum(-1).mean(-1)
+    weight = valid.to(error.dtype)
+    return (error * weight).sum() / weight.sum().clamp(min=1.0)
+
+
+# The pose-range loss keeps the thighs this far inside the plausibility check's hip range
+# (`motion.quality.implausible_frames`), so that a pose the loss lets pass is not at its edge.
+RANGE_MARGIN_DEG = 5.0
+_SPINE1 = 3
+
+
+def _hinge_outside(angle: torch.Tensor, low: float, high: float) -> torch.Tensor:
+    """How far (rad) an angle in (-pi, pi] is outside [low, high] (rad) the short way round."""
+    above, below = angle - high, low - angle
+    around = 2 * torch.pi + low - high  # the outside arc's length
+    outside = torch.where(angle > high, torch.minimum(above, around - above),
+                          torch.where(angle < low, torch.minimum(below, around - below), torch.zeros_like(angle)))
+    return outside.clamp(min=0.0)
+
+
+def hip_angles(joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(..., 2) flexion and abduction (rad) of the left and right thigh of (..., 22, 3) joints, in
+    the pelvis frame of `motion.quality.implausible_frames` (right: hip to hip; up: to spine1)."""
+    right = torch.nn.functional.normalize(joints[..., RIGHT_HIP, :] - joints[..., LEFT_HIP, :], dim=-1, eps=1e-9)
+    spine = joints[..., _SPINE1, :] - joints[..., 0, :]
+    up = torch.nn.functional.normalize(spine - (spine * right).sum(-1, keepdim=True) * right, dim=-1, eps=1e-9)
+    forward = torch.cross(up, right, dim=-1)
+    flexion, abduction = [], []
+    for hip, knee, outward in ((LEFT_HIP, LEFT_KNEE, -right), (RIGHT_HIP, RIGHT_KNEE, right)):
+        thigh = joints[..., knee, :] - joints[..., hip, :]
+        out = (thigh * outward).sum(-1)
+        flexion.append(torch.atan2((thigh * forward).sum(-1), -(thigh * up).sum(-1)))
+        # atan2 of the outward part against the rest: asin's gradient is infinite at the poles.
+        abduction.append(torch.atan2(out, (thigh - out[..., None] * outward).norm(dim=-1).clamp(min=1e-9)))
+    return torch.stack(flexion, -1), torch.stack(abduction, -1)
+
+
+def pose_range_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """The plausibility prior: the mean squared amount per valid frame by which the predicted
+    body (of (B, N, 268) unnormalised vectors) leaves the human range, summed over its checks:
+    each thigh's flexion and abduction outside `motion.quality`'s hip range narrowed by
+    `RANGE_MARGIN_DEG` (rad), and each foot joint below the floor (m). The dataset's bodies are
+    inside it (`target` is unused: the range is not the ground truth's pose)."""
+    joints = interaction_to_joints(predicted)
+    margin = torch.pi / 180.0 * RANGE_MARGIN_DEG
+    flexion, abduction = hip_angles(joints)
+    limits = [(torch.pi / 180.0 * low + margin, torch.pi / 180.0 * high - margin)
+              for low, high in (HIP_FLEXION_DEG, HIP_ABDUCTION_DEG)]
+    error = ((_hinge_outside(flexion, *limits[0]) ** 2).sum(-1) + (_hinge_outside(abduction, *limits[1]) ** 2).sum(-1)
+             + (torch.relu(-joints[..., list(FOOT_JOINTS), 1]) ** 2).sum(-1))
     weight = valid.to(error.dtype)
     return (error * weight).sum() / weight.sum().clamp(min=1.0)
 

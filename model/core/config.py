@@ -190,6 +190,9 @@ class TrainConfig:
         rotation_position_weight: body stages: weight of the position loss through the 6-D
             rotations (forward kinematics of them against the ground truth's joints, m^2;
             `model.body.joints.rotation_position_loss`): the rotations then describe the body.
+        pose_range_weight: body stages: weight of the plausibility prior on the predicted x0's
+            joints (`model.body.joints.pose_range_loss`: thighs beyond the human hip range, rad^2,
+            and feet below the floor, m^2; zero on the dataset's bodies).
         collision_weight: weight of the paper's collision objective J_c (mean distance, m, of
             the predicted pelvis off the walkable floor; `model.nav.scene.floor_penetration`) added
             to the loss of stages that read floor maps (the paper applies J_c only as test-time
@@ -228,6 +231,7 @@ class TrainConfig:
     joint_velocity_weight: float = 0.0
     bone_length_weight: float = 0.0
     rotation_position_weight: float = 0.0
+    pose_range_weight: float = 0.0
     collision_weight: float = 0.0
     penetration_weight: float = 0.0
     penetration_margin: float = 0.01
@@ -311,7 +315,11 @@ def _small(stage: str) -> RunConfig:
     (0.1 and 1 pushed the bodies off their goals: 0.16 and 0.21 m). The body stages train with
     MDM's geometric losses on the joints of the predicted features (positions, velocities, bone
     lengths, positions through the 6-D rotations), weighted so that together they are about half
-    the feature MSE in the first hundred steps (at 20/100/100/20 they outweighed it).
+    the feature MSE in the first hundred steps (at 20/100/100/20 they outweighed it), and with the
+    pose-range prior (thighs inside the human hip range, feet above the floor: without it the
+    lifted bodies' thighs left that range on 9% of the frames, the ground truth's never). The
+    base draws the lifting condition twice as often as each other kind: lifting is what Table 1
+    and `generate` ask of it, and its failures were the lifted bodies'.
     """
     navigation = stage in ("nav-base", "nav-scene")  # nav-body's frames are bodies
     return RunConfig(
@@ -327,7 +335,8 @@ def _small(stage: str) -> RunConfig:
                           known_weight=200.0 if stage == "body-object" else 20.0,
                           collision_weight=100.0, root_weight=20.0,
                           foot_contact_weight=10.0, joint_position_weight=10.0, joint_velocity_weight=50.0,
-                          bone_length_weight=50.0, rotation_position_weight=5.0,
+                          bone_length_weight=50.0, rotation_position_weight=5.0, pose_range_weight=10.0,
+                          mask_weights=(1.0, 2.0, 1.0, 1.0),
                           penetration_weight=0.03 if stage == "body-object" else 0.0),
     )
 

@@ -31,6 +31,7 @@ from model.body.joints import (
     foot_contact_loss,
     joint_position_loss,
     joint_velocity_loss,
+    pose_range_loss,
     rotation_position_loss,
 )
 from model.body.metrics import watertight_chair
@@ -197,8 +198,8 @@ def _root_weight(cfg: RunConfig) -> torch.Tensor:
 
 def _body_losses(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> list[PenaltyTerm]:
     """The body stages' losses on the joints of the predicted x0 (in metres, against the ground
-    truth's): MDM's foot contact, position and velocity, the bone lengths, and the positions
-    through the rotations."""
+    truth's): MDM's foot contact, position and velocity, the bone lengths, the positions
+    through the rotations, and the pose's human range."""
 
     def term(name: str, weight: float, loss: Callable) -> PenaltyTerm:
         def penalty(batch: dict) -> Penalty:
@@ -213,7 +214,8 @@ def _body_losses(cfg: RunConfig, mean: torch.Tensor, std: torch.Tensor) -> list[
                  term("joint_position", tc.joint_position_weight, joint_position_loss),
                  term("joint_velocity", tc.joint_velocity_weight, joint_velocity_loss),
                  term("bone_length", tc.bone_length_weight, bone_length_loss),
-                 term("rotation_position", tc.rotation_position_weight, rotation_position_loss))
+                 term("rotation_position", tc.rotation_position_weight, rotation_position_loss),
+                 term("pose_range", tc.pose_range_weight, pose_range_loss))
 
 
 def _chair_penetration(cfg: RunConfig, dataset: ObjectInteractionDataset, device: torch.device) -> PenaltyTerm | None:

@@ -122,3 +122,68 @@ def test_forward_kinematics_of_the_rotations_is_the_body_of_consistent_vectors()
     turned = vector.clone()
     turned[:, ROOT_DIM + ROT6D.start: ROOT_DIM + ROT6D.start + 6] = torch.tensor([1.0, 0, 0, 0, 0, 1.0])  # left hip
     assert float(rotation_position_loss(turned[None], vector[None], valid)) > 1e-3
+
+
+def _leg_turned(flexion_deg: float, abduction_deg: float) -> np.ndarray:
+    """The target skeleton with its left leg (knee, ankle, toe rigidly) turned about the left hip
+    in the body's own frame: forward by `flexion_deg`, then out to the left by `abduction_deg`."""
+    from scipy.spatial.transform import Rotation
+
+    from motion.skeleton import target_skeleton_positions
+
+    pose = target_skeleton_positions().astype(np.float64).copy()
+    left = pose[1] - pose[2]
+    left /= np.linalg.norm(left)
+    up = np.array([0.0, 1.0, 0.0])
+    forward = np.cross(left, up)  # up x right, as `implausible_frames` has it
+
+    def about(axis: np.ndarray, towards: np.ndarray, degrees: float) -> Rotation:
+        # The turn about `axis` that takes straight down towards `towards` for positive degrees.
+        turn = Rotation.from_rotvec(axis * np.radians(degrees))
+        return turn if np.dot(turn.apply(-up), towards) * degrees >= 0 else turn.inv()
+
+    turn = about(forward, left, abduction_deg) * about(left, forward, flexion_deg)
+    pose[[4, 7, 10]] = pose[1] + turn.apply(pose[[4, 7, 10]] - pose[1])
+    return pose
+
+
+def test_hip_angles_and_the_pose_range_loss_agree_with_the_plausibility_check():
+    from model.body.joints import RANGE_MARGIN_DEG, hip_angles, pose_range_loss
+    from motion.features import joints_to_features
+    from motion.quality import HIP_ABDUCTION_DEG, HIP_FLEXION_DEG, implausible_frames
+
+    rest_flexion, rest_abduction = (np.degrees(float(a[0])) for a in hip_angles(torch.from_numpy(_leg_turned(0, 0))))
+    grid = [(f, a) for f in range(-120, 181, 20) for a in range(-70, 101, 20)]
+    for flexion, abduction in grid:
+        pose = _leg_turned(flexion, abduction)
+        left_flexion, left_abduction = (np.degrees(float(a[0])) for a in hip_angles(torch.from_numpy(pose)))
+        if abs(abduction) < 5:  # in the sagittal plane the leg's flexion is the turn's
+            assert (left_flexion - rest_flexion - flexion + 180) % 360 - 180 == pytest.approx(0, abs=1.0)
+        if abs(flexion) < 5 and abs(abduction) <= 70:  # (the pelvis frame leans: at 90 it is 84)
+            assert left_abduction - rest_abduction == pytest.approx(abduction, abs=1.5)
+        within = (HIP_FLEXION_DEG[0] <= left_flexion <= HIP_FLEXION_DEG[1]
+                  and HIP_ABDUCTION_DEG[0] <= left_abduction <= HIP_ABDUCTION_DEG[1])
+        assert bool(implausible_frames(pose[None])["hip_range"][0]) == (not within), (flexion, abduction)
+        lifted = pose + [0.0, 1.0, 0.0]  # no foot below the floor: only the hip range counts
+        vector = torch.from_numpy(interaction_vector(joints_to_features(np.stack([lifted, lifted]))))[None]
+        loss = float(pose_range_loss(vector, vector, torch.ones(1, 2, dtype=torch.bool)))
+        inside = (HIP_FLEXION_DEG[0] + RANGE_MARGIN_DEG < left_flexion < HIP_FLEXION_DEG[1] - RANGE_MARGIN_DEG
+                  and HIP_ABDUCTION_DEG[0] + RANGE_MARGIN_DEG < left_abduction < HIP_ABDUCTION_DEG[1] - RANGE_MARGIN_DEG)
+        assert (loss < 1e-8) == inside, (flexion, abduction, loss)
+    assert sum(not bool(implausible_frames(_leg_turned(*g)[None])["hip_range"][0]) for g in grid) > 20  # both kinds tried
+
+
+def test_the_pose_range_loss_is_zero_on_the_dataset_s_walking_and_grows_with_a_foot_below_the_floor():
+    from model.body.joints import pose_range_loss
+
+    vector = torch.from_numpy(interaction_vector(joints_to_features(synthesize_locomotion("000001", 0).joints)))[None]
+    valid = torch.ones(1, vector.shape[1], dtype=torch.bool)
+    assert float(pose_range_loss(vector, vector, valid)) < 1e-10
+    sunk = vector.clone().requires_grad_(True)
+    down = torch.zeros_like(vector)
+    down[..., 1] = -0.2
+    down[..., ROOT_DIM + 4 + 1: ROOT_DIM + 4 + 63: 3] = -0.2  # the ric heights are absolute
+    loss = pose_range_loss(sunk + down, vector, valid)  # the pelvis, and every joint with it, 20 cm down
+    assert float(loss.detach()) > 0.1 ** 2 * 2  # each foot at least 10 cm under the floor
+    loss.backward()
+    assert float(sunk.grad[..., ROOT_DIM + 4 + 1: ROOT_DIM + 4 + 63: 3].sum()) < 0  # raising the feet lowers it
