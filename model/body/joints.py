@@ -180,6 +180,25 @@ def hip_angles(joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return torch.stack(flexion, -1), torch.stack(abduction, -1)
 
 
+def thigh_directions(joints: torch.Tensor, flexion: torch.Tensor, abduction: torch.Tensor) -> torch.Tensor:
+    """(..., 2, 3) unit directions of the left and right thigh at the given (..., 2) flexion and
+    abduction (rad) in the pelvis frame of (..., 22, 3) joints: the inverse of `hip_angles`."""
+    right = torch.nn.functional.normalize(joints[..., RIGHT_HIP, :] - joints[..., LEFT_HIP, :], dim=-1, eps=1e-9)
+    spine = joints[..., _SPINE1, :] - joints[..., 0, :]
+    up = torch.nn.functional.normalize(spine - (spine * right).sum(-1, keepdim=True) * right, dim=-1, eps=1e-9)
+    forward = torch.cross(up, right, dim=-1)
+    outward = torch.stack([-right, right], dim=-2)
+    sagittal = torch.sin(flexion)[..., None] * forward[..., None, :] - torch.cos(flexion)[..., None] * up[..., None, :]
+    return torch.cos(abduction)[..., None] * sagittal + torch.sin(abduction)[..., None] * outward
+
+
+def clamp_to_range(angle: torch.Tensor, low: float, high: float) -> torch.Tensor:
+    """Angles (rad, in (-pi, pi]) outside [low, high] moved to the nearer end, the short way round."""
+    outside = _hinge_outside(angle, low, high) > 0
+    to_high = torch.remainder(angle - high, 2 * torch.pi) < torch.remainder(low - angle, 2 * torch.pi)
+    return torch.where(outside, torch.where(to_high, torch.full_like(angle, high), torch.full_like(angle, low)), angle)
+
+
 def pose_range_loss(predicted: torch.Tensor, target: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
     """The plausibility prior: the mean squared amount per valid frame by which the predicted
     body (of (B, N, 268) unnormalised vectors) leaves the human range, summed over its checks:

@@ -66,8 +66,7 @@ def furniture_inside(scene: Scene, joints: np.ndarray) -> dict:
     inside = np.zeros(len(joints), bool)
     deepest, entered, unchecked = 0.0, [], []
     for item in _obstacles_near(scene, joints[:, 0][:, [0, 2]]):
-        low, high = item.mesh().bounds
-        if not ((points >= low - BOX_SLACK_M) & (points <= high + BOX_SLACK_M)).all(axis=-1).any():
+        if not _in_box(points, item.mesh().bounds, BOX_SLACK_M).any():
             continue
         try:
             mesh = _watertight(item)
@@ -83,11 +82,15 @@ def furniture_inside(scene: Scene, joints: np.ndarray) -> dict:
     return {"ratio": float(inside.mean()), "deepest_m": deepest, "items": entered, "unchecked_items": unchecked}
 
 
+def _in_box(points: np.ndarray, bounds: np.ndarray, slack: float = 0.0) -> np.ndarray:
+    """(...,) whether each point (..., 3) lies in the box `bounds` (2, 3) grown by `slack`."""
+    return ((points >= bounds[0] - slack) & (points <= bounds[1] + slack)).all(axis=-1)
+
+
 def _signed_distance_in_box(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
     """`exact_signed_distance` of the points (..., 3) in the mesh's bounding box, +inf for the
     rest (none of which can be inside): most of a walk's points are far from most furniture."""
-    low, high = mesh.bounds
-    boxed = ((points >= low) & (points <= high)).all(axis=-1)
+    boxed = _in_box(points, mesh.bounds)
     signed = np.full(points.shape[:-1], np.inf)
     if boxed.any():
         signed[boxed] = exact_signed_distance(mesh, points[boxed])

@@ -9,7 +9,9 @@ from model.body.skeleton import settle_body
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
 from motion.root import ROOT_DIM
-from motion.skeleton import FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, target_skeleton_positions
+from motion.skeleton import (
+    FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, on_skeleton, target_skeleton_positions,
+)
 from motion.synth.locomotion import synthesize_locomotion
 
 LENGTHS = bone_lengths(target_skeleton_positions())
@@ -68,3 +70,44 @@ def test_an_imposed_frame_keeps_its_feet():
     drifting[1:, list(FOOT_JOINTS), 0] += 0.05  # the next frames' feet elsewhere
     body, _ = settle_body(drifting, pinned)
     np.testing.assert_allclose(body[0, list(FOOT_JOINTS)], walk[0, list(FOOT_JOINTS)], atol=1e-4)
+
+
+def test_a_held_foot_stays_near_the_network_s_foot():
+    from model.body.skeleton import PLANT_REACH_M
+
+    stand = np.repeat(_walk(1), 30, axis=0)
+    sliding = stand.copy()
+    sliding[:, list(FOOT_JOINTS), 0] += np.linspace(0.0, 0.3, 30)[:, None]  # the feet glide 30 cm on the floor
+    body, _ = settle_body(sliding)
+    own = on_skeleton(sliding)  # the network's feet at the skeleton's bone lengths
+    offset = np.linalg.norm((body - own)[:, list(FOOT_JOINTS)][..., [0, 2]], axis=-1)
+    assert offset.max() <= PLANT_REACH_M + 1e-6
+    planted = 8  # the right ankle: its foot is on the floor in this frame of the walk
+    travel = np.linalg.norm(np.diff(body[:, planted][:, [0, 2]], axis=0), axis=-1).sum()
+    own_travel = np.linalg.norm(np.diff(own[:, planted][:, [0, 2]], axis=0), axis=-1).sum()
+    assert travel < own_travel - 0.8 * PLANT_REACH_M  # still held, as far as its reach
+
+
+def test_a_thigh_out_of_the_hip_range_is_turned_to_its_edge_and_an_imposed_frame_is_not():
+    from motion.quality import implausible_frames
+
+    walk = _walk(20)
+    bent = walk.copy()
+    hip = walk[:, [LEFT_HIP]]
+    leg = [4, 7, 10]  # left knee, ankle, toe: the leg swung 100 degrees back about the hip's left axis
+    across = walk[:, 2] - walk[:, 1]
+    axis = across / np.linalg.norm(across, axis=-1, keepdims=True)
+    angle = np.radians(-100.0)
+    vectors = walk[:, leg] - hip
+    along = (vectors * axis[:, None]).sum(-1, keepdims=True) * axis[:, None]
+    bent[:, leg] = hip + along + np.cos(angle) * (vectors - along) + np.sin(angle) * np.cross(axis[:, None], vectors)
+    bent[:, list(FOOT_JOINTS), 1] = np.maximum(bent[:, list(FOOT_JOINTS), 1], 0.0)
+    assert implausible_frames(bent)["hip_range"].all()
+    pinned = np.zeros(20, bool)
+    pinned[0] = True
+    body, _ = settle_body(bent, pinned)
+    flags = implausible_frames(body)
+    assert not flags["hip_range"][1:].any() and flags["hip_range"][0]  # the imposed pose is kept as it is
+    assert np.abs(bone_lengths(body)[:, 1:] / LENGTHS[1:] - 1).max() < 1e-5
+    np.testing.assert_allclose(body[:, [j for j in range(22) if j not in leg]],
+                               settle_body(walk, pinned)[0][:, [j for j in range(22) if j not in leg]], atol=0.05)
