@@ -9,13 +9,14 @@ target). `settle_body` turns them into a body:
 2. a foot near the floor is held still (`foot_planting.hold_planted`, the exact solve) and no foot
    joint goes below the floor; the leg reaches the held foot by two-bone IK with the thigh and
    shin at their skeleton lengths, and a foot the leg cannot reach is released (the ankle stops on
-   the line to it), never reached by stretching; the toe moves with its ankle. A held foot stays
-   within `PLANT_REACH_M` of where the network put it: holding it further made the legs reach
-   out of the hip's range (lifted "walks backward / sideways": thighs out of range on 8-11% of
-   the frames against the network's own 0-1%);
+   the line to it), never reached by stretching; the toe moves with its ankle;
 3. a thigh outside the human hip range (`motion.quality`'s, the plausibility check's) turns with
    its shin and foot about the hip to the range's nearest edge: a joint limit of the solve, as
-   an animation rig has (the network's own rate beside it is the `joints_network` column's).
+   an animation rig has. Holding the feet alone made the legs reach out of that range (lifted
+   "walks backward / sideways": thighs out of range on 8-11% of the frames against the
+   network's own 0-1%); the network's own rate stays measured on the `joints_network` column.
+   Limiting how far a held foot may be from the network's instead (5 cm) cost the interactions'
+   foot skating (0.005 -> 0.11) for little (the lifted FID 0.298 -> 0.281).
 
 Every bone then has its skeleton length in every frame. The interaction vectors are recomputed
 from these joints (`body_vectors`: HumanML3D's features of the body and the heading they turn by),
@@ -42,10 +43,6 @@ from motion.skeleton import FOOT_JOINTS, on_skeleton
 PLANT_STIFFNESS = 1000.0
 # The weight of an imposed frame's own foot positions (`hold_planted`'s anchors): it stays put.
 PINNED = 1e6
-# How far (m, horizontally) a held foot may be from the network's own foot: on the lifted test
-# bodies along the ground-truth paths, unlimited: thighs out of range on 4.7% of the frames, FID
-# 0.300, foot skating 0.001; 0.1: 3.1%, 0.289, 0.010; 0.05: 2.8%, 0.283, 0.017 (the data's 0.035).
-PLANT_REACH_M = 0.05
 # The hip range the solve keeps (rad): the plausibility check's, a hair inside its edges.
 _EDGE = np.radians(0.5)
 HIP_FLEXION_RAD = (np.radians(HIP_FLEXION_DEG[0]) + _EDGE, np.radians(HIP_FLEXION_DEG[1]) - _EDGE)
@@ -62,11 +59,7 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
     weights = torch.maximum(weights, weights[..., FOOT_PARTNER])  # a foot is held as a whole
     anchors = None if pinned is None else 1.0 + PINNED * pinned.to(joints.dtype)
     targets = joints[:, :, feet].clone()
-    own = joints[:, :, feet, 0::2]
-    offset = hold_planted(own, weights, stiffness, anchors) - own
-    # A foot moves as a whole: its ankle's and toe's offsets shrink alike to PLANT_REACH_M.
-    shrink = (PLANT_REACH_M / offset.norm(dim=-1, keepdim=True).clamp(min=1e-9)).clamp(max=1.0)
-    targets[..., 0::2] = own + offset * torch.minimum(shrink, shrink[..., FOOT_PARTNER, :])
+    targets[..., 0::2] = hold_planted(joints[:, :, feet, 0::2], weights, stiffness, anchors)
     moved = joints.clone()
     for index, (hip, knee, ankle, toe) in enumerate(LEGS):
         ankle_target, toe_target = targets[:, :, index], targets[:, :, index + 2]

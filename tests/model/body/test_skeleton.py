@@ -9,9 +9,7 @@ from model.body.skeleton import settle_body
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
 from motion.root import ROOT_DIM
-from motion.skeleton import (
-    FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, on_skeleton, target_skeleton_positions,
-)
+from motion.skeleton import FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, target_skeleton_positions
 from motion.synth.locomotion import synthesize_locomotion
 
 LENGTHS = bone_lengths(target_skeleton_positions())
@@ -70,22 +68,6 @@ def test_an_imposed_frame_keeps_its_feet():
     drifting[1:, list(FOOT_JOINTS), 0] += 0.05  # the next frames' feet elsewhere
     body, _ = settle_body(drifting, pinned)
     np.testing.assert_allclose(body[0, list(FOOT_JOINTS)], walk[0, list(FOOT_JOINTS)], atol=1e-4)
-
-
-def test_a_held_foot_stays_near_the_network_s_foot():
-    from model.body.skeleton import PLANT_REACH_M
-
-    stand = np.repeat(_walk(1), 30, axis=0)
-    sliding = stand.copy()
-    sliding[:, list(FOOT_JOINTS), 0] += np.linspace(0.0, 0.3, 30)[:, None]  # the feet glide 30 cm on the floor
-    body, _ = settle_body(sliding)
-    own = on_skeleton(sliding)  # the network's feet at the skeleton's bone lengths
-    offset = np.linalg.norm((body - own)[:, list(FOOT_JOINTS)][..., [0, 2]], axis=-1)
-    assert offset.max() <= PLANT_REACH_M + 1e-6
-    planted = 8  # the right ankle: its foot is on the floor in this frame of the walk
-    travel = np.linalg.norm(np.diff(body[:, planted][:, [0, 2]], axis=0), axis=-1).sum()
-    own_travel = np.linalg.norm(np.diff(own[:, planted][:, [0, 2]], axis=0), axis=-1).sum()
-    assert travel < own_travel - 0.8 * PLANT_REACH_M  # still held, as far as its reach
 
 
 def test_a_thigh_out_of_the_hip_range_is_turned_to_its_edge_and_an_imposed_frame_is_not():
