@@ -317,9 +317,10 @@ def _small(stage: str) -> RunConfig:
     lengths, positions through the 6-D rotations), weighted so that together they are about half
     the feature MSE in the first hundred steps (at 20/100/100/20 they outweighed it), and with the
     pose-range prior (thighs inside the human hip range, feet above the floor: without it the
-    lifted bodies' thighs left that range on 9% of the frames, the ground truth's never). The
-    base draws the lifting condition twice as often as each other kind: lifting is what Table 1
-    and `generate` ask of it, and its failures were the lifted bodies'.
+    lifted bodies' thighs left that range on 9% of the frames, the ground truth's never). Drawing
+    the lifting condition twice as often (mask weights 1, 2, 1, 1) left the lifted bodies' FID
+    along the ground-truth paths where it was (0.300 against 0.292) and moved the guided
+    interactions off their goals (0.143 m against 0.104): each kind is drawn alike.
     """
     navigation = stage in ("nav-base", "nav-scene")  # nav-body's frames are bodies
     return RunConfig(
@@ -336,7 +337,6 @@ def _small(stage: str) -> RunConfig:
                           collision_weight=100.0, root_weight=20.0,
                           foot_contact_weight=10.0, joint_position_weight=10.0, joint_velocity_weight=50.0,
                           bone_length_weight=50.0, rotation_position_weight=5.0, pose_range_weight=10.0,
-                          mask_weights=(1.0, 2.0, 1.0, 1.0),
                           penetration_weight=0.03 if stage == "body-object" else 0.0),
     )
 

@@ -52,3 +52,22 @@ def test_the_goal_keeps_the_preferred_distance_where_the_floor_allows():
     goal, _ = approach(seat, blocked, blocked.reachable(np.array([0.5, 0.5])))
     assert blocked.free(goal.position[[0, 2]], 0.2)
     assert np.linalg.norm(goal.position[[0, 2]] - ahead) > 0.3
+
+
+def test_a_sofa_behind_a_table_is_sat_on_at_the_place_in_front_of_the_free_floor():
+    from model.nav.goals import SEAT_PLACE_HALF_WIDTH, seat_places
+
+    seat, grid = _room_with("sofa", np.pi / 2)  # the seat faces +x, its width along z
+    places = seat_places(seat, np.array([1.0, 0.0]))
+    assert places[0] == 0.0 and len(places) >= 3 and sorted(map(abs, places)) == list(map(abs, places))
+    assert max(map(abs, places)) <= max(seat.edge(np.array([0.0, 1.0])), seat.edge(np.array([0.0, -1.0]))) - SEAT_PLACE_HALF_WIDTH
+    walkable = grid.walkable.copy()
+    walkable[8:21, 24:34] = False  # a table in front (+x) of the centre and the sofa's -z half
+    table = WalkGrid(walkable, 0.1, 0.0, 0.0)
+    goal, seated = approach(seat, table, table.reachable(np.array([0.5, 0.5])))
+    shift = seated.position[2] - seat.centre[1]
+    assert shift > 0.2  # the place towards +z, in front of the free floor
+    assert abs(goal.position[2] - seated.position[2]) < 0.35  # walked to straight ahead of it
+    # A dining chair has one place: its centre.
+    chair, _ = _room_with("dining", np.pi / 2)
+    assert seat_places(chair, np.array([1.0, 0.0])) == [0.0]
