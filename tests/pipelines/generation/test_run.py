@@ -58,7 +58,7 @@ def test_generate_writes_a_motion_from_the_start_to_seated_on_the_chair(runs, ho
     assert joints.shape == (report["num_frames"], 22, 3) and np.isfinite(joints).all()
     assert np.load(folder / "features.npy").shape == (len(joints), 263)
     assert not off_skeleton_frames(joints).any()  # walking, and sitting, on the dataset's skeleton
-    bvh = read_bvh(folder / "motion.bvh", 20.0).joints
+    bvh = read_bvh(folder / "motion.bvh", 20.0, up_axis="y").joints  # ours is y-up; the tiny models' poses fool the guess
     assert not off_skeleton_frames(bvh).any()
     assert {"scene", "navigation", "lifting", "interaction", "writing"} <= set(report["seconds"])
     assert report["seconds"]["model_loading"] > 0
