@@ -163,13 +163,20 @@ def _hinge_outside(angle: torch.Tensor, low: float, high: float) -> torch.Tensor
     return outside.clamp(min=0.0)
 
 
-def hip_angles(joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """(..., 2) flexion and abduction (rad) of the left and right thigh of (..., 22, 3) joints, in
-    the pelvis frame of `motion.quality.implausible_frames` (right: hip to hip; up: to spine1)."""
+def _pelvis_frame(joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(right, up, forward) unit axes (..., 3) of the pelvis of (..., 22, 3) joints, as
+    `motion.quality.implausible_frames` has them: hip to hip, towards spine1, up x right."""
     right = torch.nn.functional.normalize(joints[..., RIGHT_HIP, :] - joints[..., LEFT_HIP, :], dim=-1, eps=1e-9)
     spine = joints[..., _SPINE1, :] - joints[..., 0, :]
     up = torch.nn.functional.normalize(spine - (spine * right).sum(-1, keepdim=True) * right, dim=-1, eps=1e-9)
     forward = torch.cross(up, right, dim=-1)
+    return right, up, forward
+
+
+def hip_angles(joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(..., 2) flexion and abduction (rad) of the left and right thigh of (..., 22, 3) joints, in
+    the pelvis frame of `motion.quality.implausible_frames` (right: hip to hip; up: to spine1)."""
+    right, up, forward = _pelvis_frame(joints)
     flexion, abduction = [], []
     for hip, knee, outward in ((LEFT_HIP, LEFT_KNEE, -right), (RIGHT_HIP, RIGHT_KNEE, right)):
         thigh = joints[..., knee, :] - joints[..., hip, :]
@@ -183,10 +190,7 @@ def hip_angles(joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 def thigh_directions(joints: torch.Tensor, flexion: torch.Tensor, abduction: torch.Tensor) -> torch.Tensor:
     """(..., 2, 3) unit directions of the left and right thigh at the given (..., 2) flexion and
     abduction (rad) in the pelvis frame of (..., 22, 3) joints: the inverse of `hip_angles`."""
-    right = torch.nn.functional.normalize(joints[..., RIGHT_HIP, :] - joints[..., LEFT_HIP, :], dim=-1, eps=1e-9)
-    spine = joints[..., _SPINE1, :] - joints[..., 0, :]
-    up = torch.nn.functional.normalize(spine - (spine * right).sum(-1, keepdim=True) * right, dim=-1, eps=1e-9)
-    forward = torch.cross(up, right, dim=-1)
+    right, up, forward = _pelvis_frame(joints)
     outward = torch.stack([-right, right], dim=-2)
     sagittal = torch.sin(flexion)[..., None] * forward[..., None, :] - torch.cos(flexion)[..., None] * up[..., None, :]
     return torch.cos(abduction)[..., None] * sagittal + torch.sin(abduction)[..., None] * outward
