@@ -22,6 +22,7 @@ follows x_t (`DenoiserConfig.xt_skip`) carries each step's planting to the next.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 from model.body.joints import interaction_to_joints
@@ -44,6 +45,9 @@ from motion.skeleton import (
 # How far a straightened leg may stretch to keep a held ankle (`two_bone_ik`): not at all, a
 # foot the leg cannot reach is released.
 STRETCH = 1.0
+# How far off the toes' side of the hip-ankle line a knee may bend (`two_bone_ik`): in the data
+# the bend is within 12.5 degrees of it in 99% of the bent-knee frames, 38 at most.
+KNEE_PLANE_DEG = 40.0
 # The data weight of a frame whose pose is known, against 1 elsewhere: it stays where it is.
 KNOWN_ANCHOR = 1e4
 # FOOT_JOINTS order (left ankle, right ankle, left toe, right toe): the other joint of each foot.
@@ -87,8 +91,9 @@ def two_bone_ik(hip: torch.Tensor, knee: torch.Tensor, ankle: torch.Tensor, targ
     the old knee. A target beyond the leg's reach straightens the leg (stretched by the factor
     `stretch` at most; 1: not at all) and the ankle stops on the line to the target (it lifts off,
     as a heel does at the end of a stance). With `toes` (..., 3), the foot's forward direction,
-    the knee bends forwards (towards the toes' side of the hip-ankle line, as a knee does): an old
-    knee behind that line, or on it, would bend it backwards."""
+    the knee bends forwards, as a hinge does: its bend, off the hip-ankle line, is turned towards
+    the toes' side of that line until it is at most `KNEE_PLANE_DEG` from it (an old knee behind
+    the line, beside it or on it would bend the knee backwards or sideways)."""
     thigh = (knee - hip).norm(dim=-1, keepdim=True)
     shin = (ankle - knee).norm(dim=-1, keepdim=True)
     reach = target - hip
@@ -103,10 +108,14 @@ def two_bone_ik(hip: torch.Tensor, knee: torch.Tensor, ankle: torch.Tensor, targ
     bend = bend - (bend * axis).sum(-1, keepdim=True) * axis
     if toes is not None:
         forward = toes - (toes * axis).sum(-1, keepdim=True) * axis
-        behind = (bend * forward).sum(-1, keepdim=True) < 0
+        forward = forward / forward.norm(dim=-1, keepdim=True).clamp(min=1e-9)
+        ahead = (bend * forward).sum(-1, keepdim=True)
+        side = bend - ahead * forward
+        width = side.norm(dim=-1, keepdim=True)
+        angle = torch.atan2(width, ahead).clamp(max=np.radians(KNEE_PLANE_DEG))
+        turned = torch.cos(angle) * forward + torch.sin(angle) * side / width.clamp(min=1e-9)
         flat = bend.norm(dim=-1, keepdim=True) < 0.02 * thigh  # a straight leg: no plane to keep
-        bend = torch.where(behind, -bend, bend)
-        bend = torch.where(flat, forward, bend)
+        bend = torch.where(flat, forward, turned)
     bend = bend / bend.norm(dim=-1, keepdim=True).clamp(min=1e-6)
     return hip + along * axis + across * bend, hip + distance * axis
 

@@ -12,7 +12,9 @@ target). `settle_body` turns them into a body:
    the line to it), never reached by stretching; the toe moves with its ankle;
 3. a thigh outside the human hip range (`motion.quality`'s, the plausibility check's) turns with
    its shin and foot about the hip to the range's nearest edge: a joint limit of the solve, as
-   an animation rig has. Holding the feet alone made the legs reach out of that range (lifted
+   an animation rig has; a foot the turn took under the floor (a straight leg turned down under
+   a low pelvis) is lifted back onto it by the knee (the same IK), and the limit applied again.
+   Holding the feet alone made the legs reach out of that range (lifted
    "walks backward / sideways": thighs out of range on 8-11% of the frames against the
    network's own 0-1%); the network's own rate stays measured on the `joints_network` column.
    Limiting how far a held foot may be from the network's instead (5 cm) cost the interactions'
@@ -60,16 +62,24 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
     anchors = None if pinned is None else 1.0 + PINNED * pinned.to(joints.dtype)
     targets = joints[:, :, feet].clone()
     targets[..., 0::2] = hold_planted(joints[:, :, feet, 0::2], weights, stiffness, anchors)
+    limited = within_hip_range(_legs_to(joints, targets), pinned)
+    sunk = (limited[:, :, feet, 1] < 0).any(-1)[..., None, None]  # a turned leg took its foot under the floor
+    return within_hip_range(torch.where(sunk, _legs_to(limited, limited[:, :, feet]), limited), pinned)
+
+
+def _legs_to(joints: torch.Tensor, feet: torch.Tensor) -> torch.Tensor:
+    """(B, N, 22, 3) joints whose legs reach (two-bone IK at their lengths) for the (B, N, 4, 3)
+    foot joint targets (`FOOT_JOINTS` order) raised onto the floor; each toe moves with its ankle."""
     moved = joints.clone()
     for index, (hip, knee, ankle, toe) in enumerate(LEGS):
-        ankle_target, toe_target = targets[:, :, index], targets[:, :, index + 2]
+        ankle_target, toe_target = feet[:, :, index], feet[:, :, index + 2]
         lift = torch.relu(-torch.minimum(ankle_target[..., 1], toe_target[..., 1]))  # onto the floor
         ankle_target = ankle_target + torch.stack([torch.zeros_like(lift), lift, torch.zeros_like(lift)], -1)
         toes = joints[:, :, toe] - joints[:, :, ankle]
         moved[:, :, knee], moved[:, :, ankle] = two_bone_ik(joints[:, :, hip], joints[:, :, knee],
                                                              joints[:, :, ankle], ankle_target, toes=toes)
         moved[:, :, toe] = joints[:, :, toe] + moved[:, :, ankle] - joints[:, :, ankle]
-    return within_hip_range(moved, pinned)
+    return moved
 
 
 def within_hip_range(joints: torch.Tensor, pinned: torch.Tensor | None = None) -> torch.Tensor:

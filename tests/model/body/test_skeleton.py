@@ -93,3 +93,27 @@ def test_a_thigh_out_of_the_hip_range_is_turned_to_its_edge_and_an_imposed_frame
     assert np.abs(bone_lengths(body)[:, 1:] / LENGTHS[1:] - 1).max() < 1e-5
     np.testing.assert_allclose(body[:, [j for j in range(22) if j not in leg]],
                                settle_body(walk, pinned)[0][:, [j for j in range(22) if j not in leg]], atol=0.05)
+
+
+def test_a_leg_turned_into_the_hip_range_under_a_low_pelvis_puts_its_foot_back_on_the_floor():
+    from motion.quality import implausible_frames
+
+    walk = _walk(20)
+    low = walk.copy()
+    low[..., 1] -= 0.4  # a crouched body: a straight leg in the hip range would reach under the floor
+    hip = low[:, [LEFT_HIP]]
+    leg = [4, 7, 10]  # left knee, ankle, toe: swung 100 degrees back about the hip's left axis
+    across = low[:, 2] - low[:, 1]
+    axis = across / np.linalg.norm(across, axis=-1, keepdims=True)
+    vectors = low[:, leg] - hip
+    along = (vectors * axis[:, None]).sum(-1, keepdims=True) * axis[:, None]
+    angle = np.radians(-100.0)
+    low[:, leg] = hip + along + np.cos(angle) * (vectors - along) + np.sin(angle) * np.cross(axis[:, None], vectors)
+    others = [j for j in FOOT_JOINTS if j not in leg]
+    low[:, others, 1] = np.maximum(low[:, others, 1], 0.0)
+    assert implausible_frames(low)["hip_range"].all()
+    body, _ = settle_body(low)
+    flags = implausible_frames(body)
+    assert not flags["hip_range"].any() and not flags["foot_below_floor"].any()
+    assert body[:, list(FOOT_JOINTS), 1].min() > -1e-4
+    assert np.abs(bone_lengths(body)[:, 1:] / LENGTHS[1:] - 1).max() < 1e-5
