@@ -99,7 +99,7 @@ class TrainPipelineConfig:
     """
 
     preset: str = "small"
-    nav_base: StageSettings = field(default_factory=lambda: StageSettings(2000, batch_size=32))
+    nav_base: StageSettings = field(default_factory=lambda: StageSettings(6000, batch_size=32))
     nav_scene: StageSettings = field(default_factory=lambda: StageSettings(1500, batch_size=32))
     body_base: StageSettings = field(default_factory=lambda: StageSettings(3500, batch_size=32))
     body_object: StageSettings = field(default_factory=lambda: StageSettings(1200, batch_size=16))
