@@ -6,7 +6,10 @@ target). `settle_body` turns them into a body:
 
 1. every bone keeps the direction the network gave it and takes its skeleton length, the pelvis
    staying where the sampler put it (`motion.skeleton.on_skeleton`);
-2. a foot near the floor is held still (`foot_planting.hold_planted`, the exact solve) and no foot
+2. the feet of the frames after an imposed pose (the interaction's start, a walk after standing
+   up) start from that pose's feet and reach the network's over `EASE_FRAMES` frames
+   (`ease_from_pins`): a network foot elsewhere would otherwise jump there in one frame (0.8 m at
+   one held-out join); then a foot near the floor is held still (`foot_planting.hold_planted`, the exact solve) and no foot
    joint goes below the floor; the leg reaches the held foot by two-bone IK with the thigh and
    shin at their skeleton lengths, and a foot the leg cannot reach is released (the ankle stops on
    the line to it), never reached by stretching; the toe moves with its ankle;
@@ -36,6 +39,7 @@ import torch
 
 from model.body.foot_planting import FOOT_PARTNER, LEGS, hold_planted, planted_weights, two_bone_ik
 from model.body.joints import clamp_to_range, hip_angles, thigh_directions
+from model.body.known_blend import blend_weights
 from motion.features import ROT6D, facing_heading, recover_root, skeleton_joints_to_features
 from motion.quality import HIP_ABDUCTION_DEG, HIP_FLEXION_DEG, SKATE_HEIGHT_M
 from motion.root import ROOT_DIM
@@ -45,6 +49,8 @@ from motion.skeleton import FOOT_JOINTS, on_skeleton
 PLANT_STIFFNESS = 1000.0
 # The weight of an imposed frame's own foot positions (`hold_planted`'s anchors): it stays put.
 PINNED = 1e6
+# Frames over which the feet of the frames after an imposed pose come from its feet (`ease_from_pins`).
+EASE_FRAMES = 8
 # The hip range the solve keeps (rad): the plausibility check's, a hair inside its edges.
 _EDGE = np.radians(0.5)
 HIP_FLEXION_RAD = (np.radians(HIP_FLEXION_DEG[0]) + _EDGE, np.radians(HIP_FLEXION_DEG[1]) - _EDGE)
@@ -62,9 +68,27 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
     anchors = None if pinned is None else 1.0 + PINNED * pinned.to(joints.dtype)
     targets = joints[:, :, feet].clone()
     targets[..., 0::2] = hold_planted(joints[:, :, feet, 0::2], weights, stiffness, anchors)
+    if pinned is not None:
+        targets = ease_from_pins(targets, pinned.bool())
     limited = within_hip_range(_legs_to(joints, targets), pinned)
     sunk = (limited[:, :, feet, 1] < 0).any(-1)[..., None, None]  # a turned leg took its foot under the floor
     return within_hip_range(torch.where(sunk, _legs_to(limited, limited[:, :, feet]), limited), pinned)
+
+
+def ease_from_pins(feet: torch.Tensor, pinned: torch.Tensor, frames: int = EASE_FRAMES) -> torch.Tensor:
+    """(B, N, J, 3) foot targets whose frames after each last `pinned` (B, N) frame of a run
+    start from that frame's feet: frame p + j moves towards the pinned frame p by the fade
+    w(j) = cos^2(pi j / (2 frames)) of the gap (`model.body.known_blend`'s), so that a network
+    foot elsewhere than the imposed pose's is reached over `frames` frames, not in one."""
+    fade = blend_weights(frames, feet.dtype)[frames:]  # w(1) .. w(frames - 1)
+    eased = feet.clone()
+    last = pinned & ~torch.nn.functional.pad(pinned[:, 1:], (0, 1))
+    for batch, frame in last.nonzero().tolist():
+        for offset, weight in enumerate(fade[: feet.shape[1] - frame - 1], start=1):
+            if pinned[batch, frame + offset]:
+                break
+            eased[batch, frame + offset] += weight * (feet[batch, frame] - feet[batch, frame + offset])
+    return eased
 
 
 def _legs_to(joints: torch.Tensor, feet: torch.Tensor) -> torch.Tensor:

@@ -9,7 +9,7 @@ from model.body.skeleton import settle_body
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
 from motion.root import ROOT_DIM
-from motion.skeleton import FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, target_skeleton_positions
+from motion.skeleton import FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, on_skeleton, target_skeleton_positions
 from motion.synth.locomotion import synthesize_locomotion
 
 LENGTHS = bone_lengths(target_skeleton_positions())
@@ -116,4 +116,22 @@ def test_a_leg_turned_into_the_hip_range_under_a_low_pelvis_puts_its_foot_back_o
     flags = implausible_frames(body)
     assert not flags["hip_range"].any() and not flags["foot_below_floor"].any()
     assert body[:, list(FOOT_JOINTS), 1].min() > -1e-4
+    assert np.abs(bone_lengths(body)[:, 1:] / LENGTHS[1:] - 1).max() < 1e-5
+
+
+def test_the_feet_after_an_imposed_pose_start_from_its_feet_not_one_frame_away():
+    walk = _walk(30)
+    imposed = walk.copy()
+    imposed[0, [LEFT_ANKLE, LEFT_FOOT], 0] += 0.4  # the imposed pose's left foot 0.4 m beside the network's next one
+    imposed[0, 4, 0] += 0.2
+    pinned = np.zeros(30, bool)
+    pinned[0] = True
+    body, _ = settle_body(on_skeleton(imposed), pinned)
+    np.testing.assert_allclose(body[0], on_skeleton(imposed)[0], atol=1e-4)
+    def foot_steps(motion):
+        return np.linalg.norm(np.diff(motion[:, [LEFT_ANKLE, LEFT_FOOT]], axis=0), axis=-1).max(-1)
+
+    steps, own = foot_steps(body), foot_steps(on_skeleton(walk))
+    assert steps[0] < 0.1  # not the 0.4 m gap in one frame (the swinging foot's own step is 0.28)
+    assert (steps - own).max() < 0.16  # the gap spread over frames: well under half of it in any one
     assert np.abs(bone_lengths(body)[:, 1:] / LENGTHS[1:] - 1).max() < 1e-5
