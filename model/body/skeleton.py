@@ -9,8 +9,8 @@ target). `settle_body` turns them into a body:
 2. the feet of the frames after an imposed pose (the interaction's start, a walk after standing
    up) start from that pose's feet and reach the network's over `EASE_FRAMES` frames
    (`ease_from_pins`): a network foot elsewhere would otherwise jump there in one frame (0.8 m at
-   one held-out join); then a foot near the floor is held still (`foot_planting.hold_planted`, the exact solve) and no foot
-   joint goes below the floor; the leg reaches the held foot by two-bone IK with the thigh and
+   one held-out join); then a foot near the floor is held still (`foot_planting.hold_planted`,
+   the exact solve) and no foot joint goes below the floor; the leg reaches the held foot by two-bone IK with the thigh and
    shin at their skeleton lengths, and a foot the leg cannot reach is released (the ankle stops on
    the line to it), never reached by stretching; the toe moves with its ankle;
 3. a thigh outside the human hip range (`motion.quality`'s, the plausibility check's) turns with
