@@ -16,10 +16,6 @@ SceneBranch = Literal["none", "controlnet", "single"]
 # Stiffness of the foot planting when lifting (`model.body.foot_planting`): on 32 nav-scene test
 # samples lifted by the `small` body-base, 300 left 18% of the frames skating, 1000 5%.
 LIFT_FOOT_PLANTING = 1000.0
-# Test-time interaction goal guidance J_g (`generate`, `make eval`'s guided row), chosen on the
-# SAMP augmentation's val split (132 rows, seeds 0 and 1, body-object, J_p 1): goal position
-# error 0.113 / 0.116 m at 100, 0.087 / 0.094 at 200, 0.128 at 400; the paper's 1000 overshoots.
-INTERACTION_GOAL_WEIGHT = 200.0
 Stage = Literal["nav-base", "nav-scene", "body-base", "body-object", "nav-body"]
 # `small`'s steps of nav-body (Table 4's full-body representation, not trained by `make train`):
 # about 10 minutes on 2 cores (a step cost 1.8 body-base steps on one thread of a loaded machine,

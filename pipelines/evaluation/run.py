@@ -41,7 +41,7 @@ from model.body.interact import interactions_to_parquet
 from model.body.lift import lift_to_parquet
 from model.body.sampling import BodySampleConfig
 from model.body.trajectory_guidance import TRAJECTORY_WEIGHT, InpaintingConfig
-from model.core.config import INTERACTION_GOAL_WEIGHT, LIFT_FOOT_PLANTING
+from model.core.config import LIFT_FOOT_PLANTING
 from model.core.data import Progress
 from model.evaluator.metrics import frechet_distance, score_samples
 from model.evaluator.net import load_evaluator
@@ -83,7 +83,9 @@ class EvalConfig:
         nav_goal_weight: navigation guidance J_g of the guided rows (the paper: 30).
         collision_weight: navigation guidance J_c of the guided rows (the paper: 1000).
         interaction_goal_weight: interaction guidance J_g of the guided rows (the paper: 1000,
-            which overshoots with these models; `model.core.config.INTERACTION_GOAL_WEIGHT`).
+            which overshoots with these models), chosen on the SAMP augmentation's val split (132
+            rows, seeds 0 and 1, body-object, J_p 1): goal position error 0.113 / 0.116 m at 100,
+            0.087 / 0.094 at 200, 0.128 at 400. `generate` keeps its own 100 (`GenerateConfig`).
         penetration_weight: interaction guidance J_p of the guided rows (the paper's 10 is on
             its mean depth through the denoiser; ours is a step on x0 itself, `model.core.guidance`).
         foot_planting: stiffness of the foot planting when lifting the navigation rows
@@ -101,7 +103,7 @@ class EvalConfig:
     limit: int | None = None
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
-    interaction_goal_weight: float = INTERACTION_GOAL_WEIGHT
+    interaction_goal_weight: float = 200.0
     penetration_weight: float = 1.0
     foot_planting: float = LIFT_FOOT_PLANTING
     trajectory_weight: float = TRAJECTORY_WEIGHT
