@@ -151,9 +151,9 @@ def walk_scene(base: Scene, start: Pose, text: str, margin: float, option: str) 
     routed from there (`route_between`)."""
     xz = start.position[[0, 2]]
     route = route_between(base.grid, xz, base.nav_goal.position[[0, 2]], margin, option)
-    return Scene(base.room, base.floor_map, base.grid, base.chair, base.chair_mesh, base.seat,
+    return Scene(base.room, base.floor_map, base.grid, base.goals,
                  Pose(np.array([xz[0], base.room.floor_height, xz[1]]), float(start.yaw)), base.nav_goal,
-                 base.seated, route, walking_speed(text))
+                 route, walking_speed(text))
 
 
 def _first_seat(steps: list[PlanStep]) -> str:
@@ -211,13 +211,12 @@ def plan_legs(steps: list[PlanStep], room: Room, floor_map: FloorMap, grid: Walk
             goal = Pose(np.array([step.pose[0], STANDING_PELVIS_HEIGHT, step.pose[1]]), step.pose[2])
             if not grid.free(np.array(step.pose[:2])):
                 raise UsageError(f"{where}: walk_to ({step.pose[0]}, {step.pose[1]}) is not on the walkable floor")
-            base = Scene(room, floor_map, grid, None, None, None, position, goal, None, np.zeros((0, 2)), 0.0)
+            base = Scene(room, floor_map, grid, None, position, goal, np.zeros((0, 2)), 0.0)
             walk_to(base, step.text, number, False, where)
             position, in_front_of = goal, None
             continue
         seat = goals(step.target, f"{where}: {step.kind}", xz)
-        base = Scene(room, floor_map, grid, seat.chair, seat.chair_mesh, seat.seat, position, seat.nav_goal,
-                     seat.seated, np.zeros((0, 2)), 0.0)
+        base = Scene(room, floor_map, grid, seat, position, seat.nav_goal, np.zeros((0, 2)), 0.0)
         at_seat = in_front_of is not None and in_front_of.chair.instance_id == seat.chair.instance_id
         if step.kind == "walk_to" or not at_seat:
             if step.kind == "sit" and step.walk_text is None:

@@ -32,21 +32,46 @@ from sampaug.watertight import ChairRejected
 
 
 @dataclass(frozen=True)
+class SeatGoals:
+    """A seat of the room and the poses of sitting on it (world frame)."""
+
+    chair: FurnitureInstance
+    chair_mesh: trimesh.Trimesh  # watertight, world-placed
+    seat: Seat
+    nav_goal: Pose  # free floor in front of the seat, facing it
+    seated: Pose
+
+
+@dataclass(frozen=True)
 class Scene:
     """Everything of one walk to a seat (and sitting on it) that does not need a model (world
-    frame, metres); a walk to a pose has no seat (`chair`, `chair_mesh`, `seat`, `seated` None)."""
+    frame, metres); a walk to a pose has no seat (`goals` None, and so `chair`, `chair_mesh`,
+    `seat`, `seated`)."""
 
     room: Room
     floor_map: FloorMap
     grid: WalkGrid
-    chair: FurnitureInstance | None
-    chair_mesh: trimesh.Trimesh | None  # watertight, world-placed
-    seat: Seat | None
+    goals: SeatGoals | None
     start: Pose
-    nav_goal: Pose
-    seated: Pose | None
+    nav_goal: Pose  # where the walk ends: the seat's approach, or the pose walked to
     route: np.ndarray  # (n, 2) xz from the start to the navigation goal
     speed: float
+
+    @property
+    def chair(self) -> FurnitureInstance | None:
+        return None if self.goals is None else self.goals.chair
+
+    @property
+    def chair_mesh(self) -> trimesh.Trimesh | None:
+        return None if self.goals is None else self.goals.chair_mesh
+
+    @property
+    def seat(self) -> Seat | None:
+        return None if self.goals is None else self.goals.seat
+
+    @property
+    def seated(self) -> Pose | None:
+        return None if self.goals is None else self.goals.seated
 
 
 def _room(front: Path, future: Path, room_id: str) -> Room:
@@ -130,17 +155,6 @@ def seating(room: Room, option: str, target: str, near: np.ndarray | None = None
     return chair
 
 
-@dataclass(frozen=True)
-class SeatGoals:
-    """A seat of the room and the poses of sitting on it (world frame)."""
-
-    chair: FurnitureInstance
-    chair_mesh: trimesh.Trimesh  # watertight, world-placed
-    seat: Seat
-    nav_goal: Pose  # free floor in front of the seat, facing it
-    seated: Pose
-
-
 def seat_goals(chair: FurnitureInstance, room: Room, future: Path, grid: WalkGrid, reachable: np.ndarray,
                margin: float, option: str | None = None) -> SeatGoals:
     """The seat of `chair` and its approach (in the `reachable` cells) and seated poses; a
@@ -209,9 +223,8 @@ def prepare_scene(front: Path, future: Path, room_id: str, target: str, start: s
     start_xz = np.array(start_pose[:2])
     route = route_between(grid, start_xz, goals.nav_goal.position[[0, 2]], margin, f"--start {start}") \
         if user_path is None else np.concatenate([start_xz[None], user_path, goals.nav_goal.position[None, [0, 2]]])
-    return Scene(room, floor_map, grid, goals.chair, goals.chair_mesh, goals.seat,
-                 Pose(np.array([start_pose[0], room.floor_height, start_pose[1]]), float(start_pose[2])),
-                 goals.nav_goal, goals.seated, route, speed)
+    return Scene(room, floor_map, grid, goals, Pose(np.array([start_pose[0], room.floor_height, start_pose[1]]),
+                                                    float(start_pose[2])), goals.nav_goal, route, speed)
 
 
 def check_start(grid: WalkGrid, start_pose: tuple[float, ...] | None, start: str, room_id: str) -> None:
