@@ -10,16 +10,16 @@ target). `settle_body` turns them into a body:
    up) start from that pose's feet and reach the network's over `EASE_FRAMES` frames
    (`ease_from_pins`): a network foot elsewhere would otherwise jump there in one frame (0.8 m at
    one held-out join); then a foot near the floor is held still (`foot_planting.hold_planted`,
-   the exact solve) and no foot joint goes below the floor; the leg reaches the held foot by two-bone IK with the thigh and
-   shin at their skeleton lengths, and a foot the leg cannot reach is released (the ankle stops on
-   the line to it), never reached by stretching; the toe moves with its ankle;
+   the exact solve) and no foot joint goes below the floor; the leg reaches the held foot by
+   two-bone IK with the thigh and shin at their skeleton lengths, and a foot the leg cannot
+   reach is released (the ankle stops on the line to it), never reached by stretching; the toe
+   moves with its ankle;
 3. a thigh outside the human hip range (`motion.quality`'s, the plausibility check's) turns with
    its shin and foot about the hip to the range's nearest edge: a joint limit of the solve, as
    an animation rig has; a foot the turn took under the floor (a straight leg turned down under
    a low pelvis) is lifted back onto it by the knee (the same IK), and the limit applied again.
-   Holding the feet alone made the legs reach out of that range (lifted
-   "walks backward / sideways": thighs out of range on 8-11% of the frames against the
-   network's own 0-1%); the network's own rate stays measured on the `joints_network` column.
+   Holding the feet alone made the legs reach out of that range (lifted "walks backward /
+   sideways": thighs out of range on 8-11% of the frames against the network's own 0-1%); the network's own rate stays measured on the `joints_network` column.
    Limiting how far a held foot may be from the network's instead (5 cm) cost the interactions'
    foot skating (0.005 -> 0.11) for little (the lifted FID 0.298 -> 0.281).
 
@@ -72,6 +72,8 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
         targets = ease_from_pins(targets, pinned.bool())
     limited = within_hip_range(_legs_to(joints, targets), pinned)
     sunk = (limited[:, :, feet, 1] < 0).any(-1)[..., None, None]  # a turned leg took its foot under the floor
+    if not bool(sunk.any()):
+        return limited
     return within_hip_range(torch.where(sunk, _legs_to(limited, limited[:, :, feet]), limited), pinned)
 
 

@@ -9,7 +9,8 @@ from model.body.skeleton import settle_body
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
 from motion.root import ROOT_DIM
-from motion.skeleton import FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, on_skeleton, target_skeleton_positions
+from motion.skeleton import (FOOT_JOINTS, LEFT_ANKLE, LEFT_FOOT, LEFT_HIP, bone_lengths, on_skeleton,
+                             target_skeleton_positions)
 from motion.synth.locomotion import synthesize_locomotion
 
 LENGTHS = bone_lengths(target_skeleton_positions())
@@ -128,6 +129,7 @@ def test_the_feet_after_an_imposed_pose_start_from_its_feet_not_one_frame_away()
     pinned[0] = True
     body, _ = settle_body(on_skeleton(imposed), pinned)
     np.testing.assert_allclose(body[0], on_skeleton(imposed)[0], atol=1e-4)
+
     def foot_steps(motion):
         return np.linalg.norm(np.diff(motion[:, [LEFT_ANKLE, LEFT_FOOT]], axis=0), axis=-1).max(-1)
 

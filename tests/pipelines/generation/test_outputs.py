@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from pipelines.generation.outputs import join_check
 from motion.synth.locomotion import synthesize_locomotion
+from pipelines.generation.outputs import join_check
 
 
 def _walk() -> np.ndarray:
