@@ -41,6 +41,7 @@ from model.stages.train import train
 from model.stages.trained import model_from_checkpoint
 from motion.features import features_to_joints
 from motion.root import features_to_root
+from pipelines.checks import UsageError
 from pipelines.jobs import Job, run_jobs
 
 NAV = ("nav-base", "nav-scene")
@@ -141,8 +142,11 @@ class _Ledger:
         if self.path.is_file():
             stored = json.loads(self.path.read_text())
             if stored["settings"] != settings:
-                raise ValueError(f"{self.path}: RUNS was made with other settings ({stored['settings']}); "
-                                 f"choose another RUNS folder or delete it")
+                changed = sorted(k for k in settings.keys() | stored["settings"].keys()
+                                 if settings.get(k) != stored["settings"].get(k))
+                raise UsageError(f"{self.path}: RUNS was made with other settings ({', '.join(changed)}: "
+                                 f"{ {k: stored['settings'].get(k) for k in changed} }); choose another "
+                                 f"RUNS folder or delete it")
             self.data = stored
         else:
             self._write()

@@ -6,6 +6,7 @@ import torch
 from contract.errors import DatasetError
 from model.core.config import RunConfig
 from model.synthetic import SyntheticConfig, write_synthetic_dataset, write_synthetic_interactions
+from pipelines.checks import UsageError
 from pipelines.cli.main import main
 from pipelines.train import (
     LEDGER,
@@ -73,7 +74,7 @@ def test_rerun_skips_finished_stages_and_redoes_a_missing_one(data, tmp_path):
 def test_other_settings_are_refused(data, tmp_path):
     runs = tmp_path / "runs"
     run_train_pipeline(data, runs, _tiny())
-    with pytest.raises(ValueError, match="stages.json.*other settings"):
+    with pytest.raises(UsageError, match="stages.json.*other settings.*nav_base"):
         run_train_pipeline(data, runs, _tiny(steps=3))
 
 
