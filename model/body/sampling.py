@@ -90,9 +90,10 @@ class GeneratedBody:
     network_joints: np.ndarray
 
 
-def _output_body(request: BodyRequest, vectors: np.ndarray, joints: np.ndarray, skeleton: bool) -> GeneratedBody:
-    """The body of one sampled motion: on the skeleton (`settle_body`) unless `skeleton` is off;
-    a pose that gives no features keeps the network's vectors beside the settled joints."""
+def output_body(request: BodyRequest, vectors: np.ndarray, joints: np.ndarray, skeleton: bool = True) -> GeneratedBody:
+    """The body of one sampled motion (its vectors (N, 268) and network joints (N, 22, 3)): on
+    the skeleton (`settle_body`) unless `skeleton` is off; a pose that gives no features keeps
+    the network's vectors beside the settled joints."""
     network = joints.astype(np.float32)
     vectors = vectors.astype(np.float32)
     if not skeleton:
@@ -182,7 +183,7 @@ def generate_bodies(trained: TrainedModel, requests: Sequence[BodyRequest], cfg:
         vectors = vectors.cpu().numpy()
         for row, request in enumerate(chunk):
             n = lengths[row]
-            generated.append(_output_body(request, vectors[row, :n], joints[row, :n], cfg.skeleton))
+            generated.append(output_body(request, vectors[row, :n], joints[row, :n], cfg.skeleton))
         if progress is not None:
             progress(len(chunk))
     return generated

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from model.body.foot_planting import FOOT_PARTNER, LEGS, hold_planted, planted_weights, two_bone_ik
 from model.body.joints import clamp_to_range, hip_angles, thigh_directions
@@ -49,6 +50,9 @@ from motion.skeleton import FOOT_JOINTS, on_skeleton
 PLANT_STIFFNESS = 1000.0
 # The weight of an imposed frame's own foot positions (`hold_planted`'s anchors): it stays put.
 PINNED = 1e6
+# The fastest a foot joint moves (m per frame, 20 fps): the Loco-3D-FRONT walks' fastest foot step
+# is 0.32 m (p99.9 0.28); the lifted network's reached 1.09 (p99.9 0.58), its hold 1.43.
+FOOT_STEP_MAX_M = 0.3
 # Frames over which the feet of the frames after an imposed pose come from its feet (`ease_from_pins`).
 EASE_FRAMES = 8
 # The hip range the solve keeps (rad): the plausibility check's, a hair inside its edges.
@@ -67,14 +71,78 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
     weights = torch.maximum(weights, weights[..., FOOT_PARTNER])  # a foot is held as a whole
     anchors = None if pinned is None else 1.0 + PINNED * pinned.to(joints.dtype)
     targets = joints[:, :, feet].clone()
-    targets[..., 0::2] = hold_planted(joints[:, :, feet, 0::2], weights, stiffness, anchors)
+    free = joints[:, :, feet, 0::2]
+    targets[..., 0::2] = ease_hold_edges(free, hold_planted(free, weights, stiffness, anchors), weights)
     if pinned is not None:
-        targets = ease_from_pins(targets, pinned.bool())
+        targets = torch.where(pinned.bool()[..., None, None], joints[:, :, feet], ease_from_pins(targets, pinned.bool()))
+    targets = within_foot_speed(targets, valid, pinned)
     limited = within_hip_range(_legs_to(joints, targets), pinned)
     sunk = (limited[:, :, feet, 1] < 0).any(-1)[..., None, None]  # a turned leg took its foot under the floor
     if not bool(sunk.any()):
         return limited
     return within_hip_range(torch.where(sunk, _legs_to(limited, limited[:, :, feet]), limited), pinned)
+
+
+def within_foot_speed(feet: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor | None = None,
+                      limit: float = FOOT_STEP_MAX_M) -> torch.Tensor:
+    """(B, N, J, 3) foot targets whose steps are at most `limit` (m per frame): the mean of a
+    forward and a backward pass that each follow the targets at that speed at most, so that a
+    foot the network (or its hold) put elsewhere in one frame gets there over the frames around
+    it. A frame within the limit of both neighbours is unchanged, a `pinned` (B, N) frame (an
+    imposed pose) stays where it is; padding (`valid` (B, N)) is left as it is and does not move
+    the rest."""
+    lengths = valid.sum(-1).tolist()
+    pins = torch.zeros(feet.shape[:2], dtype=torch.bool) if pinned is None else pinned.bool()
+
+    def follow(track: torch.Tensor, fixed: list[bool]) -> torch.Tensor:
+        out = track.clone()
+        for n in range(1, len(track)):
+            if fixed[n]:
+                continue
+            step = track[n] - out[n - 1]
+            norm = step.norm(dim=-1, keepdim=True)
+            out[n] = out[n - 1] + step * torch.clamp(limit / norm.clamp(min=1e-12), max=1.0)
+        return out
+
+    limited = feet.clone()
+    for batch, length in enumerate(lengths):
+        track, fixed = feet[batch, :length], pins[batch, :length].tolist()
+        if length < 2 or bool((track.diff(dim=0).norm(dim=-1) <= limit).all()):
+            continue
+        limited[batch, :length] = 0.5 * (follow(track, fixed) + follow(track.flip(0), fixed[::-1]).flip(0))
+    return limited
+
+
+def ease_hold_edges(free: torch.Tensor, held: torch.Tensor, weights: torch.Tensor,
+                    frames: int = EASE_FRAMES) -> torch.Tensor:
+    """(B, N, F, C) the `held` foot positions (`hold_planted` of `free`, under its per-step
+    `weights` (B, N - 1, F)) on the planted frames, and on the others their free positions moved
+    by the hold's correction at the nearest planted frame before and after, each faded by
+    `model.body.known_blend`'s w of the distance to it (0 from `frames` on; the two normalised
+    as there). A foot the network slid while on the floor is held about the mean of its slide,
+    away from where it lands and lifts off; the hold alone put it there in one frame (steps of
+    0.3-1.1 m on held-out walks), eased it gets there over the frames of its swing."""
+    planted = torch.maximum(F.pad(weights, (0, 0, 1, 0)), F.pad(weights, (0, 0, 0, 1))) > 0.5  # (B, N, F)
+    num_frames = free.shape[1]
+    correction = held - free
+    index = torch.arange(num_frames, device=free.device)[None, :, None].expand_as(planted)
+    fade = torch.cat([blend_weights(frames, free.dtype)[frames - 1:], torch.zeros(1, dtype=free.dtype)]).to(free.device)
+
+    def nearest(marks: torch.Tensor, at: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The fade weight (B, N, F) of, and the correction at, the planted frame `marks` names."""
+        found = marks >= 0
+        weight = torch.where(found, fade[(at - marks).abs().clamp(max=frames)], torch.zeros((), dtype=free.dtype))
+        picked = torch.gather(correction, 1, marks.clamp(min=0)[..., None].expand_as(correction))
+        return weight, picked
+
+    before = torch.cummax(torch.where(planted, index, -1), dim=1).values
+    after = num_frames - 1 - torch.cummax(torch.where(planted, num_frames - 1 - index, -1).flip(1), dim=1).values.flip(1)
+    after = torch.where(after >= num_frames, torch.full_like(after, -1), after)
+    w_before, c_before = nearest(before, index)
+    w_after, c_after = nearest(after, index)
+    total = (w_before + w_after).clamp(min=1.0)[..., None]
+    eased = free + (w_before[..., None] * c_before + w_after[..., None] * c_after) / total
+    return torch.where(planted[..., None], held, eased)
 
 
 def ease_from_pins(feet: torch.Tensor, pinned: torch.Tensor, frames: int = EASE_FRAMES) -> torch.Tensor:

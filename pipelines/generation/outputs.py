@@ -27,24 +27,25 @@ JOIN_WINDOW = 5
 JOIN_SPEED_UP = 1.5
 
 
-def join_check(joints: np.ndarray, join: int, next_start: np.ndarray) -> dict[str, float]:
-    """The pelvis and joint-position steps from frame `join - 1` through `JOIN_WINDOW` frames
-    after it against the largest steps of the motion on either side of that stretch (the
-    `JOIN_WINDOW` frames before it and after it; the acceptance: at most `JOIN_SPEED_UP` times
-    those, so that a jump spread over the frames after the join fails too, and a start from
-    rest, e.g. standing up, is judged by the motion it goes on to), and how far the next
-    stage's own first frame `next_start` (22, 3) lies from the frame it starts from (0: the
-    stages meet)."""
+def join_check(joints: np.ndarray, join: int, next_start: np.ndarray, overlap: int = 0) -> dict[str, float]:
+    """The pelvis and joint-position steps from frame `join - 1` (the frame the next stage
+    starts from) through `overlap` frames of crossfade (`model.body.crossfade`) and
+    `JOIN_WINDOW` frames after it, against the largest steps of the motion on either side of
+    that stretch (the `JOIN_WINDOW` frames before it and after it; the acceptance: at most
+    `JOIN_SPEED_UP` times those, so that a jump spread over the frames after the join fails
+    too, and a start from rest, e.g. standing up, is judged by the motion it goes on to), and
+    how far the next stage's own first frame `next_start` (22, 3) lies from the frame it starts
+    from (0: the stages meet)."""
     if join < 2:
         raise ValueError(f"a join at frame {join} has no frames before it to compare with")
     steps = np.linalg.norm(np.diff(joints, axis=0), axis=-1)  # (N - 1, 22): step k goes k -> k + 1
-    at = join - 1
-    stretch = steps[at:at + JOIN_WINDOW + 1]
-    around = np.concatenate([steps[max(at - JOIN_WINDOW, 0):at], steps[at + JOIN_WINDOW + 1:at + 2 * JOIN_WINDOW + 1]])
+    at, length = join - 1, overlap + JOIN_WINDOW + 1
+    stretch = steps[at:at + length]
+    around = np.concatenate([steps[max(at - JOIN_WINDOW, 0):at], steps[at + length:at + length + JOIN_WINDOW]])
     pelvis, joint = float(stretch[:, 0].max()), float(stretch.max())
     pelvis_around, joint_around = float(around[:, 0].max()), float(around.max())
-    return {"frame": join, "pelvis_step_m": float(steps[at, 0]), "joint_step_m": float(steps[at].max()),
-            "pelvis_step_max_m": pelvis, "joint_step_max_m": joint,
+    return {"frame": join, "overlap_frames": overlap, "pelvis_step_m": float(steps[at, 0]),
+            "joint_step_m": float(steps[at].max()), "pelvis_step_max_m": pelvis, "joint_step_max_m": joint,
             "pelvis_step_max_around_m": pelvis_around, "joint_step_max_around_m": joint_around,
             "smooth": bool(pelvis <= JOIN_SPEED_UP * pelvis_around and joint <= JOIN_SPEED_UP * joint_around),
             "start_offset_m": float(np.linalg.norm(next_start - joints[join - 1], axis=-1).max())}

@@ -96,7 +96,12 @@ class GenerateConfig:
         margin: clearance (m) kept from furniture by the route, the start and the goal. On the
             same 8 rooms the whole body was inside furniture on 0.97% of the walking frames at
             0.3 m (an arm's swing into a cabinet beside the route), 0.26% at 0.4.
-        interaction_frames: frames of the sitting-down stage.
+        interaction_frames: frames of the sitting-down stage (after its crossfade with the walk).
+        join_frames: frames before a walk's end at which the sitting down after it starts, its
+            first frames fading in over the walk's last ones (`model.body.crossfade`; 0: it
+            starts from the walk's last frame). The interaction model moves from a walking pose
+            to its own within a few frames (the pelvis 0.1-0.2 m a frame, the wrists 0.2-0.3):
+            on the 12 held-out runs smooth joins 3/12 at 0 (docs/results.md).
         stand_up_frames: frames of standing up (a plan's stand_up; the SAMP augmentation's
             stand-up segments last 56-163 frames, a median of 87).
         nav_goal_weight: J_g on the navigation (0: off).
@@ -144,6 +149,7 @@ class GenerateConfig:
     blend_to: Literal["time", "pace"] = "pace"
     margin: float = 0.4
     interaction_frames: int = 120
+    join_frames: int = 20
     stand_up_frames: int = 90
     nav_goal_weight: float = 30.0
     collision_weight: float = 1000.0
@@ -195,7 +201,7 @@ def check_inputs(cfg: GenerateConfig) -> tuple[dict[str, Path], list[Leg]]:
     if not 0.0 <= cfg.blend <= 1.0:
         raise UsageError(f"--blend {cfg.blend}: must be in [0, 1]")
     for name in ("nav_goal_weight", "collision_weight", "clearance", "furniture_weight", "interaction_goal_weight",
-                 "penetration_weight", "feet_weight", "foot_planting", "known_blend"):
+                 "penetration_weight", "feet_weight", "foot_planting", "known_blend", "join_frames"):
         positive(f"--{name.replace('_', '-')}", getattr(cfg, name), allow_zero=True)
     checkpoints = stage_checkpoints(cfg.runs)
     version = Path(cfg.front).stat().st_mtime_ns
@@ -263,8 +269,10 @@ class _Clock:
 
 
 def _run_leg(cfg: GenerateConfig, leg: Leg, models: dict[str, TrainedModel], encoders: dict, state: BodyState | None,
-             lap: Callable[[str], None]) -> tuple[Segment, dict]:
-    """One leg from `state` (None: the start of the motion) and its metrics' inputs."""
+             lap: Callable[[str], None], lead_in: np.ndarray | None = None) -> tuple[Segment, dict]:
+    """One leg from `state` (None: the start of the motion) and its metrics' inputs; a sit with
+    `lead_in` (the walk's world joints from `state`'s frame on) fades in over them and lasts
+    their frames longer (`segments.interact`)."""
     scene = leg.scene
     navigation, lifting = (models["navigation"], encoders["navigation"]), (models["lifting"], encoders["lifting"])
     interaction = (models["interaction"], encoders["interaction"])
@@ -274,7 +282,8 @@ def _run_leg(cfg: GenerateConfig, leg: Leg, models: dict[str, TrainedModel], enc
         segment = walk(cfg, scene, navigation, lifting, leg.text, state, lap)
         return segment, {"scene": scene}
     if leg.kind == "sit":
-        segment = interact(cfg, scene, interaction, leg.text, state, scene.seated, cfg.interaction_frames, "sit")
+        frames = cfg.interaction_frames + (0 if lead_in is None else len(lead_in) - 1)
+        segment = interact(cfg, scene, interaction, leg.text, state, scene.seated, frames, "sit", lead_in=lead_in)
         lap("interaction")
         return segment, {"scene": scene}
     goal = standing_pose(scene.grid, state.pose(), float(models["navigation"].mean[1]))
@@ -333,9 +342,22 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
             raise UsageError(f"--steps {cfg.steps}: the {name} model ({checkpoints[name]}) was trained on "
                              f"{trained.config.diffusion.num_steps} steps, the most it can be sampled with")
     clock.take_leg()
-    state, done = None, []
+    state, done, overlaps = None, [], []
+    longest = models["interaction"].config.denoiser.max_frames
     for leg in legs:
-        segment, inputs = _run_leg(cfg, leg, models, encoders, state, clock.lap)
+        lead_in = None
+        if leg.kind == "sit" and done and done[-1][1].kind == "walk" and cfg.join_frames > 0:
+            # The sit starts `overlap` frames before the walk's end and fades in over them.
+            walked = done[-1][1]
+            overlap = min(cfg.join_frames, len(walked.joints) - 2, longest - cfg.interaction_frames)
+            if overlap > 0:
+                begin = len(walked.joints) - 1 - overlap
+                lead_in, state = walked.joints[begin:], walked.state_at(begin)
+                done[-1] = (*done[-1][:1], walked.until(begin), *done[-1][2:])
+                overlaps.append(overlap)
+        if lead_in is None and done:
+            overlaps.append(0)
+        segment, inputs = _run_leg(cfg, leg, models, encoders, state, clock.lap, lead_in)
         done.append((leg, segment, inputs, clock.take_leg()))
         state = segment.end
     # Each segment's first frame is the frame the one before ended in: the joined motion keeps it once.
@@ -349,7 +371,7 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
               **({"target": leg.scene.chair.instance_id} if leg.kind != "walk" or leg.scene.chair is not None else {}),
               "frame_range": frames, "seconds": seconds, "metrics": _leg_metrics(segment, joints[slice(*frames)], inputs)}
              for (leg, segment, inputs, seconds), frames in zip(done, ranges)]
-    joins = [{"from_step": k, "to_step": k + 1, **join_check(joints, ranges[k][0] + 1, done[k][1].joints[0])}
+    joins = [{"from_step": k, "to_step": k + 1, **join_check(joints, ranges[k][0] + 1, done[k][1].joints[0], overlaps[k - 1])}
              for k in range(1, len(done))]
     seats = [leg.scene.chair for leg in legs if leg.kind == "sit"]
     report = {

@@ -7,16 +7,18 @@ frame is that state's frame, which the joined motion keeps once) and ends in a n
 from __future__ import annotations
 
 from collections.abc import Callable
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
+from model.body.crossfade import crossfade
 from model.body.guidance import furniture_penetration_objective
 from model.body.interact import PENETRATION_MARGIN, interaction_guidance, interaction_request
 from model.body.lift import lift
 from model.body.metrics import watertight_chair
-from model.body.sampling import BodySampleConfig, GuidanceTerms, generate_bodies
+from model.body.sampling import BodySampleConfig, GuidanceTerms, generate_bodies, output_body
 from model.core.checkpoint import TrainedModel
 from model.core.guidance import GuidanceTerm
 from model.nav.floormap import RoomMap, crop_floor_map
@@ -74,6 +76,22 @@ class Segment:
     predicted_world: np.ndarray | None = None  # walk: the navigation model's own pelvis path (F, 3)
     root: np.ndarray | None = None  # walk: the trajectory lifted (F, 5), canonical
     lifted_joints: np.ndarray | None = None  # walk: the lifted joints (F, 22, 3), canonical
+    body_root: np.ndarray | None = None  # walk: the lifted body's own navigation root (F, 5), canonical
+
+    def state_at(self, frame: int) -> BodyState:
+        """A walk's state at `frame` (the state a next segment may start from)."""
+        if self.body_root is None:
+            raise ValueError(f"a {self.kind} segment keeps no state but its last")
+        return BodyState(self.end.to_world, self.end.frame_yaw, self.body_root[frame], self.features[frame],
+                         self.joints[frame])
+
+    def until(self, frame: int) -> Segment:
+        """A walk's frames up to `frame` (included), ending in its state there; the navigation
+        model's own path stays whole (its arrival is the navigation's)."""
+        cut = slice(0, frame + 1)
+        return dataclasses.replace(self, joints=self.joints[cut], features=self.features[cut], end=self.state_at(frame),
+                                   root=self.root[cut], lifted_joints=self.lifted_joints[cut],
+                                   body_root=self.body_root[cut])
 
 
 def _root(position_c: np.ndarray, yaw: float) -> np.ndarray:
@@ -148,14 +166,17 @@ def walk(cfg, scene: Scene, navigation: tuple[TrainedModel, object], lifting: tu
     joints = transform_points(to_world, lifted.joints)
     end = BodyState(to_world, scene.start.yaw, lifted.body_root[-1], lifted.features[-1], joints[-1])
     return Segment("walk", joints, lifted.features, end,
-                   transform_points(to_world, np.insert(predicted[:, [0, 2]], 1, 0.0, axis=1)), root, lifted.joints)
+                   transform_points(to_world, np.insert(predicted[:, [0, 2]], 1, 0.0, axis=1)), root, lifted.joints,
+                   lifted.body_root)
 
 
 def interact(cfg, scene: Scene, interaction: tuple[TrainedModel, object], text: str, state: BodyState,
-             goal: Pose, frames: int, kind: str, feet_weight: float = 0.0) -> Segment:
+             goal: Pose, frames: int, kind: str, feet_weight: float = 0.0, lead_in: np.ndarray | None = None) -> Segment:
     """An interaction with `scene.chair` (sitting down on it, standing up from it) from `state`
     to the world pelvis `goal` on its last frame, in `frames` frames, guided by J_g and J_p (and
-    with `feet_weight`, the feet brought down at the end)."""
+    with `feet_weight`, the feet brought down at the end). With `lead_in`, the world joints
+    (M, 22, 3) of the motion before from `state`'s frame on, the interaction's first M frames
+    fade in over them (`model.body.crossfade`) before the body is put on the skeleton."""
     trained, encoder = interaction
     to_world = state.anchored()
     start_yaw = state.frame_yaw + state.heading
@@ -171,9 +192,14 @@ def interact(cfg, scene: Scene, interaction: tuple[TrainedModel, object], text: 
     row["canonical_to_world"] = to_world.ravel()
     guidance = interaction_guidance([row], cfg.interaction_goal_weight, cfg.penetration_weight,
                                     {row["sample_id"]: scene.chair_mesh}, feet_weight)
-    body = generate_bodies(trained, [interaction_request(row, basis_points)],
-                           BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed, device="cpu",
-                                            known_blend=cfg.known_blend, sampler=cfg.sampler), encoder, guidance)[0]
+    request = interaction_request(row, basis_points)
+    body = generate_bodies(trained, [request], BodySampleConfig(cfg.steps, cfg.guidance_scale, seed=cfg.seed,
+                                                                device="cpu", known_blend=cfg.known_blend,
+                                                                sampler=cfg.sampler, skeleton=lead_in is None),
+                           encoder, guidance)[0]
+    if lead_in is not None:
+        lead = transform_points(np.linalg.inv(to_world), lead_in)
+        body = output_body(request, body.vectors, crossfade(lead, body.network_joints))
     joints = transform_points(to_world, body.joints)
     root = split_interaction_vector(body.vectors[-1])[0]
     features = body.vectors[:, ROOT_DIM:INTERACTION_DIM]

@@ -5,7 +5,8 @@ import numpy as np
 import torch
 
 from model.body.joints import interaction_to_joints
-from model.body.skeleton import settle_body
+from model.body.foot_planting import hold_planted
+from model.body.skeleton import FOOT_STEP_MAX_M, PLANT_STIFFNESS, ease_hold_edges, settle_body, within_foot_speed
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
 from motion.root import ROOT_DIM
@@ -135,5 +136,36 @@ def test_the_feet_after_an_imposed_pose_start_from_its_feet_not_one_frame_away()
 
     steps, own = foot_steps(body), foot_steps(on_skeleton(walk))
     assert steps[0] < 0.1  # not the 0.4 m gap in one frame (the swinging foot's own step is 0.28)
-    assert (steps - own).max() < 0.16  # the gap spread over frames: well under half of it in any one
+    assert (steps - own).max() < 0.2  # the gap spread over frames: under half of it in any one
+    assert steps.max() <= FOOT_STEP_MAX_M + 1e-6
     assert np.abs(bone_lengths(body)[:, 1:] / LENGTHS[1:] - 1).max() < 1e-5
+
+
+def test_no_foot_joint_moves_faster_than_the_foot_speed_limit_and_a_slow_foot_is_unchanged():
+    feet = torch.zeros(2, 40, 4, 3, dtype=torch.float64)
+    feet[0, 20:, :, 0] = 1.2  # the feet 1.2 m further in one frame
+    feet[1, :, :, 0] = torch.linspace(0.0, 0.8, 40)[:, None]  # 2 cm a frame
+    valid = torch.ones(2, 40, dtype=torch.bool)
+    valid[0, 35:] = False
+    feet[0, 35:] = 9.0  # padding: neither limited nor pulling the rest
+    limited = within_foot_speed(feet, valid)
+    steps = limited[0, :35].diff(dim=0).norm(dim=-1)
+    assert steps.max() <= FOOT_STEP_MAX_M + 1e-9
+    np.testing.assert_allclose(limited[0, [0, 34]].numpy(), feet[0, [0, 34]].numpy())  # the ends are reached
+    assert torch.equal(limited[0, 35:], feet[0, 35:]) and torch.equal(limited[1], feet[1])
+
+
+def test_a_foot_the_network_slid_while_planted_is_eased_to_its_hold_not_put_there_in_one_frame():
+    free = torch.zeros(1, 40, 1, 2, dtype=torch.float64)
+    free[0, 10:30, 0, 0] = torch.linspace(0.0, 0.6, 20)  # slides 0.6 m while on the floor
+    free[0, 30:, 0, 0] = 0.6 + 0.15 * torch.arange(1, 11)  # then swings on
+    weights = torch.zeros(1, 39, 1, dtype=torch.float64)
+    weights[0, 10:29] = 1.0  # planted over frames 10-29
+    held = hold_planted(free, weights, PLANT_STIFFNESS)
+    assert held[0, 10:30, 0, 0].std() < 0.01  # held nearly still, about the slide's mean
+    jump = (held - free)[0, 9:11, 0, 0].abs().max()
+    eased = ease_hold_edges(free, held, weights)
+    np.testing.assert_allclose(eased[0, 10:30].numpy(), held[0, 10:30].numpy())
+    extra = (eased - free)[0, :, 0, 0].diff().abs()  # the steps the hold adds to the foot's own
+    assert jump > 0.25 and extra.max() < 0.25 * jump  # the hold's 0.3 m reached over the frames around it
+    np.testing.assert_allclose(eased[0, :2].numpy(), free[0, :2].numpy())  # far from the hold: free

@@ -36,3 +36,13 @@ def test_a_start_from_rest_is_judged_by_the_motion_it_goes_on_to():
 def test_a_join_needs_frames_before_it():
     with pytest.raises(ValueError, match="no frames before"):
         join_check(_walk(), 1, _walk()[0])
+
+
+def test_a_jump_at_the_end_of_a_crossfade_is_not_smooth_and_the_fade_itself_is():
+    walk = _walk()
+    jumped = walk.copy()
+    jumped[45:, :, 0] += 0.5  # 15 frames after the join, at the end of a 15-frame overlap
+    assert join_check(jumped, 30, jumped[29])["smooth"]  # the 5 frames after the join alone miss it
+    report = join_check(jumped, 30, jumped[29], overlap=15)
+    assert not report["smooth"] and report["overlap_frames"] == 15
+    assert join_check(walk, 30, walk[29], overlap=15)["smooth"]

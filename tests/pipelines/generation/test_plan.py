@@ -144,10 +144,13 @@ def test_generate_plan_sits_stands_up_walks_and_sits_again(runs, house, tmp_path
     ranges = [s["frame_range"] for s in steps]
     assert ranges[0][0] == 0 and ranges[-1][1] == len(joints) == report["num_frames"]
     assert all(nxt[0] == prev[1] - 1 for prev, nxt in zip(ranges, ranges[1:]))  # each starts on the last frame before
-    assert ranges[1][1] - ranges[1][0] == 20 and ranges[2][1] - ranges[2][0] == 16
-    assert report["inputs"]["chairs"] == [a, b] and report["inputs"]["chair"] == b
     joins = report["metrics"]["joins"]
     assert len(joins) == 4
+    # A sit after a walk takes over its last frames (the crossfade) and lasts that much longer.
+    overlaps = [j["overlap_frames"] for j in joins]
+    assert overlaps[0] > 0 and overlaps[3] > 0 and overlaps[1] == overlaps[2] == 0
+    assert ranges[1][1] - ranges[1][0] == 20 + overlaps[0] and ranges[2][1] - ranges[2][0] == 16
+    assert report["inputs"]["chairs"] == [a, b] and report["inputs"]["chair"] == b
     # Each segment starts on the frame the one before ended in: the pelvis exactly. The legs of
     # these tiny 3-step models point anywhere (sideways at hip height): the hip-range limit turns
     # them by up to 1.2 m, and HumanML3D's features of such a body give its legs back up to 1.9 m

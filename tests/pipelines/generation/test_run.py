@@ -146,3 +146,23 @@ def test_generate_refuses_bad_paths_and_seatless_targets(house, tmp_path, capsys
     args[args.index("--future") + 1] = future
     assert_user_error(capsys, args, f"--target {chair.instance_id}", "has no seat")
     assert_user_error(capsys, _args(tmp_path / "runs" / "nav-scene", house, tmp_path / "x"), "--runs", "last.pt")
+
+
+def test_the_sit_takes_over_the_walks_last_frames_or_starts_from_its_last_with_join_frames_zero(runs, house, tmp_path,
+                                                                                               capsys):
+    reports = {}
+    for frames in ("0", "6"):
+        out = tmp_path / frames
+        status, _, err = run(capsys, *_args(runs, house, out, "--no-video", "--join-frames", frames))
+        assert status == 0, err
+        reports[frames] = json.loads((out / "report.json").read_text())
+        joints = np.load(out / "motion.npy")
+        assert not off_skeleton_frames(joints).any()
+    plain, faded = reports["0"], reports["6"]
+    assert plain["num_frames"] == faded["num_frames"]  # the sit lasts its 20 frames after the fade
+    walk, sit = faded["frame_ranges"]["navigation"], faded["frame_ranges"]["interaction"]
+    assert walk[1] == plain["frame_ranges"]["navigation"][1] - 6 and sit[1] - sit[0] == 20 + 6
+    joins = {k: r["metrics"]["joins"]["navigation_to_interaction"] for k, r in reports.items()}
+    assert joins["0"]["overlap_frames"] == 0 and joins["6"]["overlap_frames"] == 6
+    assert joins["6"]["start_offset_m"] < 1e-4  # the sit starts on the walk's frame it takes over from
+    assert_user_error(capsys, [*_args(runs, house, tmp_path / "x"), "--join-frames", "-1"], "--join-frames -1", ">= 0")
