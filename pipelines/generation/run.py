@@ -4,12 +4,13 @@ the room's world frame that walks to the seat and sits on it.
 Stages: navigation (nav-scene root trajectory from the start to a goal in front of the seat,
 guided by J_g and J_c and optionally blended towards the route), lifting (body-base in-paints
 the body along it), interaction (body-object, or body-base, from the last lifted pose to the
-seated pelvis, guided by J_g and J_p); the interaction's first frame is the last lifted frame,
-so the joined motion has `N_nav + N_interaction - 1` frames.
+seated pelvis, guided by J_g and J_p); the interaction starts on the lifted frame `join_frames`
+before the walk's end and fades in over the walk's last frames (`model.body.crossfade`), then
+lasts `interaction_frames` more, so the joined motion has `N_nav + interaction_frames - 1` frames.
 
 With `--plan PLAN.json` the person carries on: sits, stands up, walks on and sits again
-(`pipelines.generation.plan`); every segment starts from the last frame of the one before
-(`pipelines.generation.segments`), and report.json gives each segment (`steps`: kind, text,
+(`pipelines.generation.plan`); every segment starts from the last frame of the one before (a sit
+after a walk from the frame its crossfade starts on; `pipelines.generation.segments`), and report.json gives each segment (`steps`: kind, text,
 plan step, frame range, seconds, metrics) and each join.
 
 Output folder (read by `python -m pipelines view`):

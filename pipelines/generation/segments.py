@@ -1,7 +1,10 @@
 """The stages of `generate` as steps of one person from the last frame of the motion so far: a
 walk (navigation, then lifting along it) and an interaction with a seat (sitting down on it or
 standing up from it). Every segment starts from the state the one before ended in (its first
-frame is that state's frame, which the joined motion keeps once) and ends in a new state.
+frame is that state's frame, which the joined motion keeps once) and ends in a new state; a sit
+after a walk starts from the walk's state some frames before its end (`Segment.state_at`, the
+walk cut there by `Segment.until`) and fades in over the walk's frames after it (`interact`'s
+`lead_in`).
 """
 
 from __future__ import annotations
