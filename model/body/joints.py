@@ -152,6 +152,11 @@ def rotation_position_loss(predicted: torch.Tensor, target: torch.Tensor, valid:
 # (`motion.quality.implausible_frames`), so that a pose the loss lets pass is not at its edge.
 RANGE_MARGIN_DEG = 5.0
 _SPINE1 = 3
+_SPINE3 = 9
+# The most (deg) the pelvis frame's up (to spine1) may turn from the torso's (to spine3) for the
+# hip angles in it to describe the thighs: a network's spine1 glitching for a frame (0.27 m, down
+# and forward, in a held-out stand-up) turns that frame's pelvis over while the body does not.
+PELVIS_UP_AGREEMENT_DEG = 60.0
 
 
 def _hinge_outside(angle: torch.Tensor, low: float, high: float) -> torch.Tensor:
@@ -171,6 +176,14 @@ def _pelvis_frame(joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, tor
     up = torch.nn.functional.normalize(spine - (spine * right).sum(-1, keepdim=True) * right, dim=-1, eps=1e-9)
     forward = torch.cross(up, right, dim=-1)
     return right, up, forward
+
+
+def pelvis_frame_agrees(joints: torch.Tensor, max_deg: float = PELVIS_UP_AGREEMENT_DEG) -> torch.Tensor:
+    """(...,) bool: whether the pelvis frame's up (`_pelvis_frame`) of (..., 22, 3) joints lies
+    within `max_deg` of the direction from the pelvis to spine3, i.e. whether it is the torso's."""
+    _, up, _ = _pelvis_frame(joints)
+    torso = torch.nn.functional.normalize(joints[..., _SPINE3, :] - joints[..., 0, :], dim=-1, eps=1e-9)
+    return (up * torso).sum(-1) >= torch.cos(torch.deg2rad(torch.tensor(max_deg, dtype=joints.dtype)))
 
 
 def hip_angles(joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -37,14 +37,15 @@ from __future__ import annotations
 import numpy as np
 import torch
 import torch.nn.functional as F
+from scipy import ndimage
 
 from model.body.foot_planting import FOOT_PARTNER, LEGS, hold_planted, planted_weights, two_bone_ik
-from model.body.joints import clamp_to_range, hip_angles, thigh_directions
+from model.body.joints import clamp_to_range, hip_angles, pelvis_frame_agrees, thigh_directions
 from model.body.known_blend import blend_weights
 from motion.features import ROT6D, facing_heading, recover_root, skeleton_joints_to_features
 from motion.quality import HIP_ABDUCTION_DEG, HIP_FLEXION_DEG, SKATE_HEIGHT_M
 from motion.root import ROOT_DIM
-from motion.skeleton import FOOT_JOINTS, on_skeleton
+from motion.skeleton import FOOT_JOINTS, PARENTS, bone_path_matrix, on_skeleton
 
 # Stiffness of the held feet (`hold_planted`): at 1000 a planted foot moves under a millimetre.
 PLANT_STIFFNESS = 1000.0
@@ -53,6 +54,10 @@ PINNED = 1e6
 # The fastest a foot joint moves (m per frame, 20 fps): the Loco-3D-FRONT walks' fastest foot step
 # is 0.32 m (p99.9 0.28); the lifted network's reached 1.09 (p99.9 0.58), its hold 1.43.
 FOOT_STEP_MAX_M = 0.3
+# A bone's direction is a spike when it is this far (deg) from its median over this many frames:
+# the network's spine1 turned 0.27 m down and forward for two frames of a held-out stand-up.
+SPIKE_DEG = 45.0
+SPIKE_WINDOW = 5
 # Frames over which the feet of the frames after an imposed pose come from its feet (`ease_from_pins`).
 EASE_FRAMES = 8
 # The hip range the solve keeps (rad): the plausibility check's, a hair inside its edges.
@@ -179,11 +184,13 @@ def _legs_to(joints: torch.Tensor, feet: torch.Tensor) -> torch.Tensor:
 def within_hip_range(joints: torch.Tensor, pinned: torch.Tensor | None = None) -> torch.Tensor:
     """(B, N, 22, 3) joints whose thighs outside the hip range (`HIP_FLEXION_RAD`,
     `HIP_ABDUCTION_RAD`) are turned, each with its shin and foot, about the hip by the least
-    rotation to the range's nearest edge; the rest of the body, and the `pinned` (B, N) frames
-    (an imposed pose), are unchanged."""
+    rotation to the range's nearest edge; the rest of the body, the `pinned` (B, N) frames (an
+    imposed pose) and the frames whose pelvis frame is not the torso's (`pelvis_frame_agrees`:
+    a turn there swung a still leg 0.8 m in one frame) are unchanged."""
     flexion, abduction = hip_angles(joints)
     limited = (clamp_to_range(flexion, *HIP_FLEXION_RAD), clamp_to_range(abduction, *HIP_ABDUCTION_RAD))
     outside = (limited[0] != flexion) | (limited[1] != abduction)
+    outside &= pelvis_frame_agrees(joints)[..., None]  # a glitched spine1 is no reason to turn a leg
     if pinned is not None:
         outside &= ~pinned.bool()[..., None]
     if not bool(outside.any()):
@@ -231,6 +238,28 @@ def body_vectors(body: np.ndarray) -> np.ndarray:
                           axis=1).astype(np.float32)
 
 
+def without_bone_spikes(body: np.ndarray, pinned: np.ndarray | None = None, window: int = SPIKE_WINDOW,
+                        max_deg: float = SPIKE_DEG) -> np.ndarray:
+    """(N, 22, 3) a body on the skeleton whose bones that turn away for a frame or two and back
+    take the direction of the frames around them: a bone more than `max_deg` from the
+    component-wise median of its directions over `window` frames (normalised) takes that median,
+    and its children follow (the joints are rebuilt from the pelvis). A bone turning smoothly,
+    however fast, is its own median and stays; so do the `pinned` (N,) frames."""
+    bones = body[:, 1:] - body[:, PARENTS[1:]]
+    lengths = np.linalg.norm(bones, axis=-1, keepdims=True)
+    directions = bones / np.maximum(lengths, 1e-12)
+    median = ndimage.median_filter(directions, size=(window, 1, 1), mode="nearest")
+    median /= np.maximum(np.linalg.norm(median, axis=-1, keepdims=True), 1e-12)
+    spiked = (directions * median).sum(-1) < np.cos(np.radians(max_deg))
+    if pinned is not None:
+        spiked &= ~np.asarray(pinned, bool)[:, None]
+    if not spiked.any():
+        return body
+    directions[spiked] = median[spiked]
+    offsets = np.concatenate([np.zeros_like(body[:, :1]), directions * lengths], axis=1)
+    return body[:, :1] + bone_path_matrix() @ offsets
+
+
 def settle_body(joints: np.ndarray, pinned: np.ndarray | None = None, plant: bool = True,
                 rotations: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """(joints (N, 22, 3), vectors (N, 268)) of one generated motion's network joints (N >= 2,
@@ -238,7 +267,7 @@ def settle_body(joints: np.ndarray, pinned: np.ndarray | None = None, plant: boo
     `pinned` (N,) frames kept), and the body's interaction vectors (`body_vectors`, with the
     network's (N, 126) 6-D `rotations` in place of the recomputed ones when given; None where
     the pose gives none)."""
-    body = on_skeleton(joints)
+    body = without_bone_spikes(on_skeleton(joints), pinned)
     if plant:
         valid = torch.ones(1, len(body), dtype=torch.bool)
         pins = None if pinned is None else torch.as_tensor(np.asarray(pinned, bool))[None]

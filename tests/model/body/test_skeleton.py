@@ -4,9 +4,10 @@ features."""
 import numpy as np
 import torch
 
-from model.body.joints import interaction_to_joints
 from model.body.foot_planting import hold_planted
-from model.body.skeleton import FOOT_STEP_MAX_M, PLANT_STIFFNESS, ease_hold_edges, settle_body, within_foot_speed
+from model.body.joints import interaction_to_joints, pelvis_frame_agrees
+from model.body.skeleton import (FOOT_STEP_MAX_M, PLANT_STIFFNESS, ease_hold_edges, settle_body, within_foot_speed,
+                                 within_hip_range, without_bone_spikes)
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
 from motion.root import ROOT_DIM
@@ -169,3 +170,28 @@ def test_a_foot_the_network_slid_while_planted_is_eased_to_its_hold_not_put_ther
     extra = (eased - free)[0, :, 0, 0].diff().abs()  # the steps the hold adds to the foot's own
     assert jump > 0.25 and extra.max() < 0.25 * jump  # the hold's 0.3 m reached over the frames around it
     np.testing.assert_allclose(eased[0, :2].numpy(), free[0, :2].numpy())  # far from the hold: free
+
+
+def test_a_bone_that_turns_away_for_two_frames_takes_the_direction_around_it_and_a_smooth_walk_is_unchanged():
+    walk = on_skeleton(_walk(30))
+    glitched = walk.copy()
+    glitched[12:14, 3] = walk[12:14, 0] + [0.0, -0.1, 0.08]  # spine1 down and forward for two frames
+    glitched = on_skeleton(glitched)  # its children follow, as the network's bone directions give them
+    repaired = without_bone_spikes(glitched)
+    assert np.abs(glitched[12:14] - walk[12:14]).max() > 0.2  # the upper body thrown with it
+    assert np.abs(repaired[12:14] - walk[12:14]).max() < 0.05
+    np.testing.assert_array_equal(without_bone_spikes(walk), walk)
+    pinned = np.zeros(30, bool)
+    pinned[12] = True
+    np.testing.assert_array_equal(without_bone_spikes(glitched, pinned)[12], glitched[12])
+    assert np.abs(bone_lengths(repaired)[:, 1:] / LENGTHS[1:] - 1).max() < 1e-6
+
+
+def test_a_leg_is_not_swung_to_a_pelvis_frame_that_is_not_the_torsos():
+    sitting = on_skeleton(_walk(1))[0].copy()
+    tilted = sitting.copy()
+    tilted[3] = sitting[0] + np.array([0.0, -0.13, 0.03])  # spine1 down: the pelvis frame upside down
+    joints = torch.from_numpy(np.stack([sitting, tilted]))[None]
+    assert pelvis_frame_agrees(joints).tolist() == [[True, False]]
+    limited = within_hip_range(joints)
+    torch.testing.assert_close(limited[0, 1], joints[0, 1])  # its thighs read out of range: left alone
