@@ -102,7 +102,8 @@ class GenerateConfig:
             first frames fading in over the walk's last ones (`model.body.crossfade`; 0: it
             starts from the walk's last frame). The interaction model moves from a walking pose
             to its own within a few frames (the pelvis 0.1-0.2 m a frame, the wrists 0.2-0.3):
-            on the 12 held-out runs smooth joins 3/12 at 0 (docs/results.md).
+            on the 12 held-out runs smooth joins 3/12 at 0, 5/12 at 10, 8/12 at 20, 5/12 at 30,
+            seat frames > 3 cm 0.19, 0.10, 0.06, 0.11 (docs/results.md).
         stand_up_frames: frames of standing up (a plan's stand_up; the SAMP augmentation's
             stand-up segments last 56-163 frames, a median of 87).
         nav_goal_weight: J_g on the navigation (0: off).
