@@ -111,6 +111,9 @@ HIP_ABDUCTION_DEG = (-45.0, 80.0)  # across the body .. out to the side
 SHOULDER_EXTENSION_DEG = 80.0  # the upper arm behind the torso beyond this
 FOOT_BELOW_FLOOR_M = 0.02
 TORSO_RADIUS_M = 0.07  # a wrist, elbow, knee or ankle this close to the spine is inside the torso
+# No joint of a body moves faster (m/s): the Loco-3D-FRONT walks' fastest joint moves 0.47 m in a
+# frame at 20 fps (9.4 m/s; the test split's 0.32); a generated foot jumped 1.1 m in one.
+JOINT_SPEED_MAX_M_S = 10.0
 _TORSO = (0, 3, 6, 9, 12)  # pelvis, spine1, spine2, spine3, neck
 _LIMB_POINTS = (18, 19, 20, 21, 4, 5, 7, 8)  # elbows, wrists, knees, ankles
 
@@ -149,8 +152,9 @@ def _segment_distance(points: np.ndarray, start: np.ndarray, end: np.ndarray) ->
     return np.linalg.norm(points - (start[:, None] + t[..., None] * axis), axis=-1)
 
 
-def implausible_frames(joints: np.ndarray) -> dict[str, np.ndarray]:
-    """Per check, (T,) bool frames of a pose a human body cannot take (y up, floor at y = 0):
+def implausible_frames(joints: np.ndarray, fps: float = 20.0) -> dict[str, np.ndarray]:
+    """Per check, (T,) bool frames of a pose a human body cannot take (y up, floor at y = 0), at
+    `fps` frames a second:
 
     - `knee_backwards`: a knee bent backwards (the hip on the toes' side of the shin's line) by
       more than `KNEE_BACKWARDS_DEG`;
@@ -161,6 +165,8 @@ def implausible_frames(joints: np.ndarray) -> dict[str, np.ndarray]:
     - `shoulder_range`: an upper arm behind the torso beyond `SHOULDER_EXTENSION_DEG`;
     - `foot_below_floor`: a foot joint more than `FOOT_BELOW_FLOOR_M` below the floor;
     - `limb_in_torso`: an elbow, wrist, knee or ankle within `TORSO_RADIUS_M` of the spine;
+    - `joint_jump`: a joint that got there from the frame before faster than
+      `JOINT_SPEED_MAX_M_S` (a body part thrown across a frame);
 
     and `any`: the frames that fail one of them.
     """
@@ -198,6 +204,8 @@ def implausible_frames(joints: np.ndarray) -> dict[str, np.ndarray]:
     limbs = j[:, list(_LIMB_POINTS)]
     spine = np.min([_segment_distance(limbs, j[:, a], j[:, b]) for a, b in zip(_TORSO[:-1], _TORSO[1:])], axis=0)
     checks["limb_in_torso"] = (spine < TORSO_RADIUS_M).any(axis=-1)
+    steps = np.linalg.norm(np.diff(j, axis=0), axis=-1).max(axis=-1) if len(j) > 1 else np.zeros(0)
+    checks["joint_jump"] = np.concatenate([[False], steps * fps > JOINT_SPEED_MAX_M_S])
     checks["any"] = np.any(list(checks.values()), axis=0)
     return checks
 

@@ -34,7 +34,7 @@ INTERACTION_COLUMNS = ["sample_id", "num_frames", *GOAL_ERRORS, "penetration_m",
                        "foot_skating_ratio"]
 # Per sample: frame counts of each check, and the features' agreement (metres).
 IMPLAUSIBLE = ("knee_backwards", "elbow_folded", "hip_range", "shoulder_range", "foot_below_floor", "limb_in_torso",
-               "any")
+               "joint_jump", "any")
 QUALITY = ("off_skeleton_frames", *(f"implausible_{name}_frames" for name in IMPLAUSIBLE),
            "rotation_consistency_m", "velocity_consistency_m")
 

@@ -89,6 +89,11 @@ def test_implausible_poses_are_flagged_and_a_standing_body_is_not():
     for check, pose in cases.items():
         flags = implausible_frames(pose)
         assert flags[check].all() and flags["any"].all(), check
+    thrown = stand.copy()
+    thrown[2, 21] += [0.6, 0.0, 0.0]  # a wrist 0.6 m away for one frame (12 m/s each way at 20 fps)
+    np.testing.assert_array_equal(implausible_frames(thrown)["joint_jump"], [False, False, True, True])
+    assert implausible_frames(thrown, fps=30.0)["joint_jump"].any()  # 18 m/s: still too fast
+    assert not implausible_frames(thrown, fps=10.0)["joint_jump"].any()  # 6 m/s at 10 fps: a fast arm
 
 
 def test_a_body_s_features_agree_and_a_network_s_need_not():
