@@ -5,21 +5,25 @@ lengths that change from frame to frame; every dataset row has the uniform skele
 target). `settle_body` turns them into a body:
 
 1. every bone keeps the direction the network gave it and takes its skeleton length, the pelvis
-   staying where the sampler put it (`motion.skeleton.on_skeleton`);
-2. the feet of the frames after an imposed pose (the interaction's start, a walk after standing
-   up) start from that pose's feet and reach the network's over `EASE_FRAMES` frames
-   (`ease_from_pins`): a network foot elsewhere would otherwise jump there in one frame (0.8 m at
-   one held-out join); then a foot near the floor is held still (`foot_planting.hold_planted`,
-   the exact solve) and no foot joint goes below the floor; the leg reaches the held foot by
-   two-bone IK with the thigh and shin at their skeleton lengths, and a foot the leg cannot
-   reach is released (the ankle stops on the line to it), never reached by stretching; the toe
-   moves with its ankle;
+   staying where the sampler put it (`motion.skeleton.on_skeleton`); a bone that turns away for
+   a frame or two and back takes the direction of the frames around it (`without_bone_spikes`);
+2. a foot near the floor is held still (`foot_planting.hold_planted`, the exact solve), eased in
+   and out of its hold over the frames around it (`ease_hold_edges`); the feet of the frames
+   after an imposed pose (the interaction's start, a walk after standing up) start from that
+   pose's feet and reach the network's over `EASE_FRAMES` frames (`ease_from_pins`); no foot
+   target moves more than `FOOT_STEP_MAX_M` a frame (`within_foot_speed`); no foot joint goes
+   below the floor; the leg reaches its foot by two-bone IK with the thigh and shin at their
+   skeleton lengths, and a foot the leg cannot reach is released (the ankle stops on the line
+   to it), never reached by stretching; the toe moves with its ankle, and turns about it no
+   faster than the foot limit allows (`with_toes_turning`);
 3. a thigh outside the human hip range (`motion.quality`'s, the plausibility check's) turns with
    its shin and foot about the hip to the range's nearest edge: a joint limit of the solve, as
-   an animation rig has; a foot the turn took under the floor (a straight leg turned down under
-   a low pelvis) is lifted back onto it by the knee (the same IK), and the limit applied again.
+   an animation rig has (not where the pelvis frame is not the torso's); a foot the turn took
+   under the floor (a straight leg turned down under a low pelvis) is lifted back onto it by the
+   knee (the same IK), and the limit applied again.
    Holding the feet alone made the legs reach out of that range (lifted "walks backward /
-   sideways": thighs out of range on 8-11% of the frames against the network's own 0-1%); the network's own rate stays measured on the `joints_network` column.
+   sideways": thighs out of range on 8-11% of the frames against the network's own 0-1%); the
+   network's own rate stays measured on the `joints_network` column.
    Limiting how far a held foot may be from the network's instead (5 cm) cost the interactions'
    foot skating (0.005 -> 0.11) for little (the lifted FID 0.298 -> 0.281).
 
