@@ -14,8 +14,7 @@ target). `settle_body` turns them into a body:
    target moves more than `FOOT_STEP_MAX_M` a frame (`within_foot_speed`); no foot joint goes
    below the floor; the leg reaches its foot by two-bone IK with the thigh and shin at their
    skeleton lengths, and a foot the leg cannot reach is released (the ankle stops on the line
-   to it), never reached by stretching; the toe moves with its ankle, and turns about it no
-   faster than the foot limit allows (`with_toes_turning`);
+   to it), never reached by stretching; the toe moves with its ankle;
 3. a thigh outside the human hip range (`motion.quality`'s, the plausibility check's) turns with
    its shin and foot about the hip to the range's nearest edge: a joint limit of the solve, as
    an animation rig has (not where the pelvis frame is not the torso's); a foot the turn took
@@ -89,41 +88,7 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
     sunk = (limited[:, :, feet, 1] < 0).any(-1)[..., None, None]  # a turned leg took its foot under the floor
     if bool(sunk.any()):
         limited = within_hip_range(torch.where(sunk, _legs_to(limited, limited[:, :, feet]), limited), pinned)
-    return with_toes_turning(limited, valid, pinned)
-
-
-def with_toes_turning(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor | None = None,
-                      limit: float = FOOT_STEP_MAX_M, tries: int = 12) -> torch.Tensor:
-    """(B, N, 22, 3) joints whose toes move at most `limit` (m per frame) about their ankles: a
-    foot the network turned round in one frame (its toe 1.1 m, 114 deg about the ankle) turns
-    from the frame before's direction by as much of the way as keeps the toe within the limit
-    (bisection over `tries` halvings) and catches up over the next frames. Pinned (B, N) frames
-    and padding keep their toes; every toe stays at its bone's length from its ankle."""
-    moved = joints.clone()
-    lengths = valid.sum(-1).tolist()
-    pins = torch.zeros(joints.shape[:2], dtype=torch.bool) if pinned is None else pinned.bool()
-    for _, _, ankle, toe in LEGS:
-        for batch, length in enumerate(lengths):
-            steps = (moved[batch, 1:length, toe] - moved[batch, :length - 1, toe]).norm(dim=-1)
-            if length < 2 or bool((steps <= limit).all()):
-                continue
-            for n in range(1, length):
-                previous, here = moved[batch, n - 1, toe], moved[batch, n, toe]
-                if pins[batch, n] or float((here - previous).norm()) <= limit:
-                    continue
-                base = moved[batch, n, ankle]
-                start = moved[batch, n - 1, toe] - moved[batch, n - 1, ankle]
-                goal = joints[batch, n, toe] - base
-                size = goal.norm()
-                low, high = 0.0, 1.0
-                for _ in range(tries):  # the largest share of the turn that keeps the toe within the limit
-                    share = 0.5 * (low + high)
-                    if float((base + size * F.normalize(start + share * (goal - start), dim=-1) - previous).norm()) <= limit:
-                        low = share
-                    else:
-                        high = share
-                moved[batch, n, toe] = base + size * F.normalize(start + low * (goal - start), dim=-1)
-    return moved
+    return limited
 
 
 def within_foot_speed(feet: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor | None = None,

@@ -7,7 +7,7 @@ import torch
 from model.body.foot_planting import hold_planted
 from model.body.joints import interaction_to_joints, pelvis_frame_agrees
 from model.body.skeleton import (FOOT_STEP_MAX_M, PLANT_STIFFNESS, ease_hold_edges, settle_body, within_foot_speed,
-                                 with_toes_turning, within_hip_range, without_bone_spikes)
+                                 within_hip_range, without_bone_spikes)
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
 from motion.root import ROOT_DIM
@@ -196,17 +196,3 @@ def test_a_leg_is_not_swung_to_a_pelvis_frame_that_is_not_the_torsos():
     limited = within_hip_range(joints)
     torch.testing.assert_close(limited[0, 1], joints[0, 1])  # its thighs read out of range: left alone
 
-
-def test_a_foot_turned_round_in_one_frame_turns_over_frames_and_keeps_its_bone():
-    walk = on_skeleton(_walk(14))  # the left foot stands from frame 5 to 13
-    turned = walk.copy()
-    offset = walk[7:, LEFT_FOOT] - walk[7:, LEFT_ANKLE]
-    turned[7:, LEFT_FOOT] = walk[7:, LEFT_ANKLE] + offset * [-1, 1, -1]  # the toe swung round the ankle
-    joints = torch.from_numpy(on_skeleton(turned))[None]
-    moved = with_toes_turning(joints, torch.ones(1, 14, dtype=torch.bool), limit=0.15)[0].numpy()
-    steps = np.linalg.norm(np.diff(moved[:, LEFT_FOOT], axis=0), axis=-1)
-    own = np.linalg.norm(np.diff(joints[0, :, LEFT_FOOT].numpy(), axis=0), axis=-1)
-    assert own[6] > 0.2 and steps[6] <= 0.15 + 1e-6
-    np.testing.assert_allclose(np.linalg.norm(moved[:, LEFT_FOOT] - moved[:, LEFT_ANKLE], axis=-1), LENGTHS[LEFT_FOOT], rtol=1e-5)
-    gap = np.linalg.norm(moved[:, LEFT_FOOT] - joints[0, :, LEFT_FOOT].numpy(), axis=-1)
-    assert gap[5:7].max() < 1e-9 and gap[-1] < 1e-6  # the standing frames before untouched; caught up
