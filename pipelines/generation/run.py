@@ -347,18 +347,17 @@ def generate(cfg: GenerateConfig, load: Callable[[dict[str, Path]], Models] = lo
     state, done, overlaps = None, [], []
     longest = models["interaction"].config.denoiser.max_frames
     for leg in legs:
-        lead_in = None
-        if leg.kind == "sit" and done and done[-1][1].kind == "walk" and cfg.join_frames > 0:
+        lead_in, overlap = None, 0
+        if leg.kind == "sit" and done and done[-1][1].kind == "walk":
             # The sit starts `overlap` frames before the walk's end and fades in over them.
             walked = done[-1][1]
-            overlap = min(cfg.join_frames, len(walked.joints) - 2, longest - cfg.interaction_frames)
+            overlap = max(0, min(cfg.join_frames, len(walked.joints) - 2, longest - cfg.interaction_frames))
             if overlap > 0:
                 begin = len(walked.joints) - 1 - overlap
                 lead_in, state = walked.joints[begin:], walked.state_at(begin)
                 done[-1] = (*done[-1][:1], walked.until(begin), *done[-1][2:])
-                overlaps.append(overlap)
-        if lead_in is None and done:
-            overlaps.append(0)
+        if done:
+            overlaps.append(overlap)
         segment, inputs = _run_leg(cfg, leg, models, encoders, state, clock.lap, lead_in)
         done.append((leg, segment, inputs, clock.take_leg()))
         state = segment.end
