@@ -52,16 +52,36 @@ KNEE_PLANE_DEG = 40.0
 KNOWN_ANCHOR = 1e4
 # FOOT_JOINTS order (left ankle, right ankle, left toe, right toe): the other joint of each foot.
 FOOT_PARTNER = [2, 3, 0, 1]
+# A foot's horizontal step (m per frame, 20 fps) from which it is leaving its stance, and from
+# which it is in its swing (`swing_weights`). The network's feet stay near the floor while they
+# swing forward with the pelvis (lifted walks: the low ankle moves at the pelvis's speed, where the
+# data's stands still); holding them there by height alone dragged them along the stance and out
+# in front (ankles 0.47 m ahead of the pelvis at the 95th percentile, the data's 0.22).
+SWING_SPEED_M = (0.03, 0.06)
+# The least height (m) of a swinging foot's toe (`model.body.skeleton`): the data's feet that move
+# 10-20 cm a frame are above 5.4 cm in 95% of the frames, their median 12 cm.
+SWING_CLEARANCE_M = 0.07
 LEGS = ((LEFT_HIP, LEFT_KNEE, LEFT_ANKLE, LEFT_FOOT), (RIGHT_HIP, RIGHT_KNEE, RIGHT_ANKLE, RIGHT_FOOT))
+
+
+def swing_weights(feet: torch.Tensor) -> torch.Tensor:
+    """(B, N - 1, F) in [0, 1]: how much each of the (B, N, F, 3) foot joints is in its swing over
+    each frame step: a smoothstep of its horizontal step from `SWING_SPEED_M[0]` (0) to
+    `SWING_SPEED_M[1]` (1)."""
+    step = (feet[:, 1:, :, 0::2] - feet[:, :-1, :, 0::2]).norm(dim=-1)
+    ramp = ((step - SWING_SPEED_M[0]) / (SWING_SPEED_M[1] - SWING_SPEED_M[0])).clamp(0.0, 1.0)
+    return ramp * ramp * (3.0 - 2.0 * ramp)
 
 
 def planted_weights(feet: torch.Tensor, valid: torch.Tensor, height: float = SKATE_HEIGHT_M,
                     softness: float = 0.01) -> torch.Tensor:
     """(B, N - 1, F) in [0, 1]: how planted each of the (B, N, F, 3) foot joints is over each
-    frame step (a sigmoid of `height` minus the higher of its two heights; 0 off the valid steps)."""
+    frame step: a sigmoid of `height` minus the higher of its two heights,
+    times 1 - `swing_weights` (a foot the network moves as fast as a swing is not held, however
+    low); 0 off the valid steps."""
     highest = torch.maximum(feet[:, 1:, :, 1], feet[:, :-1, :, 1])
     steps = (valid[:, 1:] & valid[:, :-1]).to(feet.dtype)[..., None]
-    return torch.sigmoid((height - highest) / softness) * steps
+    return torch.sigmoid((height - highest) / softness) * (1.0 - swing_weights(feet)) * steps
 
 
 def hold_planted(positions: torch.Tensor, weights: torch.Tensor, stiffness: float,

@@ -8,7 +8,9 @@ target). `settle_body` turns them into a body:
    staying where the sampler put it (`motion.skeleton.on_skeleton`); a bone that turns away for
    a frame or two and back takes the direction of the frames around it (`without_bone_spikes`);
 2. a foot near the floor is held still (`foot_planting.hold_planted`, the exact solve), eased in
-   and out of its hold over the frames around it (`ease_hold_edges`); the feet of the frames
+   and out of its hold over the frames around it (`ease_hold_edges`), unless the network moves it
+   as fast as a swing (`foot_planting.swing_weights`): then it is not held but raised, its toe at
+   least `SWING_CLEARANCE_M` up (`with_swing_clearance`); the feet of the frames
    after an imposed pose (the interaction's start, a walk after standing up) start from that
    pose's feet and reach the network's over `EASE_FRAMES` frames (`ease_from_pins`); no foot
    target moves more than `FOOT_STEP_MAX_M` a frame (`within_foot_speed`); no foot joint goes
@@ -42,7 +44,15 @@ import torch
 import torch.nn.functional as F
 from scipy import ndimage
 
-from model.body.foot_planting import FOOT_PARTNER, LEGS, hold_planted, planted_weights, two_bone_ik
+from model.body.foot_planting import (
+    FOOT_PARTNER,
+    LEGS,
+    SWING_CLEARANCE_M,
+    hold_planted,
+    planted_weights,
+    swing_weights,
+    two_bone_ik,
+)
 from model.body.joints import clamp_to_range, hip_angles, pelvis_frame_agrees, thigh_directions
 from model.body.known_blend import blend_weights
 from motion.features import ROT6D, facing_heading, recover_root, skeleton_joints_to_features
@@ -81,6 +91,7 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
     targets = joints[:, :, feet].clone()
     free = joints[:, :, feet, 0::2]
     targets[..., 0::2] = ease_hold_edges(free, hold_planted(free, weights, stiffness, anchors), weights)
+    targets = with_swing_clearance(targets, swing_weights(joints[:, :, feet]))
     if pinned is not None:
         targets = torch.where(pinned.bool()[..., None, None], joints[:, :, feet], ease_from_pins(targets, pinned.bool()))
     targets = within_foot_speed(targets, valid, pinned)
@@ -89,6 +100,23 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
     if bool(sunk.any()):
         limited = within_hip_range(torch.where(sunk, _legs_to(limited, limited[:, :, feet]), limited), pinned)
     return limited
+
+
+def with_swing_clearance(feet: torch.Tensor, swing: torch.Tensor, clearance: float = SWING_CLEARANCE_M) -> torch.Tensor:
+    """(B, N, 4, 3) foot targets (`FOOT_JOINTS` order) with each swinging foot raised as a whole
+    until its toe is at least `clearance` times its swing (`swing_weights` (B, N - 1, 4) of the
+    frame steps; a frame takes the larger of its two) above the floor: a foot moving as fast as
+    a swing does so off the floor, not sliding along it."""
+    swing = torch.maximum(swing, swing[..., FOOT_PARTNER])  # a foot swings as a whole
+    frames = torch.zeros(feet.shape[:3], dtype=feet.dtype, device=feet.device)
+    frames[:, 1:] = swing
+    frames[:, :-1] = torch.maximum(frames[:, :-1], swing)
+    toes = slice(2, 4)
+    lift = (clearance * frames[:, :, toes] - feet[:, :, toes, 1]).clamp(min=0.0)
+    raised = feet.clone()
+    raised[:, :, :2, 1] += lift
+    raised[:, :, toes, 1] += lift
+    return raised
 
 
 def within_foot_speed(feet: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor | None = None,

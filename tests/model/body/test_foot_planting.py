@@ -4,10 +4,12 @@ import torch
 
 from model.body.foot_planting import (
     STRETCH,
+    SWING_SPEED_M,
     foot_planting_correction,
     hold_planted,
     plant_feet,
     planted_weights,
+    swing_weights,
     two_bone_ik,
 )
 from model.body.joints import interaction_to_joints
@@ -54,6 +56,20 @@ def test_planted_weights_follow_the_height_and_the_valid_steps():
     assert weights.shape == (1, 2, 2)
     assert float(weights[0, 0, 0]) > 0.99 and float(weights[0, 0, 1]) < 1e-6
     assert float(weights[0, 1].abs().max()) == 0.0  # the step into padding
+
+
+def test_a_low_foot_that_moves_as_fast_as_a_swing_is_not_planted():
+    feet = torch.zeros(1, 4, 3, 3)  # three low foot joints: still, slow, swinging
+    feet[0, :, 1, 0] = 0.5 * SWING_SPEED_M[0] * torch.arange(4)
+    feet[0, :, 2, 2] = 1.5 * SWING_SPEED_M[1] * torch.arange(4)
+    valid = torch.ones(1, 4, dtype=torch.bool)
+    swing = swing_weights(feet)
+    assert float(swing[0, :, :2].abs().max()) == 0.0 and torch.all(swing[0, :, 2] == 1.0)
+    weights = planted_weights(feet, valid)
+    assert float(weights[0, :, :2].min()) > 0.99 and float(weights[0, :, 2].max()) == 0.0
+    middle = feet.clone()
+    middle[0, :, 0, 0] = 0.5 * sum(SWING_SPEED_M) * torch.arange(4)  # half-way up the ramp
+    assert abs(float(swing_weights(middle)[0, 0, 0]) - 0.5) < 1e-6
 
 
 def test_hold_planted_stops_a_planted_foot_and_leaves_a_free_one():

@@ -6,7 +6,9 @@ import torch
 
 from model.body.foot_planting import hold_planted
 from model.body.joints import interaction_to_joints, pelvis_frame_agrees
-from model.body.skeleton import (FOOT_STEP_MAX_M, PLANT_STIFFNESS, ease_hold_edges, settle_body, within_foot_speed,
+from model.body.foot_planting import SWING_CLEARANCE_M
+from model.body.skeleton import (FOOT_STEP_MAX_M, PLANT_STIFFNESS, ease_hold_edges, settle_body, with_swing_clearance,
+                                 within_foot_speed,
                                  within_hip_range, without_bone_spikes)
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
@@ -195,4 +197,22 @@ def test_a_leg_is_not_swung_to_a_pelvis_frame_that_is_not_the_torsos():
     assert pelvis_frame_agrees(joints).tolist() == [[True, False]]
     limited = within_hip_range(joints)
     torch.testing.assert_close(limited[0, 1], joints[0, 1])  # its thighs read out of range: left alone
+
+
+
+def test_a_swinging_foot_is_raised_as_a_whole_to_the_clearance_and_a_standing_one_stays():
+    feet = torch.zeros(1, 5, 4, 3)  # FOOT_JOINTS order: ankles 6 cm up, toes on the floor
+    feet[..., :2, 1] = 0.06
+    swing = torch.zeros(1, 4, 4)
+    swing[0, 1, 0] = 1.0  # the left ankle swings over the step 1 -> 2
+    raised = with_swing_clearance(feet, swing)
+    lift = raised - feet
+    for frame in (1, 2):  # both frames of the step; the toe goes with its ankle
+        assert abs(float(lift[0, frame, 0, 1]) - SWING_CLEARANCE_M) < 1e-6
+        assert abs(float(lift[0, frame, 2, 1]) - SWING_CLEARANCE_M) < 1e-6
+    assert float(lift[0, [0, 3, 4]].abs().max()) == 0.0 and float(lift[0, :, [1, 3]].abs().max()) == 0.0
+    assert float(lift[..., 0::2].abs().max()) == 0.0  # only upwards
+    high = feet.clone()
+    high[..., 1] += 0.2  # a foot already above the clearance is left as it is
+    torch.testing.assert_close(with_swing_clearance(high, swing), high)
 
