@@ -91,7 +91,8 @@ def plant_legs(joints: torch.Tensor, valid: torch.Tensor, pinned: torch.Tensor |
     targets = joints[:, :, feet].clone()
     free = joints[:, :, feet, 0::2]
     targets[..., 0::2] = ease_hold_edges(free, hold_planted(free, weights, stiffness, anchors), weights)
-    targets = with_swing_clearance(targets, swing_weights(joints[:, :, feet]))
+    steps = (valid[:, 1:] & valid[:, :-1]).to(joints.dtype)[..., None]  # no swing into padding
+    targets = with_swing_clearance(targets, swing_weights(joints[:, :, feet]) * steps)
     if pinned is not None:
         targets = torch.where(pinned.bool()[..., None, None], joints[:, :, feet], ease_from_pins(targets, pinned.bool()))
     targets = within_foot_speed(targets, valid, pinned)
