@@ -17,6 +17,7 @@ from loco3dfront.render import plot_room, shadow_outlines  # noqa: E402
 from model.body.metrics import penetration  # noqa: E402
 from motion.formats.bvh import write_bvh_from_joints  # noqa: E402
 from motion.proxy import BodyProxy  # noqa: E402
+from motion.skeleton import JOINT_NAMES  # noqa: E402
 from motion.render import save_animation, save_contact_sheet  # noqa: E402
 from pipelines.generation.collisions import furniture_inside, seated_on_target  # noqa: E402
 from pipelines.generation.scene import Scene  # noqa: E402
@@ -33,7 +34,8 @@ def join_check(joints: np.ndarray, join: int, next_start: np.ndarray, overlap: i
     `JOIN_WINDOW` frames after it, against the largest steps of the motion on either side of
     that stretch (the `JOIN_WINDOW` frames before it and after it; the acceptance: at most
     `JOIN_SPEED_UP` times those, so that a jump spread over the frames after the join fails
-    too, and a start from rest, e.g. standing up, is judged by the motion it goes on to), and
+    too, and a start from rest, e.g. standing up, is judged by the motion it goes on to), where
+    the stretch's largest joint step is (its joint and its step from the join's frame), and
     how far the next stage's own first frame `next_start` (22, 3) lies from the frame it starts
     from (0: the stages meet)."""
     if join < 2:
@@ -44,9 +46,11 @@ def join_check(joints: np.ndarray, join: int, next_start: np.ndarray, overlap: i
     around = np.concatenate([steps[max(at - JOIN_WINDOW, 0):at], steps[at + length:at + length + JOIN_WINDOW]])
     pelvis, joint = float(stretch[:, 0].max()), float(stretch.max())
     pelvis_around, joint_around = float(around[:, 0].max()), float(around.max())
+    worst_step, worst_joint = np.unravel_index(int(np.argmax(stretch)), stretch.shape)
     return {"frame": join, "overlap_frames": overlap, "pelvis_step_m": float(steps[at, 0]),
             "joint_step_m": float(steps[at].max()), "pelvis_step_max_m": pelvis, "joint_step_max_m": joint,
             "pelvis_step_max_around_m": pelvis_around, "joint_step_max_around_m": joint_around,
+            "joint_step_max_joint": JOINT_NAMES[int(worst_joint)], "joint_step_max_offset": int(worst_step),
             "smooth": bool(pelvis <= JOIN_SPEED_UP * pelvis_around and joint <= JOIN_SPEED_UP * joint_around),
             "start_offset_m": float(np.linalg.norm(next_start - joints[join - 1], axis=-1).max())}
 

@@ -25,6 +25,7 @@ def test_a_jump_spread_over_the_frames_after_the_join_is_not_smooth():
     report = join_check(jumped, 30, jumped[29])
     assert not report["smooth"]
     assert report["pelvis_step_max_m"] > 0.5 > report["pelvis_step_max_around_m"]
+    assert report["joint_step_max_offset"] == 1  # the 0.7 m step 30 -> 31, the second from the join's frame 29
 
 
 def test_a_start_from_rest_is_judged_by_the_motion_it_goes_on_to():
@@ -45,4 +46,5 @@ def test_a_jump_at_the_end_of_a_crossfade_is_not_smooth_and_the_fade_itself_is()
     assert join_check(jumped, 30, jumped[29])["smooth"]  # the 5 frames after the join alone miss it
     report = join_check(jumped, 30, jumped[29], overlap=15)
     assert not report["smooth"] and report["overlap_frames"] == 15
+    assert report["joint_step_max_offset"] == 15  # the step 44 -> 45, counted from the join's frame 29
     assert join_check(walk, 30, walk[29], overlap=15)["smooth"]
