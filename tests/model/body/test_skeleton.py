@@ -4,12 +4,10 @@ features."""
 import numpy as np
 import torch
 
-from model.body.foot_planting import hold_planted
+from model.body.foot_planting import SWING_CLEARANCE_M, hold_planted
 from model.body.joints import interaction_to_joints, pelvis_frame_agrees
-from model.body.foot_planting import SWING_CLEARANCE_M
 from model.body.skeleton import (FOOT_STEP_MAX_M, PLANT_STIFFNESS, ease_hold_edges, settle_body, with_swing_clearance,
-                                 within_foot_speed,
-                                 within_hip_range, without_bone_spikes)
+                                 within_foot_speed, within_hip_range, without_bone_spikes)
 from motion.features import ROT6D
 from motion.quality import foot_skating_ratio
 from motion.root import ROOT_DIM
@@ -199,7 +197,6 @@ def test_a_leg_is_not_swung_to_a_pelvis_frame_that_is_not_the_torsos():
     torch.testing.assert_close(limited[0, 1], joints[0, 1])  # its thighs read out of range: left alone
 
 
-
 def test_a_swinging_foot_is_raised_as_a_whole_to_the_clearance_and_a_standing_one_stays():
     feet = torch.zeros(1, 5, 4, 3)  # FOOT_JOINTS order: ankles 6 cm up, toes on the floor
     feet[..., :2, 1] = 0.06
@@ -215,4 +212,3 @@ def test_a_swinging_foot_is_raised_as_a_whole_to_the_clearance_and_a_standing_on
     high = feet.clone()
     high[..., 1] += 0.2  # a foot already above the clearance is left as it is
     torch.testing.assert_close(with_swing_clearance(high, swing), high)
-
